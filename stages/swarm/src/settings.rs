@@ -1,0 +1,114 @@
+//! Swarm settings: one struct, the default beside every field, loadable from partial JSON.
+
+use serde::{Deserialize, Serialize};
+
+/// How two particles are compared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Comparison {
+    /// Compare `cost + violation` (a fixed-weight penalty function, as in Basu 2018).
+    Penalty,
+    /// Deb's rules (Deb 2000): a feasible particle beats an infeasible one; two infeasible
+    /// particles compare by violation; two feasible ones by cost.
+    #[default]
+    FeasibilityFirst,
+}
+
+/// Constants of the particle swarm (Basu 2018, section 3 of REFERENCE.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SwarmSettings {
+    /// Number of particles. Default 500.
+    pub particles: usize,
+    /// Number of iterations (generations). Default 3000.
+    pub iterations: usize,
+    /// Seed of every random stream. Default 1.
+    pub seed: u64,
+    /// Inertia weight at the first iteration. Default 1.0.
+    pub inertia_start: f64,
+    /// Inertia weight at the last iteration (linear in between). Default 0.1.
+    pub inertia_end: f64,
+    /// Cognitive factor: the pull towards the particle's own best is this times U[0, 1).
+    /// Default 1.49445.
+    pub cognitive: f64,
+    /// Social factor: the pull towards the swarm's best is this times U[0, 1). Default 1.49445.
+    pub social: f64,
+    /// Velocity bound per element as a fraction of (upper - lower). Default 1.0.
+    pub velocity_fraction: f64,
+    /// Stagnation checks begin after this fraction of the iterations. Default 0.1.
+    pub stagnation_start: f64,
+    /// At most one stagnation reset every this many iterations. Default 20.
+    pub stagnation_interval: usize,
+    /// The stagnation test averages this many last global-best costs. Default 10.
+    pub stagnation_window: usize,
+    /// Stagnation when that average differs from the current best by less than this relative
+    /// amount. Default 0.01.
+    pub stagnation_tolerance: f64,
+    /// Fraction of the particles re-drawn at a reset. Default 0.5.
+    pub reset_fraction: f64,
+    /// How particles are compared. Default feasibility-first.
+    pub comparison: Comparison,
+}
+
+impl Default for SwarmSettings {
+    fn default() -> Self {
+        Self {
+            particles: 500,
+            iterations: 3000,
+            seed: 1,
+            inertia_start: 1.0,
+            inertia_end: 0.1,
+            cognitive: 1.49445,
+            social: 1.49445,
+            velocity_fraction: 1.0,
+            stagnation_start: 0.1,
+            stagnation_interval: 20,
+            stagnation_window: 10,
+            stagnation_tolerance: 0.01,
+            reset_fraction: 0.5,
+            comparison: Comparison::FeasibilityFirst,
+        }
+    }
+}
+
+impl SwarmSettings {
+    /// Checks every field; the message names the field and what was expected.
+    pub fn validate(&self) -> Result<(), String> {
+        let finite_nonneg = |name: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{name}: expected a finite number >= 0, got {v}"))
+            }
+        };
+        if self.particles < 2 {
+            return Err(format!("particles: expected at least 2, got {}", self.particles));
+        }
+        if self.iterations < 1 {
+            return Err("iterations: expected at least 1, got 0".into());
+        }
+        finite_nonneg("inertia_start", self.inertia_start)?;
+        finite_nonneg("inertia_end", self.inertia_end)?;
+        finite_nonneg("cognitive", self.cognitive)?;
+        finite_nonneg("social", self.social)?;
+        if !(self.velocity_fraction.is_finite() && self.velocity_fraction > 0.0) {
+            return Err(format!(
+                "velocity_fraction: expected a finite number > 0, got {}",
+                self.velocity_fraction
+            ));
+        }
+        for (name, v) in [
+            ("stagnation_start", self.stagnation_start),
+            ("stagnation_tolerance", self.stagnation_tolerance),
+            ("reset_fraction", self.reset_fraction),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(format!("{name}: expected a number in [0, 1], got {v}"));
+            }
+        }
+        if self.stagnation_interval < 1 || self.stagnation_window < 1 {
+            return Err("stagnation_interval and stagnation_window: expected at least 1".into());
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,121 @@
+//! The swarm on functions whose minima are known.
+
+use slew_swarm::test_functions::{ConstrainedQuadratic, Rastrigin, Rosenbrock, Sphere};
+use slew_swarm::{minimise, Bounds, Comparison, Objective, SwarmOutcome, SwarmSettings};
+
+fn run<O: Objective>(objective: &O, half_width: f64, settings: &SwarmSettings) -> SwarmOutcome {
+    let d = objective.dimension();
+    let bounds = Bounds {
+        lower: vec![-half_width; d],
+        upper: vec![half_width; d],
+    };
+    minimise(objective, &bounds, settings, &mut |_| {}).unwrap()
+}
+
+fn settings(particles: usize, iterations: usize, seed: u64) -> SwarmSettings {
+    SwarmSettings {
+        particles,
+        iterations,
+        seed,
+        ..SwarmSettings::default()
+    }
+}
+
+#[test]
+fn sphere_minimum_is_found() {
+    let out = run(&Sphere(6), 5.0, &settings(40, 600, 3));
+    // A 40-particle swarm with inertia falling to 0.1 contracts to well below 1e-6 in 600
+    // iterations on a convex bowl.
+    assert!(out.best.cost < 1e-6, "{}", out.best.cost);
+    assert_eq!(out.history.len(), 601);
+    assert_eq!(out.evaluations, 40 * 601);
+}
+
+#[test]
+fn rosenbrock_valley_is_followed_to_its_end() {
+    let out = run(&Rosenbrock(2), 3.0, &settings(60, 1500, 5));
+    assert!(out.best.cost < 1e-4, "{}", out.best.cost);
+    assert!((out.best_position[0] - 1.0).abs() < 0.02);
+    assert!((out.best_position[1] - 1.0).abs() < 0.04);
+}
+
+#[test]
+fn rastrigin_global_minimum_is_found() {
+    // Multimodal: the stagnation reset matters here. 2-D Rastrigin with 100 particles finds
+    // the global basin reliably; 1e-4 is far below the next-best local minimum (~1.0).
+    let out = run(&Rastrigin(2), 5.12, &settings(100, 800, 11));
+    assert!(out.best.cost < 1e-4, "{}", out.best.cost);
+}
+
+#[test]
+fn history_never_gets_worse() {
+    let s = settings(30, 300, 2);
+    let out = run(&Rastrigin(4), 5.12, &s);
+    for w in out.history.windows(2) {
+        assert!(!w[0].is_better_than(&w[1], s.comparison));
+    }
+}
+
+#[test]
+fn feasibility_first_finds_the_constrained_optimum() {
+    let out = run(&ConstrainedQuadratic, 2.0, &settings(40, 800, 4));
+    assert!(out.best.is_feasible());
+    // The optimum 0.5 sits on the constraint; the swarm approaches it from the feasible side.
+    assert!((out.best.cost - 0.5).abs() < 1e-5, "{}", out.best.cost);
+}
+
+#[test]
+fn penalty_mode_is_available_and_compares_the_sum() {
+    let s = SwarmSettings {
+        comparison: Comparison::Penalty,
+        ..settings(40, 800, 4)
+    };
+    let out = run(&ConstrainedQuadratic, 2.0, &s);
+    // With a unit penalty weight the penalised optimum is (0.5, 0.5) too (the penalty's slope
+    // is larger than the objective's there), reached from either side.
+    assert!((out.best.merit() - 0.5).abs() < 1e-4, "{:?}", out.best);
+}
+
+#[test]
+fn same_seed_same_answer_on_any_number_of_threads() {
+    let s = settings(64, 200, 9);
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run(&Rastrigin(5), 5.12, &s))
+    };
+    let (one, two, three) = (on(1), on(2), on(3));
+    for other in [&two, &three] {
+        assert_eq!(one.best.cost.to_bits(), other.best.cost.to_bits());
+        let bits = |o: &SwarmOutcome| o.best_position.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&one), bits(other));
+        assert_eq!(one.resets, other.resets);
+    }
+    let different_seed = run(&Rastrigin(5), 5.12, &settings(64, 200, 10));
+    assert_ne!(one.best_position, different_seed.best_position);
+}
+
+#[test]
+fn bad_settings_and_bounds_are_errors() {
+    let bad = SwarmSettings {
+        particles: 1,
+        ..SwarmSettings::default()
+    };
+    let bounds = Bounds {
+        lower: vec![0.0; 2],
+        upper: vec![1.0; 2],
+    };
+    assert!(minimise(&Sphere(2), &bounds, &bad, &mut |_| {}).is_err());
+    let reversed = Bounds {
+        lower: vec![1.0; 2],
+        upper: vec![0.0; 2],
+    };
+    assert!(minimise(&Sphere(2), &reversed, &SwarmSettings::default(), &mut |_| {}).is_err());
+    let short = Bounds {
+        lower: vec![0.0],
+        upper: vec![1.0],
+    };
+    assert!(minimise(&Sphere(2), &short, &SwarmSettings::default(), &mut |_| {}).is_err());
+}
