@@ -1,1 +1,29 @@
-//! slew
+//! slew: time-optimal spacecraft reorientations that keep a sensor out of bright-body
+//! keep-out cones, planned in two stages after K. Basu's dissertation (Penn State, 2018):
+//! an inverse-dynamics particle swarm (stage one, this crate's [`inverse`] adapter on the
+//! `slew-swarm` engine) whose guess a pseudospectral solver refines (stage two).
+//!
+//! This crate is the spacecraft side: scenario files, attitude kinematics and dynamics,
+//! keep-out cones, the adapters that pose a slew to each stage, the output formats and the
+//! verification of every plan by forward integration.
+#![warn(missing_docs)]
+
+pub mod attitude;
+pub mod bench;
+pub mod cli;
+pub mod direct;
+pub mod error;
+pub mod fast_trig;
+pub mod guess;
+pub mod integrate;
+pub mod inverse;
+pub mod keep_out;
+pub mod normalised;
+pub mod passage;
+pub mod scenario;
+pub mod stage_one;
+pub mod stats;
+pub mod verify;
+
+pub use error::{Result, SlewError};
+pub use scenario::Scenario;

@@ -1,0 +1,73 @@
+//! `slew bench`: particle evaluations per second of the stage-one kernel on one thread and on
+//! all threads, and the wall time of a full 500-particle, 3000-iteration run.
+
+use rand::RngExt;
+use slew_swarm::rng::{stream, Purpose};
+
+use crate::error::{Result, SlewError};
+use crate::inverse::InverseDynamics;
+use crate::normalised::NormalisedSlew;
+use crate::scenario::Scenario;
+use crate::stage_one::{self, evaluation_rate, Method};
+
+/// Runs the benchmark and prints its figures as Markdown.
+pub fn run(scenario_path: &str, seconds: f64, full_run: bool) -> Result<()> {
+    let scenario = Scenario::load(scenario_path)?;
+    let settings = scenario.ipso.clone();
+    let slew = NormalisedSlew::new(&scenario);
+    let fitness = InverseDynamics::new(
+        &slew,
+        settings.free_control_points,
+        settings.samples,
+        settings.weights.weights(),
+    );
+    let bounds = fitness.bounds();
+    // 4096 particles drawn uniformly within the bounds, as at a swarm's start.
+    let particles: Vec<Vec<f64>> = (0..4096u64)
+        .map(|p| {
+            let mut rng = stream(12345, Purpose::Initialise, p, 0);
+            bounds
+                .lower
+                .iter()
+                .zip(&bounds.upper)
+                .map(|(l, u)| l + rng.random::<f64>() * (u - l))
+                .collect()
+        })
+        .collect();
+    let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!("| measure ({}, {} sample times) | value |", scenario.name, settings.samples);
+    println!("| --- | --- |");
+    for threads in [1, all] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| SlewError::Bug(format!("thread pool: {e}")))?;
+        let rate = pool.install(|| evaluation_rate(&fitness, &particles, seconds));
+        println!(
+            "| iPSO particle evaluations per second, {threads} thread{} | {:.0} ({:.3} us each per thread) |",
+            if threads == 1 { "" } else { "s" },
+            rate,
+            1e6 * threads as f64 / rate
+        );
+    }
+    if full_run {
+        let mut s = settings.clone();
+        s.swarm.particles = 500;
+        s.swarm.iterations = 3000;
+        s.swarm.seed = 1;
+        let g = stage_one::run(&scenario, Method::Inverse, &s, &mut |_| {})?;
+        println!(
+            "| 500 particles x 3000 iterations, seed 1, {all} threads: wall time | {:.3} s |",
+            g.elapsed_s
+        );
+        println!(
+            "| ... evaluations per second in that run | {:.0} |",
+            g.evaluations_per_s
+        );
+        println!(
+            "| ... result | tf {:.4} {}, feasible {} (dense {}) |",
+            g.tf, g.time_unit, g.feasible, g.feasible_dense
+        );
+    }
+    Ok(())
+}

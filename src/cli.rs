@@ -1,0 +1,327 @@
+//! The command line: `slew pso`, `slew verify`, `slew stats`, `slew bench`.
+
+use std::io::IsTerminal;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use slew_swarm::{Comparison, Progress};
+
+use crate::error::{Result, SlewError};
+use crate::guess::{write_json_atomic, Guess};
+use crate::inverse::WeightSet;
+use crate::scenario::Scenario;
+use crate::stage_one::{self, Method};
+
+/// Time-optimal spacecraft slews that keep a sensor out of the Sun, Earth and Moon.
+#[derive(Parser)]
+#[command(name = "slew", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Penalty weight sets on the command line.
+#[derive(Clone, Copy, ValueEnum)]
+enum WeightsArg {
+    Matlab,
+    Cpp,
+}
+
+/// Particle comparison on the command line.
+#[derive(Clone, Copy, ValueEnum)]
+enum ComparisonArg {
+    /// Deb's rules: feasible beats infeasible, then violation, then cost.
+    FeasibilityFirst,
+    /// The dissertation's fixed-weight penalty function.
+    Penalty,
+}
+
+#[derive(clap::Args)]
+struct SwarmArgs {
+    /// Number of particles (default: the scenario's, else 500).
+    #[arg(long)]
+    particles: Option<usize>,
+    /// Number of iterations (default: the scenario's, else 3000).
+    #[arg(long)]
+    iterations: Option<usize>,
+    /// Stage one's inverse dynamics (iPSO) or the direct baseline.
+    #[arg(long, value_enum, default_value = "inverse")]
+    method: Method,
+    /// Penalty weights (default: the scenario's, else matlab).
+    #[arg(long, value_enum)]
+    weights: Option<WeightsArg>,
+    /// How particles are compared (default: the scenario's, else feasibility-first).
+    #[arg(long, value_enum)]
+    comparison: Option<ComparisonArg>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Stage one: plan a slew with the particle swarm and write a guess.
+    Pso {
+        /// Scenario file (JSON).
+        scenario: String,
+        #[command(flatten)]
+        swarm: SwarmArgs,
+        /// Seed of the random streams (default: the scenario's, else 1).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Write the guess JSON here (whole or not at all).
+        #[arg(long)]
+        out: Option<String>,
+        /// No summary and no progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Integrate a guess's torques forward and compare the end with its target.
+    Verify {
+        /// A guess file written by `slew pso`.
+        file: String,
+        /// Integrator relative and absolute tolerance.
+        #[arg(long, default_value_t = crate::verify::DEFAULT_TOLERANCE)]
+        tolerance: f64,
+    },
+    /// Run statistics of stage one over swarm sizes and seeds (the dissertation's table).
+    Stats {
+        /// Scenario file (JSON).
+        scenario: String,
+        /// Comma-separated swarm sizes.
+        #[arg(long, value_delimiter = ',', default_value = "30,500,1000,1500")]
+        particles: Vec<usize>,
+        /// Runs (seeds first_seed, first_seed + 1, ...) per swarm size.
+        #[arg(long, default_value_t = 20)]
+        runs: u64,
+        /// Iterations per run.
+        #[arg(long, default_value_t = 3000)]
+        iterations: usize,
+        /// The first seed.
+        #[arg(long, default_value_t = 1)]
+        first_seed: u64,
+        /// Stage one's method.
+        #[arg(long, value_enum, default_value = "inverse")]
+        method: Method,
+        /// Penalty weights (default: the scenario's).
+        #[arg(long, value_enum)]
+        weights: Option<WeightsArg>,
+        /// How particles are compared (default: the scenario's).
+        #[arg(long, value_enum)]
+        comparison: Option<ComparisonArg>,
+        /// Write the statistics JSON here.
+        #[arg(long)]
+        out: Option<String>,
+    },
+    /// Benchmark the stage-one kernel and a full case B run.
+    Bench {
+        /// Scenario for the kernel and full-run figures.
+        #[arg(long, default_value = "fixtures/cases/case_b.json")]
+        scenario: String,
+        /// Seconds per kernel measurement.
+        #[arg(long, default_value_t = 2.0)]
+        seconds: f64,
+        /// Skip the full 500 x 3000 run.
+        #[arg(long)]
+        kernel_only: bool,
+    },
+}
+
+/// Parses the command line and runs it.
+pub fn run() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Pso {
+            scenario,
+            swarm,
+            seed,
+            out,
+            quiet,
+        } => {
+            let scenario = Scenario::load(&scenario)?;
+            let mut settings = scenario.ipso.clone();
+            apply_swarm_args(&mut settings, &swarm);
+            if let Some(seed) = seed {
+                settings.swarm.seed = seed;
+            }
+            let bar = progress_bar(settings.swarm.iterations, quiet);
+            let mut report = |p: &Progress| {
+                if let Some(bar) = &bar {
+                    if p.iteration % 25 == 0 || p.iteration == p.iterations {
+                        bar.set_position(p.iteration as u64);
+                        bar.set_message(format!("best cost {:.4}", p.best.merit()));
+                    }
+                }
+            };
+            let guess = stage_one::run(&scenario, swarm.method, &settings, &mut report)?;
+            if let Some(bar) = bar {
+                bar.finish_and_clear();
+            }
+            if let Some(path) = &out {
+                write_json_atomic(path, &guess)?;
+            }
+            if !quiet {
+                print!("{}", summary(&guess));
+                if let Some(path) = &out {
+                    println!("wrote {path}");
+                }
+            }
+            Ok(())
+        }
+        Command::Verify { file, tolerance } => {
+            if !(tolerance > 0.0 && tolerance < 1e-3) {
+                return Err(SlewError::input(
+                    "--tolerance",
+                    "",
+                    format!("expected a number in (0, 1e-3), got {tolerance}"),
+                ));
+            }
+            let v = crate::stats::verify_file(&file, tolerance)?;
+            println!(
+                "{file}: final attitude error {:.3e} deg, final rate error {:.3e} (tolerance {tolerance:e}, {} steps)",
+                v.final_attitude_error_deg, v.final_rate_error, v.steps
+            );
+            Ok(())
+        }
+        Command::Stats {
+            scenario,
+            particles,
+            runs,
+            iterations,
+            first_seed,
+            method,
+            weights,
+            comparison,
+            out,
+        } => {
+            let scenario = Scenario::load(&scenario)?;
+            let mut settings = scenario.ipso.clone();
+            settings.swarm.iterations = iterations;
+            apply_weights(&mut settings, weights, comparison);
+            if particles.is_empty() || particles.contains(&0) || runs == 0 {
+                return Err(SlewError::input(
+                    "--particles/--runs",
+                    "",
+                    "expected swarm sizes of at least 2 and at least one run",
+                ));
+            }
+            let table = crate::stats::run_statistics(
+                &scenario,
+                method,
+                &settings,
+                &particles,
+                first_seed..first_seed + runs,
+                std::io::stderr().is_terminal(),
+            )?;
+            print!("{}", table.markdown());
+            if let Some(path) = &out {
+                write_json_atomic(path, &table)?;
+                println!("wrote {path}");
+            }
+            Ok(())
+        }
+        Command::Bench {
+            scenario,
+            seconds,
+            kernel_only,
+        } => crate::bench::run(&scenario, seconds, !kernel_only),
+    }
+}
+
+fn apply_swarm_args(settings: &mut stage_one::IpsoSettings, args: &SwarmArgs) {
+    if let Some(n) = args.particles {
+        settings.swarm.particles = n;
+    }
+    if let Some(n) = args.iterations {
+        settings.swarm.iterations = n;
+    }
+    apply_weights(settings, args.weights, args.comparison);
+}
+
+fn apply_weights(
+    settings: &mut stage_one::IpsoSettings,
+    weights: Option<WeightsArg>,
+    comparison: Option<ComparisonArg>,
+) {
+    match weights {
+        Some(WeightsArg::Matlab) => settings.weights = WeightSet::Matlab,
+        Some(WeightsArg::Cpp) => settings.weights = WeightSet::Cpp,
+        None => {}
+    }
+    match comparison {
+        Some(ComparisonArg::FeasibilityFirst) => settings.swarm.comparison = Comparison::FeasibilityFirst,
+        Some(ComparisonArg::Penalty) => settings.swarm.comparison = Comparison::Penalty,
+        None => {}
+    }
+}
+
+/// A progress bar on stderr when it is a terminal and the run is long enough to want one.
+fn progress_bar(iterations: usize, quiet: bool) -> Option<indicatif::ProgressBar> {
+    if quiet || !std::io::stderr().is_terminal() || iterations < 200 {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(iterations as u64);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{prefix} [{bar:40}] {pos}/{len} iterations, {msg} ({eta} left)",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_prefix("stage one");
+    Some(bar)
+}
+
+/// A short human summary of a guess.
+pub fn summary(g: &Guess) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let unit = &g.time_unit;
+    let _ = writeln!(
+        s,
+        "{}: {} ({}), seed {}, {} particles x {} iterations, weights {}, {}",
+        g.scenario_name,
+        g.stage,
+        g.scenario_file,
+        g.seed,
+        g.particles,
+        g.iterations,
+        g.weights.name(),
+        stage_one::comparison_name(g.comparison)
+    );
+    let yes = |b: bool| if b { "yes" } else { "NO" };
+    let _ = writeln!(
+        s,
+        "  tf {:.4} {unit}, cost {:.4}, feasible at the {} samples: {}, on the {}-point grid: {}",
+        g.tf,
+        g.cost,
+        g.violations.samples.samples,
+        yes(g.feasible),
+        g.violations.dense.samples,
+        yes(g.feasible_dense)
+    );
+    let d = &g.violations.dense;
+    let _ = writeln!(
+        s,
+        "  worst torque excess (dense) [{:.3e}, {:.3e}, {:.3e}]",
+        d.worst_torque_excess[0], d.worst_torque_excess[1], d.worst_torque_excess[2]
+    );
+    for (c, p) in d.cone_intrusion_deg.iter().zip(&g.passages) {
+        let state = if c.worst_deg > 0.0 {
+            format!("INSIDE by {:.3} deg", c.worst_deg)
+        } else {
+            format!("clear by {:.3} deg", -c.worst_deg)
+        };
+        let _ = writeln!(
+            s,
+            "  {:<8} {state}, passed {} (swept {:+.1} deg about it)",
+            c.name, p.side, p.sweep_deg
+        );
+    }
+    let v = &g.verification;
+    let _ = writeln!(
+        s,
+        "  verification (tolerance {:e}): final attitude error {:.3e} deg, final rate error {:.3e}",
+        v.tolerance, v.final_attitude_error_deg, v.final_rate_error
+    );
+    let _ = writeln!(
+        s,
+        "  {} evaluations in {:.3} s: {:.0} per second on {} threads",
+        g.evaluations, g.elapsed_s, g.evaluations_per_s, g.threads
+    );
+    s
+}

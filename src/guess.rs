@@ -1,0 +1,127 @@
+//! The guess file: what stage one writes and stage two reads. Files are written whole or not
+//! at all (a temporary beside the target, then a rename).
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use slew_swarm::Comparison;
+
+use crate::error::{Result, SlewError};
+use crate::inverse::WeightSet;
+use crate::normalised::{Trajectory, Violations};
+use crate::passage::Passage;
+use crate::stage_one::Method;
+use crate::verify::Verification;
+
+/// The B-spline control points of the best particle: the attitude angles (inverse method) or
+/// the torques (direct method), each with its repeated end points.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+pub struct ControlPoints {
+    /// Azimuth of the rotation axis, rad.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub alpha: Option<Vec<f64>>,
+    /// Elevation of the rotation axis, rad.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub beta: Option<Vec<f64>>,
+    /// Rotation angle, rad.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub theta: Option<Vec<f64>>,
+    /// Torque about body axis 1, normalised by the largest torque limit.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub torque_1: Option<Vec<f64>>,
+    /// Torque about body axis 2, normalised.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub torque_2: Option<Vec<f64>>,
+    /// Torque about body axis 3, normalised.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub torque_3: Option<Vec<f64>>,
+}
+
+/// Constraint measures at the fitness's samples and on the grid ten times denser.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct ViolationPair {
+    /// At the sample times the fitness saw.
+    pub samples: Violations,
+    /// On the dense grid.
+    pub dense: Violations,
+}
+
+/// Stage one's output.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Guess {
+    /// "ipso" or "direct-pso".
+    pub stage: String,
+    /// The scenario file it was planned for.
+    pub scenario_file: String,
+    /// The scenario's name.
+    pub scenario_name: String,
+    /// Inverse or direct.
+    pub method: Method,
+    /// The penalty weight set.
+    pub weights: WeightSet,
+    /// How particles were compared.
+    pub comparison: Comparison,
+    /// The seed.
+    pub seed: u64,
+    /// Swarm size.
+    pub particles: usize,
+    /// Iterations.
+    pub iterations: usize,
+    /// Label of the time unit of every time in this file.
+    pub time_unit: String,
+    /// Final time, scenario units.
+    pub tf: f64,
+    /// The best particle's `J = k_t tf + k_M sum torque excess + k_c sum cone excess`
+    /// (normalised units).
+    pub cost: f64,
+    /// No torque or cone violation at the sample times.
+    pub feasible: bool,
+    /// No violation on the dense grid either.
+    pub feasible_dense: bool,
+    /// The breakdown at the samples and on the dense grid.
+    pub violations: ViolationPair,
+    /// Which way round each cone the sensor went.
+    pub passages: Vec<Passage>,
+    /// The best particle's spline control points.
+    pub control_points: ControlPoints,
+    /// The trajectory at the sample times, scenario units.
+    pub samples: Trajectory,
+    /// Global-best cost after initialisation and each iteration.
+    pub history: Vec<f64>,
+    /// Stagnation resets.
+    pub resets: usize,
+    /// Forward integration of the torque history.
+    pub verification: Verification,
+    /// Fitness evaluations.
+    pub evaluations: u64,
+    /// Wall time of the swarm, seconds.
+    pub elapsed_s: f64,
+    /// `evaluations / elapsed_s`.
+    pub evaluations_per_s: f64,
+    /// Threads in rayon's pool.
+    pub threads: usize,
+    /// The scenario as read, so this file can be verified on its own.
+    pub scenario: Value,
+}
+
+/// Writes `value` as pretty JSON to `path` atomically: a temporary file beside it, then a
+/// rename, so an interrupted run leaves the old file or none, never half of one.
+pub fn write_json_atomic<T: Serialize>(path: &str, value: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| SlewError::Bug(format!("cannot serialise {path}: {e}")))?;
+    let target = std::path::Path::new(path);
+    let dir = target
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    let name = target.file_name().and_then(|n| n.to_str()).unwrap_or("out.json");
+    let temporary = dir.join(format!(".{name}.{}.partial", std::process::id()));
+    let io = |source| SlewError::Io {
+        file: path.to_string(),
+        source,
+    };
+    std::fs::write(&temporary, text + "\n").map_err(io)?;
+    std::fs::rename(&temporary, target).map_err(|e| {
+        let _ = std::fs::remove_file(&temporary);
+        io(e)
+    })
+}

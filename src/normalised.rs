@@ -1,0 +1,159 @@
+//! A scenario in the solvers' normalised units (REFERENCE.md section 1), and the measures of a
+//! trajectory that both stages and the verification share: torque excess and cone intrusion.
+
+use serde::{Deserialize, Serialize};
+
+use crate::attitude::{Quaternion, Vector3};
+use crate::keep_out::KeepOut;
+use crate::scenario::{Scaling, Scenario};
+
+/// The slew in normalised units.
+#[derive(Debug, Clone)]
+pub struct NormalisedSlew {
+    /// Principal inertias over `I_ref`.
+    pub inertia: Vector3,
+    /// Torque limits over `M_ref`.
+    pub torque_limit: Vector3,
+    /// Initial attitude.
+    pub initial: Quaternion,
+    /// Target attitude.
+    pub target: Quaternion,
+    /// Initial rates, normalised.
+    pub initial_rates: Vector3,
+    /// Final rates, normalised.
+    pub final_rates: Vector3,
+    /// Sensor axis in the body frame.
+    pub sensor_axis: Vector3,
+    /// Keep-out cones (inertial).
+    pub keep_out: Vec<KeepOut>,
+    /// Final-time bounds, normalised.
+    pub final_time: (f64, f64),
+    /// The conversion back to scenario units.
+    pub scaling: Scaling,
+}
+
+impl NormalisedSlew {
+    /// Normalises a scenario.
+    pub fn new(scenario: &Scenario) -> Self {
+        let scaling = scenario.scaling();
+        let per = |v: &Vector3, s: f64| [v[0] / s, v[1] / s, v[2] / s];
+        Self {
+            inertia: per(&scenario.inertia, scaling.inertia),
+            torque_limit: per(&scenario.torque_limit, scaling.torque),
+            initial: scenario.initial,
+            target: scenario.target,
+            initial_rates: per(&scenario.initial_rates, 1.0 / scaling.time),
+            final_rates: per(&scenario.final_rates, 1.0 / scaling.time),
+            sensor_axis: scenario.sensor_axis,
+            keep_out: scenario.keep_out.clone(),
+            final_time: (
+                scenario.final_time.0 / scaling.time,
+                scenario.final_time.1 / scaling.time,
+            ),
+            scaling,
+        }
+    }
+}
+
+/// A trajectory sampled at times `t` (normalised units unless said otherwise).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Trajectory {
+    /// Sample times.
+    pub t: Vec<f64>,
+    /// Attitude (inertial), scalar last.
+    pub quaternion: Vec<Quaternion>,
+    /// Body rates.
+    pub rates: Vec<Vector3>,
+    /// Control torques.
+    pub torques: Vec<Vector3>,
+    /// Sensor axis in inertial coordinates.
+    pub sensor: Vec<Vector3>,
+}
+
+impl Trajectory {
+    /// The same trajectory in the scenario's units.
+    pub fn to_scenario_units(&self, scaling: &Scaling) -> Trajectory {
+        let scale = |v: &Vector3, s: f64| [v[0] * s, v[1] * s, v[2] * s];
+        Trajectory {
+            t: self.t.iter().map(|t| t * scaling.time).collect(),
+            quaternion: self.quaternion.clone(),
+            rates: self.rates.iter().map(|w| scale(w, 1.0 / scaling.time)).collect(),
+            torques: self.torques.iter().map(|u| scale(u, scaling.torque)).collect(),
+            sensor: self.sensor.clone(),
+        }
+    }
+}
+
+/// How far one cone was entered.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct ConeIntrusion {
+    /// The cone's name.
+    pub name: String,
+    /// Worst intrusion over the samples, degrees: positive inside, negative = clearance.
+    pub worst_deg: f64,
+}
+
+/// Constraint measures of a trajectory at its samples (Basu's penalty terms and worst cases).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Violations {
+    /// Samples measured.
+    pub samples: usize,
+    /// Final time (scenario units).
+    pub tf: f64,
+    /// `sum over samples and axes of max(0, |u_i| - u_max_i)`, normalised torque.
+    pub torque_penalty: f64,
+    /// `sum over samples and cones of max(0, s . d - cos a)`.
+    pub cone_penalty: f64,
+    /// Worst `max(0, |u_i| - u_max_i)` per axis, scenario torque units.
+    pub worst_torque_excess: Vector3,
+    /// Worst intrusion per cone.
+    pub cone_intrusion_deg: Vec<ConeIntrusion>,
+    /// No torque excess and no cone intrusion at the samples.
+    pub feasible: bool,
+}
+
+impl Violations {
+    /// Measures `trajectory` (normalised units) against the limits and cones of `slew`.
+    pub fn measure(trajectory: &Trajectory, slew: &NormalisedSlew) -> Self {
+        let mut torque_penalty = 0.0;
+        let mut worst = [0.0f64; 3];
+        for u in &trajectory.torques {
+            for i in 0..3 {
+                let excess = (u[i].abs() - slew.torque_limit[i]).max(0.0);
+                torque_penalty += excess;
+                worst[i] = worst[i].max(excess * slew.scaling.torque);
+            }
+        }
+        let mut cone_penalty = 0.0;
+        let cone_intrusion_deg = slew
+            .keep_out
+            .iter()
+            .map(|cone| {
+                let mut worst_deg = f64::NEG_INFINITY;
+                for s in &trajectory.sensor {
+                    cone_penalty += cone.excess(s);
+                    worst_deg = worst_deg.max(cone.intrusion_deg(s));
+                }
+                ConeIntrusion {
+                    name: cone.name.clone(),
+                    worst_deg,
+                }
+            })
+            .collect();
+        Self {
+            samples: trajectory.t.len(),
+            tf: trajectory.t.last().copied().unwrap_or(0.0) * slew.scaling.time,
+            torque_penalty,
+            cone_penalty,
+            worst_torque_excess: worst,
+            cone_intrusion_deg,
+            feasible: torque_penalty == 0.0 && cone_penalty == 0.0,
+        }
+    }
+}
+
+/// `count` equally spaced parameters on `[0, 1]`, both ends included.
+pub fn uniform_parameters(count: usize) -> Vec<f64> {
+    let last = count.max(2) - 1;
+    (0..=last).map(|i| i as f64 / last as f64).collect()
+}

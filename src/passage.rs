@@ -1,0 +1,100 @@
+//! Which way round each bright body a sensor path went: the distinction between the
+//! dissertation's cases (above or below the Sun, the long way round the Earth).
+
+use serde::{Deserialize, Serialize};
+
+use crate::attitude::{cross, dot, norm, unit, Vector3};
+use crate::keep_out::KeepOut;
+
+/// How a path passed one cone.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Passage {
+    /// The cone's name.
+    pub cone: String,
+    /// "above" or "below": the side of the cone's axis, along the normal `n = s0 x sf` of the
+    /// start-to-target great circle, on which the path passed it at closest approach.
+    pub side: String,
+    /// Smallest angle between the sensor and the cone's axis, degrees.
+    pub closest_deg: f64,
+    /// Total angle the sensor swept about the cone's axis, degrees (right-handed about the
+    /// axis); paths on opposite sides of a body differ in sign or by a full turn.
+    pub sweep_deg: f64,
+}
+
+/// The passages of a sensor path (unit vectors, inertial) past every cone.
+pub fn passages(sensor: &[Vector3], cones: &[KeepOut]) -> Vec<Passage> {
+    let (Some(first), Some(last)) = (sensor.first(), sensor.last()) else {
+        return Vec::new();
+    };
+    let normal = great_circle_normal(first, last);
+    cones
+        .iter()
+        .map(|cone| {
+            let d = &cone.direction;
+            let (closest, sep) = sensor
+                .iter()
+                .map(|s| (s, cone.separation(s)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .expect("non-empty path");
+            let height = dot(closest, &normal) - dot(d, &normal);
+            let mut sweep = 0.0;
+            for pair in sensor.windows(2) {
+                let a = project_off(&pair[0], d);
+                let b = project_off(&pair[1], d);
+                if norm(&a) > 1e-9 && norm(&b) > 1e-9 {
+                    sweep += dot(&cross(&a, &b), d).atan2(dot(&a, &b));
+                }
+            }
+            Passage {
+                cone: cone.name.clone(),
+                side: if height >= 0.0 { "above" } else { "below" }.to_string(),
+                closest_deg: sep.to_degrees(),
+                sweep_deg: sweep.to_degrees(),
+            }
+        })
+        .collect()
+}
+
+/// Unit normal of the great circle through `a` and `b`; for (anti)parallel ends any
+/// perpendicular of `a`.
+fn great_circle_normal(a: &Vector3, b: &Vector3) -> Vector3 {
+    let n = cross(a, b);
+    if norm(&n) > 1e-9 {
+        return unit(&n);
+    }
+    let helper = if a[2].abs() < 0.9 { [0.0, 0.0, 1.0] } else { [1.0, 0.0, 0.0] };
+    unit(&cross(a, &helper))
+}
+
+fn project_off(v: &Vector3, axis: &Vector3) -> Vector3 {
+    let k = dot(v, axis);
+    [v[0] - k * axis[0], v[1] - k * axis[1], v[2] - k * axis[2]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn path(elevation_deg: f64) -> Vec<Vector3> {
+        // From azimuth 0 to 135 deg, bulging to the given elevation at azimuth 60 deg.
+        (0..=100)
+            .map(|i| {
+                let f = i as f64 / 100.0;
+                let az = (135.0 * f).to_radians();
+                let el = (elevation_deg * (std::f64::consts::PI * f).sin()).to_radians();
+                [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn above_and_below_the_sun_are_told_apart() {
+        let sun = KeepOut::new("sun", unit(&[0.5, 3f64.sqrt() / 2.0, 0.0]), 47f64.to_radians());
+        let up = passages(&path(60.0), std::slice::from_ref(&sun));
+        let down = passages(&path(-60.0), std::slice::from_ref(&sun));
+        assert_eq!(up[0].side, "above");
+        assert_eq!(down[0].side, "below");
+        assert!(up[0].sweep_deg * down[0].sweep_deg < 0.0);
+        assert!(up[0].closest_deg > 30.0 && up[0].closest_deg < 60.0);
+    }
+}

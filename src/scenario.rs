@@ -1,0 +1,413 @@
+//! Scenario files: the spacecraft, the slew and the keep-out cones, in physical units.
+//!
+//! A file is parsed strictly (unknown fields are errors, every error names its field path),
+//! then validated into a [`Scenario`]. The solvers work in normalised units (REFERENCE.md
+//! section 1): time in `sqrt(I_ref / M_ref)`, torque in `M_ref`, inertia in `I_ref`, with
+//! `I_ref` the largest principal inertia and `M_ref` the largest torque limit; [`Scaling`]
+//! converts back, so every time a user sees is in the scenario's own units.
+
+use serde::Deserialize;
+use serde_json::Value;
+
+use crate::attitude::{angle_between, from_axis_angle, norm, rotate, unit, Quaternion, Vector3};
+use crate::error::{Result, SlewError};
+use crate::keep_out::KeepOut;
+use crate::stage_one::IpsoSettings;
+
+/// A quaternion whose norm is within this of 1 is accepted and normalised.
+pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    name: String,
+    #[serde(default)]
+    description: Option<String>,
+    #[serde(default)]
+    time_unit: Option<String>,
+    inertia: [f64; 3],
+    torque_limit: Value,
+    initial: AttitudeFile,
+    target: AttitudeFile,
+    #[serde(default)]
+    sensor_axis: Option<[f64; 3]>,
+    #[serde(default)]
+    keep_out: Vec<ConeFile>,
+    final_time: FinalTimeFile,
+    #[serde(default)]
+    ipso: IpsoSettings,
+    #[serde(default)]
+    lgl: Option<Value>,
+    #[serde(default)]
+    reference: Option<Value>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AttitudeFile {
+    #[serde(default)]
+    quaternion: Option<[f64; 4]>,
+    #[serde(default)]
+    axis: Option<[f64; 3]>,
+    #[serde(default)]
+    angle_deg: Option<f64>,
+    #[serde(default)]
+    rates: Option<[f64; 3]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ConeFile {
+    name: String,
+    direction: [f64; 3],
+    half_angle_deg: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FinalTimeFile {
+    min: f64,
+    max: f64,
+}
+
+/// A validated scenario, in the file's physical units.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// The file it came from.
+    pub file: String,
+    /// Its `name`.
+    pub name: String,
+    /// Its `description`, if any.
+    pub description: Option<String>,
+    /// Label of the time unit (default "s").
+    pub time_unit: String,
+    /// Principal inertias.
+    pub inertia: Vector3,
+    /// Torque limit per axis (a box: `|u_i| <= torque_limit[i]`).
+    pub torque_limit: Vector3,
+    /// Initial attitude (unit).
+    pub initial: Quaternion,
+    /// Target attitude (unit).
+    pub target: Quaternion,
+    /// Initial body rates (rad per time unit).
+    pub initial_rates: Vector3,
+    /// Final body rates (rad per time unit).
+    pub final_rates: Vector3,
+    /// Unit sensor axis in the body frame.
+    pub sensor_axis: Vector3,
+    /// Keep-out cones in inertial coordinates.
+    pub keep_out: Vec<KeepOut>,
+    /// Bounds on the final time.
+    pub final_time: (f64, f64),
+    /// Stage-one settings.
+    pub ipso: IpsoSettings,
+    /// Stage-two settings, kept as given for stage two to read.
+    pub lgl: Option<Value>,
+    /// Published reference numbers, kept as given.
+    pub reference: Option<Value>,
+    /// The whole file as parsed, embedded in outputs so they can be re-verified alone.
+    pub raw: Value,
+}
+
+/// Conversion between the scenario's units and the solvers' normalised ones.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scaling {
+    /// One normalised time unit in scenario time units: `sqrt(I_ref / M_ref)`.
+    pub time: f64,
+    /// One normalised torque unit: `M_ref`.
+    pub torque: f64,
+    /// One normalised inertia unit: `I_ref`.
+    pub inertia: f64,
+}
+
+impl Scaling {
+    /// Scenario rates from normalised ones.
+    pub fn rate(&self, normalised: f64) -> f64 {
+        normalised / self.time
+    }
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file.
+    pub fn load(path: &str) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SlewError::input(path, "", format!("cannot read the scenario: {e}")))?;
+        Self::parse(path, &text)
+    }
+
+    /// Parses and validates scenario text; `file` names it in errors.
+    pub fn parse(file: &str, text: &str) -> Result<Self> {
+        let raw: Value = serde_json::from_str(text)
+            .map_err(|e| SlewError::input(file, "", format!("not valid JSON: {e}")))?;
+        let parsed: ScenarioFile = serde_path_to_error::deserialize(&raw).map_err(|e| {
+            let field = e.path().to_string();
+            SlewError::input(file, field, e.into_inner().to_string())
+        })?;
+        validate(file, parsed, raw)
+    }
+
+    /// The normalisation of this scenario.
+    pub fn scaling(&self) -> Scaling {
+        let inertia = self.inertia.iter().cloned().fold(0.0, f64::max);
+        let torque = self.torque_limit.iter().cloned().fold(0.0, f64::max);
+        Scaling {
+            time: (inertia / torque).sqrt(),
+            torque,
+            inertia,
+        }
+    }
+
+    /// Sensor direction (inertial) at attitude `q`.
+    pub fn sensor_direction(&self, q: &Quaternion) -> Vector3 {
+        rotate(q, &self.sensor_axis)
+    }
+
+    /// The angle of the rotation from the initial to the target attitude, in degrees.
+    pub fn slew_angle_deg(&self) -> f64 {
+        angle_between(&self.initial, &self.target).to_degrees()
+    }
+}
+
+fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
+    let err = |field: &str, message: String| SlewError::input(file, field, message);
+    if f.name.trim().is_empty() {
+        return Err(err("name", "expected a non-empty name".into()));
+    }
+    let inertia = positive_vector(file, "inertia", f.inertia)?;
+    let torque_limit = torque_limit(file, &f.torque_limit)?;
+    let (initial, initial_rates) = attitude(file, "initial", &f.initial)?;
+    let (target, final_rates) = attitude(file, "target", &f.target)?;
+    let sensor_axis = match f.sensor_axis {
+        Some(a) => direction(file, "sensor_axis", a)?,
+        None => [1.0, 0.0, 0.0],
+    };
+    let mut keep_out = Vec::with_capacity(f.keep_out.len());
+    for (i, cone) in f.keep_out.iter().enumerate() {
+        let field = format!("keep_out[{i}]");
+        if cone.name.trim().is_empty() {
+            return Err(err(&format!("{field}.name"), "expected a non-empty name".into()));
+        }
+        let d = direction(file, &format!("{field}.direction"), cone.direction)?;
+        let a = cone.half_angle_deg;
+        if !(a.is_finite() && a > 0.0 && a < 90.0) {
+            return Err(err(
+                &format!("{field}.half_angle_deg"),
+                format!("expected an angle strictly between 0 and 90 degrees, got {a}"),
+            ));
+        }
+        keep_out.push(KeepOut::new(&cone.name, d, a.to_radians()));
+    }
+    let (lo, hi) = (f.final_time.min, f.final_time.max);
+    for (field, v) in [("final_time.min", lo), ("final_time.max", hi)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(err(field, format!("expected a finite time > 0, got {v}")));
+        }
+    }
+    if lo >= hi {
+        return Err(err(
+            "final_time",
+            format!("expected min < max, got min {lo} and max {hi}"),
+        ));
+    }
+    f.ipso
+        .validate()
+        .map_err(|(field, message)| err(&format!("ipso.{field}"), message))?;
+
+    let scenario = Scenario {
+        file: file.to_string(),
+        name: f.name,
+        description: f.description,
+        time_unit: f.time_unit.unwrap_or_else(|| "s".into()),
+        inertia,
+        torque_limit,
+        initial,
+        target,
+        initial_rates,
+        final_rates,
+        sensor_axis,
+        keep_out,
+        final_time: (lo, hi),
+        ipso: f.ipso,
+        lgl: f.lgl,
+        reference: f.reference,
+        raw,
+    };
+    for (which, q) in [("initial", &scenario.initial), ("target", &scenario.target)] {
+        let s = scenario.sensor_direction(q);
+        for (i, cone) in scenario.keep_out.iter().enumerate() {
+            if cone.intrusion_deg(&s) > 0.0 {
+                return Err(err(
+                    &format!("keep_out[{i}]"),
+                    format!(
+                        "infeasible scenario: the {which} sensor direction lies inside the \
+                         '{}' cone ({:.3} deg from its axis, half-angle {:.3} deg)",
+                        cone.name,
+                        cone.separation(&s).to_degrees(),
+                        cone.half_angle.to_degrees()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(scenario)
+}
+
+fn positive_vector(file: &str, field: &str, v: [f64; 3]) -> Result<Vector3> {
+    for (i, x) in v.iter().enumerate() {
+        if !(x.is_finite() && *x > 0.0) {
+            return Err(SlewError::input(
+                file,
+                format!("{field}[{i}]"),
+                format!("expected a finite number > 0, got {x}"),
+            ));
+        }
+    }
+    Ok(v)
+}
+
+fn torque_limit(file: &str, value: &Value) -> Result<Vector3> {
+    let expected = "expected a number > 0 or an array of three numbers > 0";
+    match value {
+        Value::Number(n) => {
+            let v = n.as_f64().unwrap_or(f64::NAN);
+            positive_vector(file, "torque_limit", [v; 3]).map_err(|_| {
+                SlewError::input(file, "torque_limit", format!("{expected}, got {value}"))
+            })
+        }
+        Value::Array(items) if items.len() == 3 => {
+            let mut v = [0.0; 3];
+            for (i, item) in items.iter().enumerate() {
+                v[i] = item.as_f64().ok_or_else(|| {
+                    SlewError::input(file, format!("torque_limit[{i}]"), format!("{expected}, got {item}"))
+                })?;
+            }
+            positive_vector(file, "torque_limit", v)
+        }
+        other => Err(SlewError::input(
+            file,
+            "torque_limit",
+            format!("{expected}, got {other}"),
+        )),
+    }
+}
+
+fn direction(file: &str, field: &str, v: [f64; 3]) -> Result<Vector3> {
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err(SlewError::input(file, field, format!("expected finite numbers, got {v:?}")));
+    }
+    let n = norm(&v);
+    if n < 1e-12 {
+        return Err(SlewError::input(
+            file,
+            field,
+            format!("expected a non-zero direction, got {v:?}"),
+        ));
+    }
+    Ok(unit(&v))
+}
+
+fn attitude(file: &str, field: &str, a: &AttitudeFile) -> Result<(Quaternion, Vector3)> {
+    let err = |sub: &str, message: String| SlewError::input(file, format!("{field}{sub}"), message);
+    let q = match (a.quaternion, a.axis, a.angle_deg) {
+        (Some(q), None, None) => {
+            if q.iter().any(|x| !x.is_finite()) {
+                return Err(err(".quaternion", format!("expected finite numbers, got {q:?}")));
+            }
+            let n = norm(&q);
+            if (n - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
+                return Err(err(
+                    ".quaternion",
+                    format!(
+                        "expected a unit quaternion [e1, e2, e3, e4] (scalar last), got norm \
+                         {n:.9}, off by {:.3e} (at most {QUATERNION_NORM_TOLERANCE:e} is accepted)",
+                        (n - 1.0).abs()
+                    ),
+                ));
+            }
+            [q[0] / n, q[1] / n, q[2] / n, q[3] / n]
+        }
+        (None, Some(axis), Some(angle)) => {
+            let axis = direction(file, &format!("{field}.axis"), axis)?;
+            if !angle.is_finite() {
+                return Err(err(".angle_deg", format!("expected a finite angle, got {angle}")));
+            }
+            from_axis_angle(&axis, angle.to_radians())
+        }
+        (None, Some(_), None) => {
+            return Err(err(".angle_deg", "missing: `axis` needs `angle_deg` beside it".into()))
+        }
+        (None, None, Some(_)) => {
+            return Err(err(".axis", "missing: `angle_deg` needs `axis` beside it".into()))
+        }
+        (None, None, None) => {
+            return Err(err(
+                "",
+                "expected either `quaternion` or `axis` with `angle_deg`".into(),
+            ))
+        }
+        (Some(_), _, _) => {
+            return Err(err(
+                "",
+                "give either `quaternion` or `axis` with `angle_deg`, not both".into(),
+            ))
+        }
+    };
+    let rates = a.rates.unwrap_or([0.0; 3]);
+    if rates.iter().any(|x| !x.is_finite()) {
+        return Err(err(".rates", format!("expected finite numbers, got {rates:?}")));
+    }
+    Ok((q, rates))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CASE_B: &str = r#"{"name": "case_b", "inertia": [1, 1, 1], "torque_limit": 1,
+        "initial": {"quaternion": [0, 0, 0, 1]}, "target": {"axis": [0, 0, 1], "angle_deg": 135},
+        "keep_out": [{"name": "sun", "direction": [0.5, 0.8660254037844386, 0], "half_angle_deg": 47}],
+        "final_time": {"min": 1, "max": 5}}"#;
+
+    #[test]
+    fn a_good_file_parses_with_defaults() {
+        let s = Scenario::parse("b.json", CASE_B).unwrap();
+        assert_eq!(s.sensor_axis, [1.0, 0.0, 0.0]);
+        assert_eq!(s.torque_limit, [1.0; 3]);
+        assert!((s.slew_angle_deg() - 135.0).abs() < 1e-9);
+        assert_eq!(s.scaling().time, 1.0);
+    }
+
+    #[test]
+    fn physical_units_scale_time_by_sqrt_inertia_over_torque() {
+        let text = CASE_B
+            .replace("[1, 1, 1]", "[400, 300, 250]")
+            .replace("\"torque_limit\": 1", "\"torque_limit\": [0.25, 0.2, 0.1]");
+        let s = Scenario::parse("b.json", &text).unwrap();
+        assert!((s.scaling().time - (400.0f64 / 0.25).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let cases = [
+            (CASE_B.replace("\"half_angle_deg\": 47", "\"half_angle_deg\": 95"), "keep_out[0].half_angle_deg"),
+            (CASE_B.replace("[1, 1, 1]", "[1, 0, 1]"), "inertia[1]"),
+            (CASE_B.replace("\"min\": 1", "\"min\": 6"), "final_time"),
+            (CASE_B.replace("[0, 0, 0, 1]", "[0, 0, 0, 1.1]"), "initial.quaternion"),
+            (CASE_B.replace("\"name\": \"case_b\",", "\"name\": \"case_b\", \"colour\": 1,"), "colour"),
+            (CASE_B.replace("\"torque_limit\": 1", "\"torque_limit\": \"big\""), "torque_limit"),
+            (CASE_B.replace("[0.5, 0.8660254037844386, 0]", "[0, 0, 0]"), "keep_out[0].direction"),
+        ];
+        for (text, field) in cases {
+            let e = Scenario::parse("b.json", &text).unwrap_err().to_string();
+            assert!(e.contains(field), "{e} should name {field}");
+            assert!(e.starts_with("b.json"), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_sensor_inside_a_cone_is_infeasible() {
+        let text = CASE_B.replace("[0.5, 0.8660254037844386, 0]", "[1, 0.1, 0]");
+        let e = Scenario::parse("b.json", &text).unwrap_err().to_string();
+        assert!(e.contains("sun") && e.contains("initial"), "{e}");
+    }
+}

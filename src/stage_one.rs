@@ -1,0 +1,349 @@
+//! Stage one as the pipeline runs it: settings, the swarm run through either adapter
+//! (inverse dynamics or the direct baseline), and the measured, verified guess it produces.
+
+use serde::{Deserialize, Serialize};
+use slew_swarm::{minimise, Comparison, Objective, Progress, SwarmSettings};
+
+use crate::direct::DirectShooting;
+use crate::error::{Result, SlewError};
+use crate::guess::{ControlPoints, Guess, ViolationPair};
+use crate::inverse::{InverseDynamics, WeightSet, MAX_FREE_CONTROL_POINTS};
+use crate::normalised::{uniform_parameters, NormalisedSlew, Trajectory, Violations};
+use crate::passage::passages;
+use crate::scenario::Scenario;
+use crate::verify::{verify, DEFAULT_TOLERANCE};
+
+/// Which stage-one method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Inverse dynamics of B-spline attitudes: end conditions exact (iPSO).
+    #[default]
+    Inverse,
+    /// B-spline torques integrated forward: end conditions as penalties.
+    Direct,
+}
+
+/// Stage-one settings: the scenario's `ipso` object; every field has the default shown.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IpsoSettings {
+    /// The swarm's constants (particles 500, iterations 3000, seed 1, ...).
+    pub swarm: SwarmSettings,
+    /// Penalty weights: "matlab" (default) or "cpp".
+    pub weights: WeightSet,
+    /// Equally spaced sample times of the fitness, both ends included. Default 25.
+    pub samples: usize,
+    /// Free control points per angle (inverse method). Default 6.
+    pub free_control_points: usize,
+    /// The dense check grid is this many times finer than the samples. Default 10.
+    pub dense_factor: usize,
+    /// Control points per torque axis (direct method). Default 10.
+    pub direct_control_points: usize,
+    /// RK4 steps per sample interval inside the direct fitness. Default 4.
+    pub direct_steps_per_sample: usize,
+    /// Weight on the end-condition error (rad + rad per time unit), direct method. Default 1000.
+    pub direct_end_weight: f64,
+    /// Tolerance of the verification integration. Default 1e-10.
+    pub verify_tolerance: f64,
+}
+
+impl Default for IpsoSettings {
+    fn default() -> Self {
+        Self {
+            swarm: SwarmSettings::default(),
+            weights: WeightSet::Matlab,
+            samples: 25,
+            free_control_points: 6,
+            dense_factor: 10,
+            direct_control_points: 10,
+            direct_steps_per_sample: 4,
+            direct_end_weight: 1000.0,
+            verify_tolerance: DEFAULT_TOLERANCE,
+        }
+    }
+}
+
+impl IpsoSettings {
+    /// Checks every field: `Err((field, message))`.
+    pub fn validate(&self) -> std::result::Result<(), (String, String)> {
+        let bad = |field: &str, message: String| Err((field.to_string(), message));
+        if let Err(m) = self.swarm.validate() {
+            let field = m.split(':').next().unwrap_or("").to_string();
+            return Err((format!("swarm.{field}"), m));
+        }
+        if self.samples < 2 {
+            return bad("samples", format!("expected at least 2, got {}", self.samples));
+        }
+        if !(1..=MAX_FREE_CONTROL_POINTS).contains(&self.free_control_points) {
+            return bad(
+                "free_control_points",
+                format!(
+                    "expected 1 to {MAX_FREE_CONTROL_POINTS}, got {}",
+                    self.free_control_points
+                ),
+            );
+        }
+        if self.dense_factor < 1 {
+            return bad("dense_factor", "expected at least 1, got 0".into());
+        }
+        if self.direct_control_points < 4 {
+            return bad(
+                "direct_control_points",
+                format!("expected at least 4, got {}", self.direct_control_points),
+            );
+        }
+        if self.direct_steps_per_sample < 1 {
+            return bad("direct_steps_per_sample", "expected at least 1, got 0".into());
+        }
+        if !(self.direct_end_weight.is_finite() && self.direct_end_weight > 0.0) {
+            return bad(
+                "direct_end_weight",
+                format!("expected a finite number > 0, got {}", self.direct_end_weight),
+            );
+        }
+        if !(self.verify_tolerance > 0.0 && self.verify_tolerance < 1e-3) {
+            return bad(
+                "verify_tolerance",
+                format!("expected a number in (0, 1e-3), got {}", self.verify_tolerance),
+            );
+        }
+        Ok(())
+    }
+
+    /// Number of dense check times.
+    pub fn dense_samples(&self) -> usize {
+        (self.samples - 1) * self.dense_factor + 1
+    }
+}
+
+/// Runs stage one on a scenario and returns the measured, verified guess.
+pub fn run(
+    scenario: &Scenario,
+    method: Method,
+    settings: &IpsoSettings,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Guess> {
+    settings
+        .validate()
+        .map_err(|(field, message)| SlewError::input(&scenario.file, format!("ipso.{field}"), message))?;
+    let slew = NormalisedSlew::new(scenario);
+    match method {
+        Method::Inverse => run_inverse(scenario, &slew, settings, progress),
+        Method::Direct => run_direct(scenario, &slew, settings, progress),
+    }
+}
+
+fn run_inverse(
+    scenario: &Scenario,
+    slew: &NormalisedSlew,
+    settings: &IpsoSettings,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Guess> {
+    for (field, rates) in [("initial.rates", slew.initial_rates), ("target.rates", slew.final_rates)] {
+        if rates.iter().any(|&w| w != 0.0) {
+            return Err(SlewError::input(
+                &scenario.file,
+                field,
+                format!(
+                    "the inverse-dynamics swarm plans rest-to-rest slews (its clamped splines \
+                     fix zero end rates); expected [0, 0, 0], got {rates:?} (use --method direct)"
+                ),
+            ));
+        }
+    }
+    let fitness = InverseDynamics::new(
+        slew,
+        settings.free_control_points,
+        settings.samples,
+        settings.weights.weights(),
+    );
+    let bounds = fitness.bounds();
+    let start = std::time::Instant::now();
+    let outcome = minimise(&fitness, &bounds, &settings.swarm, progress)
+        .map_err(|e| SlewError::input(&scenario.file, "ipso.swarm", e.to_string()))?;
+    let elapsed = start.elapsed().as_secs_f64();
+    let best = &outcome.best_position;
+    let tf = fitness.final_time(best);
+    let samples = fitness.trajectory(best, &uniform_parameters(settings.samples));
+    let dense = fitness.trajectory(best, &uniform_parameters(settings.dense_samples()));
+    let breakpoints: Vec<f64> = fitness.breakpoints().iter().map(|u| u * tf).collect();
+    let verification = verify(
+        slew,
+        tf,
+        &|t| fitness.torque_at(best, (t / tf).clamp(0.0, 1.0)),
+        &breakpoints,
+        settings.verify_tolerance,
+    )?;
+    let [alpha, beta, theta] = fitness.all_control_points(best);
+    let control_points = ControlPoints {
+        alpha: Some(alpha),
+        beta: Some(beta),
+        theta: Some(theta),
+        ..ControlPoints::default()
+    };
+    Ok(assemble(
+        scenario,
+        slew,
+        settings,
+        Method::Inverse,
+        &outcome,
+        elapsed,
+        control_points,
+        samples,
+        dense,
+        verification,
+    ))
+}
+
+fn run_direct(
+    scenario: &Scenario,
+    slew: &NormalisedSlew,
+    settings: &IpsoSettings,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<Guess> {
+    let fitness = DirectShooting::new(
+        slew,
+        settings.direct_control_points,
+        settings.samples,
+        settings.direct_steps_per_sample,
+        settings.weights.weights(),
+        settings.direct_end_weight,
+    );
+    let bounds = fitness.bounds();
+    let start = std::time::Instant::now();
+    let outcome = minimise(&fitness, &bounds, &settings.swarm, progress)
+        .map_err(|e| SlewError::input(&scenario.file, "ipso.swarm", e.to_string()))?;
+    let elapsed = start.elapsed().as_secs_f64();
+    let best = &outcome.best_position;
+    let tf = fitness.final_time(best);
+    let torque = |t: f64| fitness.torque_at(best, (t / tf).clamp(0.0, 1.0));
+    let trajectory_at = |count: usize| -> Result<Trajectory> {
+        let mut stops: Vec<f64> = uniform_parameters(count).iter().map(|u| u * tf).collect();
+        let knots: Vec<f64> = fitness.breakpoints().iter().map(|u| u * tf).collect();
+        stops.extend(&knots);
+        stops.sort_by(f64::total_cmp);
+        stops.dedup();
+        let (states, _) =
+            crate::verify::propagate(slew, &torque, &stops, settings.verify_tolerance)?;
+        let mut out = Trajectory::default();
+        for (t, x) in stops.iter().zip(&states) {
+            if knots.contains(t) {
+                continue;
+            }
+            let e = [x[3], x[4], x[5], x[6]];
+            out.t.push(*t);
+            out.quaternion.push(e);
+            out.rates.push([x[0], x[1], x[2]]);
+            out.torques.push(torque(*t));
+            out.sensor.push(crate::attitude::rotate(&e, &slew.sensor_axis));
+        }
+        Ok(out)
+    };
+    let samples = trajectory_at(settings.samples)?;
+    let dense = trajectory_at(settings.dense_samples())?;
+    let breakpoints: Vec<f64> = fitness.breakpoints().iter().map(|u| u * tf).collect();
+    let verification = verify(slew, tf, &torque, &breakpoints, settings.verify_tolerance)?;
+    let n = settings.direct_control_points;
+    let axis = |k: usize| Some(best[k * n..(k + 1) * n].to_vec());
+    let control_points = ControlPoints {
+        torque_1: axis(0),
+        torque_2: axis(1),
+        torque_3: axis(2),
+        ..ControlPoints::default()
+    };
+    Ok(assemble(
+        scenario,
+        slew,
+        settings,
+        Method::Direct,
+        &outcome,
+        elapsed,
+        control_points,
+        samples,
+        dense,
+        verification,
+    ))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn assemble(
+    scenario: &Scenario,
+    slew: &NormalisedSlew,
+    settings: &IpsoSettings,
+    method: Method,
+    outcome: &slew_swarm::SwarmOutcome,
+    elapsed: f64,
+    control_points: ControlPoints,
+    samples: Trajectory,
+    dense: Trajectory,
+    verification: crate::verify::Verification,
+) -> Guess {
+    let sample_violations = Violations::measure(&samples, slew);
+    let dense_violations = Violations::measure(&dense, slew);
+    let scaling = slew.scaling;
+    Guess {
+        stage: match method {
+            Method::Inverse => "ipso",
+            Method::Direct => "direct-pso",
+        }
+        .to_string(),
+        scenario_file: scenario.file.clone(),
+        scenario_name: scenario.name.clone(),
+        method,
+        weights: settings.weights,
+        comparison: settings.swarm.comparison,
+        seed: settings.swarm.seed,
+        particles: settings.swarm.particles,
+        iterations: settings.swarm.iterations,
+        time_unit: scenario.time_unit.clone(),
+        tf: samples.t.last().copied().unwrap_or(0.0) * scaling.time,
+        cost: outcome.best.merit(),
+        feasible: sample_violations.feasible,
+        feasible_dense: dense_violations.feasible,
+        violations: ViolationPair {
+            samples: sample_violations,
+            dense: dense_violations,
+        },
+        passages: passages(&dense.sensor, &slew.keep_out),
+        control_points,
+        samples: samples.to_scenario_units(&scaling),
+        history: outcome.history.iter().map(|f| f.merit()).collect(),
+        resets: outcome.resets,
+        verification,
+        evaluations: outcome.evaluations,
+        elapsed_s: elapsed,
+        evaluations_per_s: outcome.evaluations as f64 / elapsed.max(1e-12),
+        threads: rayon::current_num_threads(),
+        scenario: scenario.raw.clone(),
+    }
+}
+
+/// Evaluations per second of `objective` at `position`, over about `seconds` of wall time,
+/// on the current rayon pool (the benchmark's kernel measure).
+pub fn evaluation_rate<O: Objective>(objective: &O, positions: &[Vec<f64>], seconds: f64) -> f64 {
+    use rayon::prelude::*;
+    let start = std::time::Instant::now();
+    let mut count = 0u64;
+    let mut sink = 0.0;
+    while start.elapsed().as_secs_f64() < seconds {
+        sink += positions
+            .par_chunks(8)
+            .map(|chunk| {
+                let mut w = objective.workspace();
+                chunk.iter().map(|p| objective.evaluate(p, &mut w).merit()).sum::<f64>()
+            })
+            .sum::<f64>();
+        count += positions.len() as u64;
+    }
+    std::hint::black_box(sink);
+    count as f64 / start.elapsed().as_secs_f64()
+}
+
+/// The comparison's command-line name.
+pub fn comparison_name(c: Comparison) -> &'static str {
+    match c {
+        Comparison::Penalty => "penalty",
+        Comparison::FeasibilityFirst => "feasibility_first",
+    }
+}

@@ -1,0 +1,92 @@
+//! Verification by forward integration: a plan's torques, integrated through Euler's equations
+//! and the kinematics, must bring the body from the initial state to the target. This is the
+//! independent check behind every `verified` flag the program writes.
+
+use serde::{Deserialize, Serialize};
+
+use crate::attitude::{angle_between, norm, state_derivative, Quaternion, Vector3};
+use crate::error::{Result, SlewError};
+use crate::integrate::{integrate, IntegrationStats, Tolerance};
+use crate::normalised::NormalisedSlew;
+
+/// Default relative and absolute tolerance of a verification.
+pub const DEFAULT_TOLERANCE: f64 = 1e-10;
+
+/// What forward integration found at the final time.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Verification {
+    /// Angle between the integrated and the target attitude, degrees.
+    pub final_attitude_error_deg: f64,
+    /// Norm of the integrated minus the target final rates, scenario units (rad per time unit).
+    pub final_rate_error: f64,
+    /// Integrator tolerance (relative and absolute).
+    pub tolerance: f64,
+    /// Accepted integrator steps.
+    pub steps: usize,
+    /// The integrated final attitude.
+    pub final_quaternion: Quaternion,
+    /// The integrated final rates, scenario units.
+    pub final_rates: Vector3,
+}
+
+/// The states `[w, e]` (normalised) at `stops` (normalised times from 0) under `torque(t)`,
+/// from the scenario's initial state.
+pub fn propagate(
+    slew: &NormalisedSlew,
+    torque: &dyn Fn(f64) -> Vector3,
+    stops: &[f64],
+    tolerance: f64,
+) -> Result<(Vec<[f64; 7]>, IntegrationStats)> {
+    let w0 = slew.initial_rates;
+    let e0 = slew.initial;
+    let x0 = [w0[0], w0[1], w0[2], e0[0], e0[1], e0[2], e0[3]];
+    let mut rhs = |t: f64, x: &[f64; 7]| state_derivative(&slew.inertia, x, &torque(t));
+    integrate(&mut rhs, x0, stops, Tolerance::both(tolerance))
+        .map_err(|e| SlewError::Bug(format!("verification integration failed: {e}")))
+}
+
+/// Integrates `torque(t)` over `[0, tf]` (normalised) without stepping across `breakpoints`
+/// (normalised times) and compares the end with the target.
+pub fn verify(
+    slew: &NormalisedSlew,
+    tf: f64,
+    torque: &dyn Fn(f64) -> Vector3,
+    breakpoints: &[f64],
+    tolerance: f64,
+) -> Result<Verification> {
+    let mut stops: Vec<f64> = std::iter::once(0.0)
+        .chain(breakpoints.iter().copied().filter(|&t| t > 0.0 && t < tf))
+        .chain(std::iter::once(tf))
+        .collect();
+    stops.sort_by(f64::total_cmp);
+    stops.dedup();
+    let (states, stats) = propagate(slew, torque, &stops, tolerance)?;
+    let end = states.last().copied().unwrap_or([0.0; 7]);
+    Ok(compare_with_target(slew, &end, tolerance, stats.steps))
+}
+
+/// Compares a final state `[w, e]` (normalised) with the target.
+pub fn compare_with_target(
+    slew: &NormalisedSlew,
+    end: &[f64; 7],
+    tolerance: f64,
+    steps: usize,
+) -> Verification {
+    let q = [end[3], end[4], end[5], end[6]];
+    let n = norm(&q);
+    let q_unit = [q[0] / n, q[1] / n, q[2] / n, q[3] / n];
+    let rate_error = [
+        end[0] - slew.final_rates[0],
+        end[1] - slew.final_rates[1],
+        end[2] - slew.final_rates[2],
+    ];
+    let s = &slew.scaling;
+    Verification {
+        final_attitude_error_deg: angle_between(&q_unit, &slew.target).to_degrees(),
+        final_rate_error: s.rate(norm(&rate_error)),
+        tolerance,
+        steps,
+        final_quaternion: q,
+        final_rates: [s.rate(end[0]), s.rate(end[1]), s.rate(end[2])],
+    }
+}
