@@ -19,7 +19,7 @@ pub fn run(scenario_path: &str, seconds: f64, full_run: bool) -> Result<()> {
         &slew,
         settings.free_control_points,
         settings.samples,
-        settings.weights.weights(),
+        settings.penalty_weights(),
     );
     let bounds = fitness.bounds();
     // 4096 particles drawn uniformly within the bounds, as at a swarm's start.
@@ -35,7 +35,10 @@ pub fn run(scenario_path: &str, seconds: f64, full_run: bool) -> Result<()> {
         })
         .collect();
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
-    println!("| measure ({}, {} sample times) | value |", scenario.name, settings.samples);
+    println!(
+        "| measure ({}, {} sample times) | value |",
+        scenario.name, settings.samples
+    );
     println!("| --- | --- |");
     for threads in [1, all] {
         let pool = rayon::ThreadPoolBuilder::new()

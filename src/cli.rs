@@ -35,8 +35,22 @@ enum ComparisonArg {
     Penalty,
 }
 
+/// Constraint-handling scheme on the command line.
+#[derive(Clone, Copy, ValueEnum)]
+enum SchemeArg {
+    /// This program's defaults: feasibility-first comparison, C++ weights, velocity bound 15 %
+    /// of the range, 0.1 % stagnation test.
+    Tuned,
+    /// Basu (2018) as published: penalty comparison, MATLAB weights, velocity bound the full
+    /// range, 1 % stagnation test.
+    Basu2018,
+}
+
 #[derive(clap::Args)]
 struct SwarmArgs {
+    /// Start from a whole scheme; --weights and --comparison then override parts of it.
+    #[arg(long, value_enum)]
+    scheme: Option<SchemeArg>,
     /// Number of particles (default: the scenario's, else 500).
     #[arg(long)]
     particles: Option<usize>,
@@ -99,6 +113,9 @@ enum Command {
         /// Stage one's method.
         #[arg(long, value_enum, default_value = "inverse")]
         method: Method,
+        /// Start from a whole scheme; --weights and --comparison then override parts of it.
+        #[arg(long, value_enum)]
+        scheme: Option<SchemeArg>,
         /// Penalty weights (default: the scenario's).
         #[arg(long, value_enum)]
         weights: Option<WeightsArg>,
@@ -143,7 +160,7 @@ pub fn run() -> Result<()> {
             let bar = progress_bar(settings.swarm.iterations, quiet);
             let mut report = |p: &Progress| {
                 if let Some(bar) = &bar {
-                    if p.iteration % 25 == 0 || p.iteration == p.iterations {
+                    if p.iteration.is_multiple_of(25) || p.iteration == p.iterations {
                         bar.set_position(p.iteration as u64);
                         bar.set_message(format!("best cost {:.4}", p.best.merit()));
                     }
@@ -186,6 +203,7 @@ pub fn run() -> Result<()> {
             iterations,
             first_seed,
             method,
+            scheme,
             weights,
             comparison,
             out,
@@ -193,6 +211,7 @@ pub fn run() -> Result<()> {
             let scenario = Scenario::load(&scenario)?;
             let mut settings = scenario.ipso.clone();
             settings.swarm.iterations = iterations;
+            apply_scheme(&mut settings, scheme);
             apply_weights(&mut settings, weights, comparison);
             if particles.is_empty() || particles.contains(&0) || runs == 0 {
                 return Err(SlewError::input(
@@ -231,7 +250,22 @@ fn apply_swarm_args(settings: &mut stage_one::IpsoSettings, args: &SwarmArgs) {
     if let Some(n) = args.iterations {
         settings.swarm.iterations = n;
     }
+    apply_scheme(settings, args.scheme);
     apply_weights(settings, args.weights, args.comparison);
+}
+
+fn apply_scheme(settings: &mut stage_one::IpsoSettings, scheme: Option<SchemeArg>) {
+    let reference = match scheme {
+        None => return,
+        Some(SchemeArg::Tuned) => (slew_swarm::SwarmSettings::default(), WeightSet::Cpp),
+        Some(SchemeArg::Basu2018) => (slew_swarm::SwarmSettings::basu_2018(), WeightSet::Matlab),
+    };
+    let swarm = &mut settings.swarm;
+    swarm.velocity_fraction = reference.0.velocity_fraction;
+    swarm.stagnation_tolerance = reference.0.stagnation_tolerance;
+    swarm.comparison = reference.0.comparison;
+    settings.weights = reference.1;
+    settings.custom_weights = None;
 }
 
 fn apply_weights(
@@ -245,7 +279,9 @@ fn apply_weights(
         None => {}
     }
     match comparison {
-        Some(ComparisonArg::FeasibilityFirst) => settings.swarm.comparison = Comparison::FeasibilityFirst,
+        Some(ComparisonArg::FeasibilityFirst) => {
+            settings.swarm.comparison = Comparison::FeasibilityFirst
+        }
         Some(ComparisonArg::Penalty) => settings.swarm.comparison = Comparison::Penalty,
         None => {}
     }

@@ -36,7 +36,9 @@ impl DirectShooting {
     ) -> Self {
         let spline = ClampedCubic::uniform(control_points).expect("at least 4 control points");
         let steps = (sample_count - 1) * steps_per_sample;
-        let stage_times: Vec<f64> = (0..=2 * steps).map(|j| j as f64 / (2 * steps) as f64).collect();
+        let stage_times: Vec<f64> = (0..=2 * steps)
+            .map(|j| j as f64 / (2 * steps) as f64)
+            .collect();
         let stage_basis = spline.tabulate(&stage_times).expect("parameters in [0, 1]");
         Self {
             spline,
@@ -76,7 +78,10 @@ impl DirectShooting {
 
     /// The torque at normalised time `u`.
     pub fn torque_at(&self, particle: &[f64], u: f64) -> Vector3 {
-        [0, 1, 2].map(|k| self.spline.evaluate(self.axis_control_points(particle, k), u)[0])
+        [0, 1, 2].map(|k| {
+            self.spline
+                .evaluate(self.axis_control_points(particle, k), u)[0]
+        })
     }
 
     /// Knot parameters in (0, 1): integrator breakpoints.
@@ -133,12 +138,16 @@ impl Objective for DirectShooting {
         }
         let e = [x[3], x[4], x[5], x[6]];
         let n = norm(&e);
-        let attitude_error = angle_between(&[e[0] / n, e[1] / n, e[2] / n, e[3] / n], &self.slew.target);
+        let attitude_error =
+            angle_between(&[e[0] / n, e[1] / n, e[2] / n, e[3] / n], &self.slew.target);
         let wf = self.slew.final_rates;
         let rate_error = norm(&[x[0] - wf[0], x[1] - wf[1], x[2] - wf[2]]);
+        // The end error is a penalty inside the cost, as in Basu's direct PSO: it never
+        // reaches zero, so as a violation it would leave every particle infeasible and stop
+        // feasibility-first comparison from ever weighing tf.
         Fitness {
-            cost: self.weights.time * tf,
-            violation: self.weights.cone * cone + self.end_weight * (attitude_error + rate_error),
+            cost: self.weights.time * tf + self.end_weight * (attitude_error + rate_error),
+            violation: self.weights.cone * cone,
         }
     }
 }

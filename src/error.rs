@@ -28,7 +28,11 @@ pub enum SlewError {
 
 impl SlewError {
     /// An input error.
-    pub fn input(file: impl Into<String>, field: impl Into<String>, message: impl Into<String>) -> Self {
+    pub fn input(
+        file: impl Into<String>,
+        field: impl Into<String>,
+        message: impl Into<String>,
+    ) -> Self {
         Self::Input {
             file: file.into(),
             field: field.into(),

@@ -4,6 +4,8 @@
 //! separate `sin` and `cos` cost more than the rest of the kernel together. This shares one
 //! Cody-Waite reduction by pi/2 between both and uses fdlibm's minimax polynomials on
 //! [-pi/4, pi/4] (`__kernel_sin`, `__kernel_cos`), accurate to about one ulp.
+// The constants are fdlibm's, digit for digit as published, so they can be checked against it.
+#![allow(clippy::excessive_precision)]
 
 const FRAC_2_PI: f64 = std::f64::consts::FRAC_2_PI;
 // pi/2 split into three parts whose products with a small integer are exact (fdlibm).
@@ -52,7 +54,11 @@ pub fn sin_cos_small(x: f64) -> (f64, f64) {
     let odd = quadrant == 1.0 || quadrant == 3.0;
     let (sin, cos) = if odd { (c, s) } else { (s, c) };
     let sin = if quadrant >= 2.0 { -sin } else { sin };
-    let cos = if quadrant == 1.0 || quadrant == 2.0 { -cos } else { cos };
+    let cos = if quadrant == 1.0 || quadrant == 2.0 {
+        -cos
+    } else {
+        cos
+    };
     (sin, cos)
 }
 
@@ -76,7 +82,10 @@ mod tests {
             let x = (i as f64 - 5000.0) * 19.99;
             let (s, c) = sin_cos_small(x);
             // Larger arguments: the reduction's error grows with |x| (1e5 * 2e-21 * ...).
-            assert!((s - x.sin()).abs() < 1e-14 && (c - x.cos()).abs() < 1e-14, "{x}");
+            assert!(
+                (s - x.sin()).abs() < 1e-14 && (c - x.cos()).abs() < 1e-14,
+                "{x}"
+            );
         }
     }
 }

@@ -113,7 +113,10 @@ pub fn write_json_atomic<T: Serialize>(path: &str, value: &T) -> Result<()> {
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(std::path::Path::new("."));
-    let name = target.file_name().and_then(|n| n.to_str()).unwrap_or("out.json");
+    let name = target
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("out.json");
     let temporary = dir.join(format!(".{name}.{}.partial", std::process::id()));
     let io = |source| SlewError::Io {
         file: path.to_string(),

@@ -39,9 +39,30 @@ const A: [[f64; 6]; 7] = [
     [0.2, 0.0, 0.0, 0.0, 0.0, 0.0],
     [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
     [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
-    [19372.0 / 6561.0, -25360.0 / 2187.0, 64448.0 / 6561.0, -212.0 / 729.0, 0.0, 0.0],
-    [9017.0 / 3168.0, -355.0 / 33.0, 46732.0 / 5247.0, 49.0 / 176.0, -5103.0 / 18656.0, 0.0],
-    [35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
 ];
 /// Fifth-order weights minus the embedded fourth-order ones: the local error estimate.
 const E: [f64; 7] = [
@@ -104,7 +125,8 @@ pub fn integrate<const N: usize>(
             let mut error = 0.0;
             for i in 0..N {
                 let e: f64 = (0..7).map(|s| E[s] * k[s][i]).sum::<f64>() * step;
-                let scale = tolerance.absolute + tolerance.relative * x[i].abs().max(trial[i].abs());
+                let scale =
+                    tolerance.absolute + tolerance.relative * x[i].abs().max(trial[i].abs());
                 error += (e / scale).powi(2);
             }
             let error = (error / N as f64).sqrt();
@@ -143,7 +165,8 @@ mod tests {
         // x'' = -x from (1, 0): x = cos t. Global error is a small multiple of the tolerance.
         let mut f = |_t: f64, x: &[f64; 2]| [x[1], -x[0]];
         let stops = [0.0, 1.0, 10.0];
-        let (states, stats) = integrate(&mut f, [1.0, 0.0], &stops, Tolerance::both(1e-11)).unwrap();
+        let (states, stats) =
+            integrate(&mut f, [1.0, 0.0], &stops, Tolerance::both(1e-11)).unwrap();
         assert!((states[2][0] - 10f64.cos()).abs() < 1e-9);
         assert!((states[1][1] + 1f64.sin()).abs() < 1e-9);
         assert!(stats.steps > 10);

@@ -7,6 +7,8 @@
 //! keep-out cones, the adapters that pose a slew to each stage, the output formats and the
 //! verification of every plan by forward integration.
 #![warn(missing_docs)]
+// Loops over axes and lanes index several arrays at once, as the equations do.
+#![allow(clippy::needless_range_loop)]
 
 pub mod attitude;
 pub mod bench;

@@ -77,8 +77,16 @@ impl Trajectory {
         Trajectory {
             t: self.t.iter().map(|t| t * scaling.time).collect(),
             quaternion: self.quaternion.clone(),
-            rates: self.rates.iter().map(|w| scale(w, 1.0 / scaling.time)).collect(),
-            torques: self.torques.iter().map(|u| scale(u, scaling.torque)).collect(),
+            rates: self
+                .rates
+                .iter()
+                .map(|w| scale(w, 1.0 / scaling.time))
+                .collect(),
+            torques: self
+                .torques
+                .iter()
+                .map(|u| scale(u, scaling.torque))
+                .collect(),
             sensor: self.sensor.clone(),
         }
     }

@@ -62,7 +62,11 @@ fn great_circle_normal(a: &Vector3, b: &Vector3) -> Vector3 {
     if norm(&n) > 1e-9 {
         return unit(&n);
     }
-    let helper = if a[2].abs() < 0.9 { [0.0, 0.0, 1.0] } else { [1.0, 0.0, 0.0] };
+    let helper = if a[2].abs() < 0.9 {
+        [0.0, 0.0, 1.0]
+    } else {
+        [1.0, 0.0, 0.0]
+    };
     unit(&cross(a, &helper))
 }
 
@@ -89,7 +93,11 @@ mod tests {
 
     #[test]
     fn above_and_below_the_sun_are_told_apart() {
-        let sun = KeepOut::new("sun", unit(&[0.5, 3f64.sqrt() / 2.0, 0.0]), 47f64.to_radians());
+        let sun = KeepOut::new(
+            "sun",
+            unit(&[0.5, 3f64.sqrt() / 2.0, 0.0]),
+            47f64.to_radians(),
+        );
         let up = passages(&path(60.0), std::slice::from_ref(&sun));
         let down = passages(&path(-60.0), std::slice::from_ref(&sun));
         assert_eq!(up[0].side, "above");

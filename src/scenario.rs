@@ -137,8 +137,7 @@ impl Scenario {
 
     /// Parses and validates scenario text; `file` names it in errors.
     pub fn parse(file: &str, text: &str) -> Result<Self> {
-        let raw: Value = serde_json::from_str(text)
-            .map_err(|e| SlewError::input(file, "", format!("not valid JSON: {e}")))?;
+        let raw: Value = serde_json::from_str(text).map_err(|e| json_error(file, text, &e))?;
         let parsed: ScenarioFile = serde_path_to_error::deserialize(&raw).map_err(|e| {
             let field = e.path().to_string();
             SlewError::input(file, field, e.into_inner().to_string())
@@ -168,6 +167,28 @@ impl Scenario {
     }
 }
 
+/// A JSON syntax error, with the offending line quoted so that the field is named even where
+/// the parser stops before it knows the field (a number such as 1e999 that overflows to
+/// infinity is rejected by the tokenizer).
+fn json_error(file: &str, text: &str, e: &serde_json::Error) -> SlewError {
+    let line = text
+        .lines()
+        .nth(e.line().saturating_sub(1))
+        .unwrap_or("")
+        .trim();
+    let quoted = if line.is_empty() {
+        String::new()
+    } else {
+        format!(" (line {}: `{line}`)", e.line())
+    };
+    let hint = if e.to_string().contains("out of range") {
+        "; numbers must be finite"
+    } else {
+        ""
+    };
+    SlewError::input(file, "", format!("not valid JSON: {e}{quoted}{hint}"))
+}
+
 fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
     let err = |field: &str, message: String| SlewError::input(file, field, message);
     if f.name.trim().is_empty() {
@@ -185,7 +206,10 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
     for (i, cone) in f.keep_out.iter().enumerate() {
         let field = format!("keep_out[{i}]");
         if cone.name.trim().is_empty() {
-            return Err(err(&format!("{field}.name"), "expected a non-empty name".into()));
+            return Err(err(
+                &format!("{field}.name"),
+                "expected a non-empty name".into(),
+            ));
         }
         let d = direction(file, &format!("{field}.direction"), cone.direction)?;
         let a = cone.half_angle_deg;
@@ -278,7 +302,11 @@ fn torque_limit(file: &str, value: &Value) -> Result<Vector3> {
             let mut v = [0.0; 3];
             for (i, item) in items.iter().enumerate() {
                 v[i] = item.as_f64().ok_or_else(|| {
-                    SlewError::input(file, format!("torque_limit[{i}]"), format!("{expected}, got {item}"))
+                    SlewError::input(
+                        file,
+                        format!("torque_limit[{i}]"),
+                        format!("{expected}, got {item}"),
+                    )
                 })?;
             }
             positive_vector(file, "torque_limit", v)
@@ -293,7 +321,11 @@ fn torque_limit(file: &str, value: &Value) -> Result<Vector3> {
 
 fn direction(file: &str, field: &str, v: [f64; 3]) -> Result<Vector3> {
     if v.iter().any(|x| !x.is_finite()) {
-        return Err(SlewError::input(file, field, format!("expected finite numbers, got {v:?}")));
+        return Err(SlewError::input(
+            file,
+            field,
+            format!("expected finite numbers, got {v:?}"),
+        ));
     }
     let n = norm(&v);
     if n < 1e-12 {
@@ -311,7 +343,10 @@ fn attitude(file: &str, field: &str, a: &AttitudeFile) -> Result<(Quaternion, Ve
     let q = match (a.quaternion, a.axis, a.angle_deg) {
         (Some(q), None, None) => {
             if q.iter().any(|x| !x.is_finite()) {
-                return Err(err(".quaternion", format!("expected finite numbers, got {q:?}")));
+                return Err(err(
+                    ".quaternion",
+                    format!("expected finite numbers, got {q:?}"),
+                ));
             }
             let n = norm(&q);
             if (n - 1.0).abs() > QUATERNION_NORM_TOLERANCE {
@@ -329,15 +364,24 @@ fn attitude(file: &str, field: &str, a: &AttitudeFile) -> Result<(Quaternion, Ve
         (None, Some(axis), Some(angle)) => {
             let axis = direction(file, &format!("{field}.axis"), axis)?;
             if !angle.is_finite() {
-                return Err(err(".angle_deg", format!("expected a finite angle, got {angle}")));
+                return Err(err(
+                    ".angle_deg",
+                    format!("expected a finite angle, got {angle}"),
+                ));
             }
             from_axis_angle(&axis, angle.to_radians())
         }
         (None, Some(_), None) => {
-            return Err(err(".angle_deg", "missing: `axis` needs `angle_deg` beside it".into()))
+            return Err(err(
+                ".angle_deg",
+                "missing: `axis` needs `angle_deg` beside it".into(),
+            ))
         }
         (None, None, Some(_)) => {
-            return Err(err(".axis", "missing: `angle_deg` needs `axis` beside it".into()))
+            return Err(err(
+                ".axis",
+                "missing: `angle_deg` needs `axis` beside it".into(),
+            ))
         }
         (None, None, None) => {
             return Err(err(
@@ -354,7 +398,10 @@ fn attitude(file: &str, field: &str, a: &AttitudeFile) -> Result<(Quaternion, Ve
     };
     let rates = a.rates.unwrap_or([0.0; 3]);
     if rates.iter().any(|x| !x.is_finite()) {
-        return Err(err(".rates", format!("expected finite numbers, got {rates:?}")));
+        return Err(err(
+            ".rates",
+            format!("expected finite numbers, got {rates:?}"),
+        ));
     }
     Ok((q, rates))
 }
@@ -389,13 +436,31 @@ mod tests {
     #[test]
     fn errors_name_the_field() {
         let cases = [
-            (CASE_B.replace("\"half_angle_deg\": 47", "\"half_angle_deg\": 95"), "keep_out[0].half_angle_deg"),
+            (
+                CASE_B.replace("\"half_angle_deg\": 47", "\"half_angle_deg\": 95"),
+                "keep_out[0].half_angle_deg",
+            ),
             (CASE_B.replace("[1, 1, 1]", "[1, 0, 1]"), "inertia[1]"),
             (CASE_B.replace("\"min\": 1", "\"min\": 6"), "final_time"),
-            (CASE_B.replace("[0, 0, 0, 1]", "[0, 0, 0, 1.1]"), "initial.quaternion"),
-            (CASE_B.replace("\"name\": \"case_b\",", "\"name\": \"case_b\", \"colour\": 1,"), "colour"),
-            (CASE_B.replace("\"torque_limit\": 1", "\"torque_limit\": \"big\""), "torque_limit"),
-            (CASE_B.replace("[0.5, 0.8660254037844386, 0]", "[0, 0, 0]"), "keep_out[0].direction"),
+            (
+                CASE_B.replace("[0, 0, 0, 1]", "[0, 0, 0, 1.1]"),
+                "initial.quaternion",
+            ),
+            (
+                CASE_B.replace(
+                    "\"name\": \"case_b\",",
+                    "\"name\": \"case_b\", \"colour\": 1,",
+                ),
+                "colour",
+            ),
+            (
+                CASE_B.replace("\"torque_limit\": 1", "\"torque_limit\": \"big\""),
+                "torque_limit",
+            ),
+            (
+                CASE_B.replace("[0.5, 0.8660254037844386, 0]", "[0, 0, 0]"),
+                "keep_out[0].direction",
+            ),
         ];
         for (text, field) in cases {
             let e = Scenario::parse("b.json", &text).unwrap_err().to_string();

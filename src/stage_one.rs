@@ -30,8 +30,10 @@ pub enum Method {
 pub struct IpsoSettings {
     /// The swarm's constants (particles 500, iterations 3000, seed 1, ...).
     pub swarm: SwarmSettings,
-    /// Penalty weights: "matlab" (default) or "cpp".
+    /// Penalty weights: "cpp" (default) or "matlab".
     pub weights: WeightSet,
+    /// Explicit weights `{"time", "torque", "cone"}` that replace the named set.
+    pub custom_weights: Option<crate::inverse::Weights>,
     /// Equally spaced sample times of the fitness, both ends included. Default 25.
     pub samples: usize,
     /// Free control points per angle (inverse method). Default 6.
@@ -52,7 +54,8 @@ impl Default for IpsoSettings {
     fn default() -> Self {
         Self {
             swarm: SwarmSettings::default(),
-            weights: WeightSet::Matlab,
+            weights: WeightSet::Cpp,
+            custom_weights: None,
             samples: 25,
             free_control_points: 6,
             dense_factor: 10,
@@ -72,8 +75,21 @@ impl IpsoSettings {
             let field = m.split(':').next().unwrap_or("").to_string();
             return Err((format!("swarm.{field}"), m));
         }
+        if let Some(w) = &self.custom_weights {
+            for (field, v) in [("time", w.time), ("torque", w.torque), ("cone", w.cone)] {
+                if !(v.is_finite() && v > 0.0) {
+                    return bad(
+                        &format!("custom_weights.{field}"),
+                        format!("expected a finite number > 0, got {v}"),
+                    );
+                }
+            }
+        }
         if self.samples < 2 {
-            return bad("samples", format!("expected at least 2, got {}", self.samples));
+            return bad(
+                "samples",
+                format!("expected at least 2, got {}", self.samples),
+            );
         }
         if !(1..=MAX_FREE_CONTROL_POINTS).contains(&self.free_control_points) {
             return bad(
@@ -94,21 +110,36 @@ impl IpsoSettings {
             );
         }
         if self.direct_steps_per_sample < 1 {
-            return bad("direct_steps_per_sample", "expected at least 1, got 0".into());
+            return bad(
+                "direct_steps_per_sample",
+                "expected at least 1, got 0".into(),
+            );
         }
         if !(self.direct_end_weight.is_finite() && self.direct_end_weight > 0.0) {
             return bad(
                 "direct_end_weight",
-                format!("expected a finite number > 0, got {}", self.direct_end_weight),
+                format!(
+                    "expected a finite number > 0, got {}",
+                    self.direct_end_weight
+                ),
             );
         }
         if !(self.verify_tolerance > 0.0 && self.verify_tolerance < 1e-3) {
             return bad(
                 "verify_tolerance",
-                format!("expected a number in (0, 1e-3), got {}", self.verify_tolerance),
+                format!(
+                    "expected a number in (0, 1e-3), got {}",
+                    self.verify_tolerance
+                ),
             );
         }
         Ok(())
+    }
+
+    /// The penalty weights in force.
+    pub fn penalty_weights(&self) -> crate::inverse::Weights {
+        self.custom_weights
+            .unwrap_or_else(|| self.weights.weights())
     }
 
     /// Number of dense check times.
@@ -124,9 +155,9 @@ pub fn run(
     settings: &IpsoSettings,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Guess> {
-    settings
-        .validate()
-        .map_err(|(field, message)| SlewError::input(&scenario.file, format!("ipso.{field}"), message))?;
+    settings.validate().map_err(|(field, message)| {
+        SlewError::input(&scenario.file, format!("ipso.{field}"), message)
+    })?;
     let slew = NormalisedSlew::new(scenario);
     match method {
         Method::Inverse => run_inverse(scenario, &slew, settings, progress),
@@ -140,7 +171,10 @@ fn run_inverse(
     settings: &IpsoSettings,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Guess> {
-    for (field, rates) in [("initial.rates", slew.initial_rates), ("target.rates", slew.final_rates)] {
+    for (field, rates) in [
+        ("initial.rates", slew.initial_rates),
+        ("target.rates", slew.final_rates),
+    ] {
         if rates.iter().any(|&w| w != 0.0) {
             return Err(SlewError::input(
                 &scenario.file,
@@ -156,7 +190,7 @@ fn run_inverse(
         slew,
         settings.free_control_points,
         settings.samples,
-        settings.weights.weights(),
+        settings.penalty_weights(),
     );
     let bounds = fitness.bounds();
     let start = std::time::Instant::now();
@@ -207,7 +241,7 @@ fn run_direct(
         settings.direct_control_points,
         settings.samples,
         settings.direct_steps_per_sample,
-        settings.weights.weights(),
+        settings.penalty_weights(),
         settings.direct_end_weight,
     );
     let bounds = fitness.bounds();
@@ -236,7 +270,8 @@ fn run_direct(
             out.quaternion.push(e);
             out.rates.push([x[0], x[1], x[2]]);
             out.torques.push(torque(*t));
-            out.sensor.push(crate::attitude::rotate(&e, &slew.sensor_axis));
+            out.sensor
+                .push(crate::attitude::rotate(&e, &slew.sensor_axis));
         }
         Ok(out)
     };
@@ -331,7 +366,10 @@ pub fn evaluation_rate<O: Objective>(objective: &O, positions: &[Vec<f64>], seco
             .par_chunks(8)
             .map(|chunk| {
                 let mut w = objective.workspace();
-                chunk.iter().map(|p| objective.evaluate(p, &mut w).merit()).sum::<f64>()
+                chunk
+                    .iter()
+                    .map(|p| objective.evaluate(p, &mut w).merit())
+                    .sum::<f64>()
             })
             .sum::<f64>();
         count += positions.len() as u64;

@@ -169,7 +169,10 @@ fn record(g: &Guess, scenario: &Scenario, reference: usize) -> RunRecord {
     let v = &g.violations.samples;
     let torque_ok = (0..3)
         .all(|i| v.worst_torque_excess[i] <= MINOR_TORQUE_FRACTION * scenario.torque_limit[i]);
-    let cone_ok = v.cone_intrusion_deg.iter().all(|c| c.worst_deg <= MINOR_CONE_DEG);
+    let cone_ok = v
+        .cone_intrusion_deg
+        .iter()
+        .all(|c| c.worst_deg <= MINOR_CONE_DEG);
     let violation = if v.feasible {
         "none"
     } else if torque_ok && cone_ok {
@@ -182,7 +185,10 @@ fn record(g: &Guess, scenario: &Scenario, reference: usize) -> RunRecord {
         tf: g.tf,
         violation: violation.into(),
         feasible_dense: g.feasible_dense,
-        side: g.passages.get(reference).map_or("-".into(), |p| p.side.clone()),
+        side: g
+            .passages
+            .get(reference)
+            .map_or("-".into(), |p| p.side.clone()),
         elapsed_s: g.elapsed_s,
         evaluations_per_s: g.evaluations_per_s,
     }
@@ -242,10 +248,15 @@ pub fn verify_file(path: &str, tolerance: f64) -> Result<Verification> {
     let slew = NormalisedSlew::new(&scenario);
     let tf = guess.tf / slew.scaling.time;
     let cp = &guess.control_points;
-    let missing = |field: &str| SlewError::input(path, format!("control_points.{field}"), "missing");
+    let missing =
+        |field: &str| SlewError::input(path, format!("control_points.{field}"), "missing");
     match guess.method {
         Method::Inverse => {
-            let angles = [("alpha", &cp.alpha), ("beta", &cp.beta), ("theta", &cp.theta)];
+            let angles = [
+                ("alpha", &cp.alpha),
+                ("beta", &cp.beta),
+                ("theta", &cp.theta),
+            ];
             let mut particle = Vec::new();
             let mut free = 0;
             for (name, points) in angles {
@@ -254,19 +265,33 @@ pub fn verify_file(path: &str, tolerance: f64) -> Result<Verification> {
                     return Err(SlewError::input(
                         path,
                         format!("control_points.{name}"),
-                        format!("expected 5 to {} control points, got {}", crate::inverse::MAX_FREE_CONTROL_POINTS + 4, points.len()),
+                        format!(
+                            "expected 5 to {} control points, got {}",
+                            crate::inverse::MAX_FREE_CONTROL_POINTS + 4,
+                            points.len()
+                        ),
                     ));
                 }
                 free = points.len() - 4;
                 particle.extend_from_slice(&points[2..2 + free]);
             }
             particle.push(tf);
-            let f = InverseDynamics::new(&slew, free, 2, scenario.ipso.weights.weights());
+            let f = InverseDynamics::new(&slew, free, 2, scenario.ipso.penalty_weights());
             let knots: Vec<f64> = f.breakpoints().iter().map(|u| u * tf).collect();
-            verify(&slew, tf, &|t| f.torque_at(&particle, (t / tf).clamp(0.0, 1.0)), &knots, tolerance)
+            verify(
+                &slew,
+                tf,
+                &|t| f.torque_at(&particle, (t / tf).clamp(0.0, 1.0)),
+                &knots,
+                tolerance,
+            )
         }
         Method::Direct => {
-            let axes = [("torque_1", &cp.torque_1), ("torque_2", &cp.torque_2), ("torque_3", &cp.torque_3)];
+            let axes = [
+                ("torque_1", &cp.torque_1),
+                ("torque_2", &cp.torque_2),
+                ("torque_3", &cp.torque_3),
+            ];
             let mut particle = Vec::new();
             let mut n = 0;
             for (name, points) in axes {
@@ -275,12 +300,29 @@ pub fn verify_file(path: &str, tolerance: f64) -> Result<Verification> {
                 particle.extend_from_slice(points);
             }
             if n < 4 {
-                return Err(SlewError::input(path, "control_points", "expected at least 4 per axis"));
+                return Err(SlewError::input(
+                    path,
+                    "control_points",
+                    "expected at least 4 per axis",
+                ));
             }
             particle.push(tf);
-            let f = crate::direct::DirectShooting::new(&slew, n, 2, 1, scenario.ipso.weights.weights(), 1.0);
+            let f = crate::direct::DirectShooting::new(
+                &slew,
+                n,
+                2,
+                1,
+                scenario.ipso.penalty_weights(),
+                1.0,
+            );
             let knots: Vec<f64> = f.breakpoints().iter().map(|u| u * tf).collect();
-            verify(&slew, tf, &|t| f.torque_at(&particle, (t / tf).clamp(0.0, 1.0)), &knots, tolerance)
+            verify(
+                &slew,
+                tf,
+                &|t| f.torque_at(&particle, (t / tf).clamp(0.0, 1.0)),
+                &knots,
+                tolerance,
+            )
         }
     }
 }

@@ -24,7 +24,10 @@ impl std::fmt::Display for SplineError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::TooFewControlPoints(n) => {
-                write!(f, "a clamped cubic B-spline needs at least 4 control points, got {n}")
+                write!(
+                    f,
+                    "a clamped cubic B-spline needs at least 4 control points, got {n}"
+                )
             }
             Self::ParameterOutOfRange(u) => write!(f, "spline parameter {u} is outside [0, 1]"),
         }
@@ -282,8 +285,14 @@ mod tests {
             let fd2 = (spline.evaluate(&p, u + h)[1] - spline.evaluate(&p, u - h)[1]) / (2.0 * h);
             // Central differences: truncation O(h^2 f''') ~ 1e-9 plus round-off eps/h ~ 1e-10,
             // on derivatives of order 10 to 500.
-            assert!((d1 - fd1).abs() < 1e-6 * (1.0 + d1.abs()), "u {u}: {d1} vs {fd1}");
-            assert!((d2 - fd2).abs() < 1e-6 * (1.0 + d2.abs()), "u {u}: {d2} vs {fd2}");
+            assert!(
+                (d1 - fd1).abs() < 1e-6 * (1.0 + d1.abs()),
+                "u {u}: {d1} vs {fd1}"
+            );
+            assert!(
+                (d2 - fd2).abs() < 1e-6 * (1.0 + d2.abs()),
+                "u {u}: {d2} vs {fd2}"
+            );
         }
     }
 

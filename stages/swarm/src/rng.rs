@@ -109,7 +109,10 @@ mod tests {
         }
         let mean = sum / n as f64;
         let var = sum_sq / n as f64 - mean * mean;
-        assert!((mean - 0.5).abs() < 5.0 * (1.0 / 12.0 / n as f64).sqrt(), "{mean}");
+        assert!(
+            (mean - 0.5).abs() < 5.0 * (1.0 / 12.0 / n as f64).sqrt(),
+            "{mean}"
+        );
         assert!((var - 1.0 / 12.0).abs() < 2e-3, "{var}");
     }
 }

@@ -33,7 +33,8 @@ pub struct SwarmSettings {
     pub cognitive: f64,
     /// Social factor: the pull towards the swarm's best is this times U[0, 1). Default 1.49445.
     pub social: f64,
-    /// Velocity bound per element as a fraction of (upper - lower). Default 1.0.
+    /// Velocity bound per element as a fraction of (upper - lower). Default 0.15 (Basu: 1.0;
+    /// on the keep-out cases a tighter clamp keeps particles from bouncing between the bounds).
     pub velocity_fraction: f64,
     /// Stagnation checks begin after this fraction of the iterations. Default 0.1.
     pub stagnation_start: f64,
@@ -42,7 +43,8 @@ pub struct SwarmSettings {
     /// The stagnation test averages this many last global-best costs. Default 10.
     pub stagnation_window: usize,
     /// Stagnation when that average differs from the current best by less than this relative
-    /// amount. Default 0.01.
+    /// amount. Default 0.001 (Basu: 0.01, which re-draws half the swarm every 20 iterations
+    /// once the best improves by less than 1 %, i.e. almost always late in a run).
     pub stagnation_tolerance: f64,
     /// Fraction of the particles re-drawn at a reset. Default 0.5.
     pub reset_fraction: f64,
@@ -60,11 +62,11 @@ impl Default for SwarmSettings {
             inertia_end: 0.1,
             cognitive: 1.49445,
             social: 1.49445,
-            velocity_fraction: 1.0,
+            velocity_fraction: 0.15,
             stagnation_start: 0.1,
             stagnation_interval: 20,
             stagnation_window: 10,
-            stagnation_tolerance: 0.01,
+            stagnation_tolerance: 0.001,
             reset_fraction: 0.5,
             comparison: Comparison::FeasibilityFirst,
         }
@@ -72,6 +74,17 @@ impl Default for SwarmSettings {
 }
 
 impl SwarmSettings {
+    /// The constants of Basu (2018): velocity bound the full range, 1 % stagnation test,
+    /// penalty comparison.
+    pub fn basu_2018() -> Self {
+        Self {
+            velocity_fraction: 1.0,
+            stagnation_tolerance: 0.01,
+            comparison: Comparison::Penalty,
+            ..Self::default()
+        }
+    }
+
     /// Checks every field; the message names the field and what was expected.
     pub fn validate(&self) -> Result<(), String> {
         let finite_nonneg = |name: &str, v: f64| {
@@ -82,7 +95,10 @@ impl SwarmSettings {
             }
         };
         if self.particles < 2 {
-            return Err(format!("particles: expected at least 2, got {}", self.particles));
+            return Err(format!(
+                "particles: expected at least 2, got {}",
+                self.particles
+            ));
         }
         if self.iterations < 1 {
             return Err("iterations: expected at least 1, got 0".into());

@@ -148,7 +148,10 @@ pub fn minimise<O: Objective>(
         .zip(&bounds.upper)
         .map(|(l, u)| u - l)
         .collect();
-    let velocity_limit: Vec<f64> = range.iter().map(|r| r * settings.velocity_fraction).collect();
+    let velocity_limit: Vec<f64> = range
+        .iter()
+        .map(|r| r * settings.velocity_fraction)
+        .collect();
 
     let mut positions = vec![0.0; n * dim];
     positions
@@ -157,8 +160,9 @@ pub fn minimise<O: Objective>(
         .for_each(|(p, x)| redraw(x, bounds, &range, settings.seed, Purpose::Initialise, p, 0));
     let mut velocities = vec![0.0; n * dim];
     let mut fitness = vec![Fitness::WORST; n];
-    let mut workspaces: Vec<O::Workspace> =
-        (0..n.div_ceil(CHUNK)).map(|_| objective.workspace()).collect();
+    let mut workspaces: Vec<O::Workspace> = (0..n.div_ceil(CHUNK))
+        .map(|_| objective.workspace())
+        .collect();
 
     evaluate_all(objective, &positions, &mut fitness, &mut workspaces, dim);
     let mut evaluations = n as u64;
@@ -228,7 +232,15 @@ pub fn minimise<O: Objective>(
             let chosen = choose_particles(n, reset_count, settings.seed, iteration as u64);
             for &p in &chosen {
                 let x = &mut positions[p * dim..(p + 1) * dim];
-                redraw(x, bounds, &range, settings.seed, Purpose::Reset, p, iteration + 1);
+                redraw(
+                    x,
+                    bounds,
+                    &range,
+                    settings.seed,
+                    Purpose::Reset,
+                    p,
+                    iteration + 1,
+                );
                 velocities[p * dim..(p + 1) * dim].fill(0.0);
                 best_positions[p * dim..(p + 1) * dim].copy_from_slice(x);
                 best_fitness[p] = Fitness::WORST;

@@ -89,7 +89,12 @@ fn same_seed_same_answer_on_any_number_of_threads() {
     let (one, two, three) = (on(1), on(2), on(3));
     for other in [&two, &three] {
         assert_eq!(one.best.cost.to_bits(), other.best.cost.to_bits());
-        let bits = |o: &SwarmOutcome| o.best_position.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let bits = |o: &SwarmOutcome| {
+            o.best_position
+                .iter()
+                .map(|v| v.to_bits())
+                .collect::<Vec<_>>()
+        };
         assert_eq!(bits(&one), bits(other));
         assert_eq!(one.resets, other.resets);
     }
@@ -112,7 +117,13 @@ fn bad_settings_and_bounds_are_errors() {
         lower: vec![1.0; 2],
         upper: vec![0.0; 2],
     };
-    assert!(minimise(&Sphere(2), &reversed, &SwarmSettings::default(), &mut |_| {}).is_err());
+    assert!(minimise(
+        &Sphere(2),
+        &reversed,
+        &SwarmSettings::default(),
+        &mut |_| {}
+    )
+    .is_err());
     let short = Bounds {
         lower: vec![0.0],
         upper: vec![1.0],

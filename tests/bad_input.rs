@@ -1,0 +1,258 @@
+//! Every kind of bad scenario gets exit code 2, a message naming the file and the field, no
+//! panic, and no output file.
+
+mod common;
+use common::*;
+
+const GOOD: &str = r#"{
+  "name": "t",
+  "inertia": [1, 1, 1],
+  "torque_limit": 1,
+  "initial": {"quaternion": [0, 0, 0, 1]},
+  "target": {"axis": [0, 0, 1], "angle_deg": 135},
+  "sensor_axis": [1, 0, 0],
+  "keep_out": [{"name": "sun", "direction": [0.5, 0.8660254037844386, 0], "half_angle_deg": 47}],
+  "final_time": {"min": 1, "max": 5}
+}"#;
+
+/// Runs `slew pso` on `text` and checks the failure: exit 2, the field named, no panic, no file.
+fn rejects(label: &str, text: &str, expected: &[&str]) {
+    let dir = scratch(&format!("bad-{label}"));
+    let scenario = dir.join("scenario.json");
+    std::fs::write(&scenario, text).unwrap();
+    let out = dir.join("guess.json");
+    let o = run(&[
+        "pso",
+        scenario.to_str().unwrap(),
+        "--particles",
+        "4",
+        "--iterations",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (_, stderr) = common::text(&o);
+    assert_eq!(o.status.code(), Some(2), "{label}: {stderr}");
+    assert!(!stderr.contains("panicked"), "{label}: {stderr}");
+    assert!(
+        stderr.contains("scenario.json"),
+        "{label}: no file name in {stderr}"
+    );
+    for e in expected {
+        assert!(stderr.contains(e), "{label}: `{e}` not in {stderr}");
+    }
+    assert!(!out.exists(), "{label}: an output was written");
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        1,
+        "{label}: stray files"
+    );
+}
+
+#[test]
+fn the_good_file_is_accepted() {
+    let dir = scratch("good");
+    let scenario = dir.join("scenario.json");
+    std::fs::write(&scenario, GOOD).unwrap();
+    let o = run(&[
+        "pso",
+        scenario.to_str().unwrap(),
+        "--particles",
+        "8",
+        "--iterations",
+        "5",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+}
+
+#[test]
+fn unknown_and_missing_fields() {
+    rejects(
+        "unknown",
+        &GOOD.replace("\"name\": \"t\",", "\"name\": \"t\", \"colour\": 3,"),
+        &["colour"],
+    );
+    rejects(
+        "unknown-nested",
+        &GOOD.replace(
+            "\"half_angle_deg\": 47",
+            "\"half_angle_deg\": 47, \"size\": 1",
+        ),
+        &["keep_out[0]", "size"],
+    );
+    rejects(
+        "missing",
+        &GOOD.replace("\"inertia\": [1, 1, 1],", ""),
+        &["inertia"],
+    );
+    rejects(
+        "missing-angle",
+        &GOOD.replace(", \"angle_deg\": 135", ""),
+        &["target.angle_deg"],
+    );
+}
+
+#[test]
+fn wrong_types_and_non_finite_numbers() {
+    rejects(
+        "type",
+        &GOOD.replace("\"torque_limit\": 1", "\"torque_limit\": \"one\""),
+        &["torque_limit"],
+    );
+    rejects(
+        "type-nested",
+        &GOOD.replace("[1, 1, 1]", "[1, \"x\", 1]"),
+        &["inertia"],
+    );
+    rejects(
+        "overflow",
+        &GOOD.replace("\"max\": 5", "\"max\": 1e999"),
+        &["not valid JSON"],
+    );
+    rejects(
+        "nan",
+        &GOOD.replace("\"max\": 5", "\"max\": NaN"),
+        &["not valid JSON"],
+    );
+    rejects("not-json", "{\"name\": ", &["not valid JSON"]);
+}
+
+#[test]
+fn non_positive_physical_quantities() {
+    rejects(
+        "inertia",
+        &GOOD.replace("[1, 1, 1]", "[1, 0, 1]"),
+        &["inertia[1]", "> 0"],
+    );
+    rejects(
+        "torque",
+        &GOOD.replace("\"torque_limit\": 1", "\"torque_limit\": -1"),
+        &["torque_limit"],
+    );
+    rejects(
+        "torque-axis",
+        &GOOD.replace("\"torque_limit\": 1", "\"torque_limit\": [1, 1, 0]"),
+        &["torque_limit[2]"],
+    );
+}
+
+#[test]
+fn bad_directions_and_angles() {
+    rejects(
+        "zero-direction",
+        &GOOD.replace("[0.5, 0.8660254037844386, 0]", "[0, 0, 0]"),
+        &["keep_out[0].direction", "non-zero"],
+    );
+    rejects(
+        "zero-sensor",
+        &GOOD.replace("\"sensor_axis\": [1, 0, 0]", "\"sensor_axis\": [0, 0, 0]"),
+        &["sensor_axis"],
+    );
+    rejects(
+        "zero-axis",
+        &GOOD.replace("\"axis\": [0, 0, 1]", "\"axis\": [0, 0, 0]"),
+        &["target.axis"],
+    );
+    for bad in ["0", "90", "-5", "120"] {
+        rejects(
+            &format!("half-angle-{bad}"),
+            &GOOD.replace(
+                "\"half_angle_deg\": 47",
+                &format!("\"half_angle_deg\": {bad}"),
+            ),
+            &["keep_out[0].half_angle_deg", "between 0 and 90"],
+        );
+    }
+}
+
+#[test]
+fn final_time_bounds_must_be_ordered() {
+    rejects(
+        "tf-equal",
+        &GOOD.replace("\"min\": 1", "\"min\": 5"),
+        &["final_time", "min < max"],
+    );
+    rejects(
+        "tf-reversed",
+        &GOOD.replace("\"min\": 1", "\"min\": 7"),
+        &["final_time"],
+    );
+    rejects(
+        "tf-negative",
+        &GOOD.replace("\"min\": 1", "\"min\": -1"),
+        &["final_time.min"],
+    );
+}
+
+#[test]
+fn quaternions_must_be_unit_within_a_millionth() {
+    rejects(
+        "quaternion",
+        &GOOD.replace("[0, 0, 0, 1]", "[0, 0, 0, 1.01]"),
+        &["initial.quaternion", "off by 1.000e-2"],
+    );
+    // Within 1e-6 is accepted and normalised.
+    let dir = scratch("near-unit");
+    let scenario = dir.join("scenario.json");
+    std::fs::write(
+        &scenario,
+        GOOD.replace("[0, 0, 0, 1]", "[0, 0, 0, 1.0000005]"),
+    )
+    .unwrap();
+    let o = run(&[
+        "pso",
+        scenario.to_str().unwrap(),
+        "--particles",
+        "4",
+        "--iterations",
+        "2",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+}
+
+#[test]
+fn a_start_or_target_inside_a_cone_is_infeasible() {
+    rejects(
+        "start-in-cone",
+        &GOOD.replace("[0.5, 0.8660254037844386, 0]", "[1, 0.2, 0]"),
+        &["keep_out[0]", "'sun'", "initial sensor direction"],
+    );
+    rejects(
+        "target-in-cone",
+        &GOOD.replace("[0.5, 0.8660254037844386, 0]", "[-0.7, 0.7, 0.05]"),
+        &["keep_out[0]", "'sun'", "target sensor direction"],
+    );
+}
+
+#[test]
+fn bad_settings_name_their_field() {
+    rejects(
+        "settings",
+        &GOOD.replace(
+            "\"final_time\"",
+            "\"ipso\": {\"swarm\": {\"reset_fraction\": 2}}, \"final_time\"",
+        ),
+        &["ipso.swarm.reset_fraction"],
+    );
+    rejects(
+        "settings-type",
+        &GOOD.replace(
+            "\"final_time\"",
+            "\"ipso\": {\"weights\": \"fortran\"}, \"final_time\"",
+        ),
+        &["ipso.weights"],
+    );
+}
+
+#[test]
+fn missing_files_and_bad_arguments_exit_2() {
+    let o = run(&["pso", "no/such/file.json"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(common::text(&o).1.contains("no/such/file.json"));
+    let o = run(&["pso", &fixture("case_a"), "--particles", "many"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = run(&["verify", "no/such/guess.json"]);
+    assert_eq!(o.status.code(), Some(2));
+}

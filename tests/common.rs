@@ -1,0 +1,43 @@
+//! Helpers shared by the integration tests: run the real binary, read its JSON.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The `slew` binary cargo built for these tests.
+pub fn slew() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_slew"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+/// Runs `slew` with `args`.
+pub fn run(args: &[&str]) -> Output {
+    slew().args(args).output().expect("the slew binary runs")
+}
+
+/// A fresh scratch directory for one test.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("slew-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Reads a JSON file.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// A fixture's path.
+pub fn fixture(name: &str) -> String {
+    format!("fixtures/cases/{name}.json")
+}
+
+/// `text` of stderr and stdout.
+pub fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
