@@ -1,0 +1,10 @@
+//! Legendre-Gauss-Lobatto pseudospectral transcription of optimal control problems, solved by
+//! sequential quadratic programming with clarabel for the QP subproblems.
+//!
+//! The engine knows nothing of spacecraft: a problem is an [`OptimalControlProblem`] (dynamics
+//! with Jacobians, path constraints, boundary conditions, bounds, minimum final time).
+#![warn(missing_docs)]
+
+pub mod nodes;
+
+pub use nodes::LglRule;
