@@ -5,6 +5,15 @@
 //! with Jacobians, path constraints, boundary conditions, bounds, minimum final time).
 #![warn(missing_docs)]
 
+pub mod costate;
 pub mod nodes;
 
 pub use nodes::LglRule;
+pub mod problem;
+pub mod settings;
+pub mod sqp;
+pub mod transcription;
+
+pub use problem::{OptimalControlProblem, ProblemBounds};
+pub use settings::{HessianKind, Mesh, SegmentLengths, SqpSettings};
+pub use sqp::{solve, InitialGuess, IterationLog, OcpSolution, SetupError, SqpStatus};

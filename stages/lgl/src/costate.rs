@@ -1,0 +1,121 @@
+//! Costates from the NLP's multipliers: the covector mapping (`lambda = -nu / w`, Fahroo & Ross
+//! 2001; REFERENCE.md section 4) and a fitted estimate free of the LGL zig-zag.
+//!
+//! The KKT conditions make the raw estimate satisfy the collocated adjoint equation
+//! `D lambda + (T/2) f_x' lambda + g_x' mu / w = 0` at the interior nodes of each segment only.
+//! That leaves a spurious mode per segment and component: a degree-N polynomial whose
+//! derivative vanishes at every interior node, `P_N(tau)`, which alternates in sign from node
+//! to node and is largest at the ends: the zig-zag seen on bang-bang problems. The fitted
+//! estimate imposes the adjoint equation at every node (the "closure conditions" of Ross &
+//! Fahroo) and continuity at the joints, and among those solutions takes the one closest to
+//! the raw estimate in least squares: it removes the mode and keeps the rest. Nothing in the
+//! fit imposes `H = -1`, so the flatness of `H` computed from it is a genuine check.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::problem::OptimalControlProblem;
+use crate::transcription::Transcription;
+
+/// Weight of the raw estimate against the adjoint equations: small, so the equations hold to
+/// about its square and the raw data only pick the member of the solution family.
+const DATA_WEIGHT: f64 = 1e-4;
+
+/// The raw estimate `-nu / w` at every (segment, node).
+pub(crate) fn raw_costates<P: OptimalControlProblem>(
+    t: &Transcription<P>,
+    multipliers: &[f64],
+) -> Vec<Vec<f64>> {
+    let nx = t.nx;
+    let mut out = Vec::with_capacity(t.control_nodes);
+    let mut row = 0;
+    for rule in &t.rules {
+        for w in &rule.weights {
+            out.push((0..nx).map(|j| -multipliers[row * nx + j] / w).collect());
+            row += 1;
+        }
+    }
+    out
+}
+
+/// The fitted estimate (see the module docs).
+pub(crate) fn fitted_costates<P: OptimalControlProblem>(
+    t: &Transcription<P>,
+    z: &[f64],
+    multipliers: &[f64],
+    raw: &[Vec<f64>],
+) -> Vec<Vec<f64>> {
+    let (nx, nu, np) = (t.nx, t.nu, t.np);
+    let unknowns = t.control_nodes * nx;
+    let joints = t.segments() - 1;
+    let rows = unknowns + joints * nx;
+    let mut a = DMatrix::<f64>::zeros(rows, unknowns);
+    let mut rhs = DVector::<f64>::zeros(rows);
+    let mut fx = vec![0.0; nx * nx];
+    let mut fu = vec![0.0; nx * nu];
+    let mut gx = vec![0.0; np * nx];
+    let mut gu = vec![0.0; np * nu];
+    let col = |c: usize, j: usize| c * nx + j;
+    let mut row = 0;
+    for k in 0..t.segments() {
+        let rule = &t.rules[k];
+        let half = 0.5 * z[t.t_index(k)];
+        for i in 0..rule.len() {
+            let s = t.state_node(k, i);
+            let c = t.control_node(k, i);
+            let x = &z[t.x_index(s, 0)..t.x_index(s, 0) + nx];
+            let u = &z[t.u_index(c, 0)..t.u_index(c, 0) + nu];
+            t.problem.dynamics_jacobian(x, u, &mut fx, &mut fu);
+            if np > 0 {
+                t.problem.path_jacobian(x, u, &mut gx, &mut gu);
+            }
+            let mu = &multipliers[t.equality_rows + c * np..t.equality_rows + (c + 1) * np];
+            for j in 0..nx {
+                for l in 0..rule.len() {
+                    a[(row, col(t.control_node(k, l), j))] += rule.d(i, l);
+                }
+                for m in 0..nx {
+                    a[(row, col(c, m))] += half * fx[m * nx + j];
+                }
+                let path: f64 = (0..np).map(|p| gx[p * nx + j] * mu[p]).sum();
+                rhs[row] = -path / rule.weights[i];
+                row += 1;
+            }
+        }
+    }
+    for k in 0..joints {
+        let end = t.control_node(k, t.rules[k].len() - 1);
+        let start = t.control_node(k + 1, 0);
+        for j in 0..nx {
+            a[(row, col(end, j))] = 1.0;
+            a[(row, col(start, j))] = -1.0;
+            row += 1;
+        }
+    }
+    // Scale the data weight to the equations' size so it stays small for any N and T.
+    let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
+    let eps = DATA_WEIGHT * scale;
+    let mut normal = a.transpose() * &a;
+    let mut b = a.transpose() * rhs;
+    // The data term is weighted by the quadrature weights (times the segment's half
+    // duration): in that inner product P_N is orthogonal to every polynomial of lower degree,
+    // so the spurious mode does not pull the fit.
+    for k in 0..t.segments() {
+        let half = 0.5 * z[t.t_index(k)];
+        for (i, w) in t.rules[k].weights.iter().enumerate() {
+            let c = t.control_node(k, i);
+            for j in 0..nx {
+                let index = col(c, j);
+                let weight = eps * eps * w * half;
+                normal[(index, index)] += weight;
+                b[index] += weight * raw[c][j];
+            }
+        }
+    }
+    let Some(cholesky) = normal.cholesky() else {
+        return raw.to_vec();
+    };
+    let solution = cholesky.solve(&b);
+    (0..t.control_nodes)
+        .map(|c| (0..nx).map(|j| solution[col(c, j)]).collect())
+        .collect()
+}

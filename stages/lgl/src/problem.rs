@@ -1,0 +1,44 @@
+//! The optimal-control problem the engine solves: minimum final time subject to dynamics
+//! `x' = f(x, u)`, path constraints `g(x, u) <= 0`, box bounds on states and controls, fixed
+//! initial and final state components and bounds on the final time.
+
+/// A minimum-time optimal-control problem. Jacobians are dense, row-major.
+pub trait OptimalControlProblem: Sync {
+    /// Number of states.
+    fn state_dim(&self) -> usize;
+    /// Number of controls.
+    fn control_dim(&self) -> usize;
+    /// `f(x, u)` into `f`.
+    fn dynamics(&self, x: &[f64], u: &[f64], f: &mut [f64]);
+    /// `df/dx` (`nx x nx`) into `fx` and `df/du` (`nx x nu`) into `fu`.
+    fn dynamics_jacobian(&self, x: &[f64], u: &[f64], fx: &mut [f64], fu: &mut [f64]);
+    /// Number of path constraints per node.
+    fn path_count(&self) -> usize {
+        0
+    }
+    /// `g(x, u) <= 0` into `g`.
+    fn path(&self, _x: &[f64], _u: &[f64], _g: &mut [f64]) {}
+    /// `dg/dx` (`np x nx`) and `dg/du` (`np x nu`).
+    fn path_jacobian(&self, _x: &[f64], _u: &[f64], _gx: &mut [f64], _gu: &mut [f64]) {}
+    /// Bounds and boundary conditions.
+    fn bounds(&self) -> ProblemBounds;
+}
+
+/// Bounds and boundary conditions of a problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProblemBounds {
+    /// Lower bound of each state (may be `-inf`).
+    pub state_lower: Vec<f64>,
+    /// Upper bound of each state (may be `inf`).
+    pub state_upper: Vec<f64>,
+    /// Lower bound of each control.
+    pub control_lower: Vec<f64>,
+    /// Upper bound of each control.
+    pub control_upper: Vec<f64>,
+    /// Initial state components that are fixed.
+    pub initial_state: Vec<Option<f64>>,
+    /// Final state components that are fixed.
+    pub final_state: Vec<Option<f64>>,
+    /// Bounds on the final time (`0 < min < max`).
+    pub final_time: (f64, f64),
+}

@@ -1,0 +1,176 @@
+//! Settings of the transcription and the SQP: one struct, the default beside every field.
+
+use serde::{Deserialize, Serialize};
+
+/// How segment lengths are set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SegmentLengths {
+    /// Fixed fractions of tf (summing to 1).
+    Fixed(Vec<f64>),
+    /// Free: each segment's duration is a variable, at least `min_fraction` of the
+    /// final-time lower bound.
+    Free {
+        /// Smallest duration as a fraction of the final-time lower bound.
+        min_fraction: f64,
+        /// Starting fractions of tf (summing to 1).
+        initial: Vec<f64>,
+    },
+}
+
+/// The mesh: segments, each with its own LGL nodes, states continuous at the joints.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Mesh {
+    /// Polynomial degree N per segment (N + 1 nodes).
+    pub degrees: Vec<usize>,
+    /// How long the segments are.
+    pub lengths: SegmentLengths,
+}
+
+impl Mesh {
+    /// `segments` equal segments of `nodes` nodes each (degree `nodes - 1`).
+    pub fn uniform(segments: usize, nodes: usize) -> Self {
+        Self {
+            degrees: vec![nodes.max(2) - 1; segments.max(1)],
+            lengths: SegmentLengths::Fixed(vec![1.0 / segments.max(1) as f64; segments.max(1)]),
+        }
+    }
+
+    /// The starting fractions of tf of each segment.
+    pub fn initial_fractions(&self) -> &[f64] {
+        match &self.lengths {
+            SegmentLengths::Fixed(f) => f,
+            SegmentLengths::Free { initial, .. } => initial,
+        }
+    }
+
+    /// Number of segments.
+    pub fn segments(&self) -> usize {
+        self.degrees.len()
+    }
+
+    /// Checks the mesh: `Err(message)`.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.degrees.is_empty() {
+            return Err("a mesh needs at least one segment".into());
+        }
+        if let Some(d) = self.degrees.iter().find(|&&d| !(1..=300).contains(&d)) {
+            return Err(format!("segment degrees must be 1 to 300, got {d}"));
+        }
+        match &self.lengths {
+            SegmentLengths::Fixed(f) => {
+                if f.len() != self.degrees.len() {
+                    return Err(format!(
+                        "{} fractions for {} segments",
+                        f.len(),
+                        self.degrees.len()
+                    ));
+                }
+                if f.iter().any(|&x| !(x > 0.0 && x.is_finite()))
+                    || (f.iter().sum::<f64>() - 1.0).abs() > 1e-9
+                {
+                    return Err(format!(
+                        "fractions must be positive and sum to 1, got {f:?}"
+                    ));
+                }
+            }
+            SegmentLengths::Free {
+                min_fraction,
+                initial,
+            } => {
+                if !(*min_fraction > 0.0 && *min_fraction < 1.0) {
+                    return Err(format!(
+                        "min_fraction must be in (0, 1), got {min_fraction}"
+                    ));
+                }
+                if initial.len() != self.degrees.len()
+                    || (initial.iter().sum::<f64>() - 1.0).abs() > 1e-9
+                {
+                    return Err(format!(
+                        "initial fractions must be one per segment and sum to 1, got {initial:?}"
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// SQP settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SqpSettings {
+    /// Iteration limit. Default 200.
+    pub max_iterations: usize,
+    /// Largest constraint violation (defects are in state units per normalised time) accepted
+    /// at convergence. Default 1e-9.
+    pub feasibility_tolerance: f64,
+    /// Largest KKT stationarity residual accepted at convergence. Default 1e-6.
+    pub optimality_tolerance: f64,
+    /// Hessian of the Lagrangian: `exact` (per-node blocks by differences of the analytic
+    /// gradients, eigenvalues clipped) or `identity` (a scaled identity). Default exact.
+    pub hessian: HessianKind,
+    /// Smallest eigenvalue kept in each Hessian block. Default 1e-6.
+    pub hessian_floor: f64,
+    /// Penalty on elastic slacks when a QP's linearisation is inconsistent. Default 1e4.
+    pub elastic_penalty: f64,
+    /// Armijo constant of the l1-merit line search. Default 1e-4.
+    pub armijo: f64,
+    /// Print an iteration log to stderr. Default false.
+    pub verbose: bool,
+}
+
+/// The Hessian model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HessianKind {
+    /// Exact per node, made positive semidefinite.
+    Exact,
+    /// `hessian_floor` times the identity (sequential linear programming with damping).
+    Identity,
+}
+
+impl Default for SqpSettings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 200,
+            feasibility_tolerance: 1e-9,
+            optimality_tolerance: 1e-6,
+            hessian: HessianKind::Exact,
+            hessian_floor: 1e-6,
+            elastic_penalty: 1e4,
+            armijo: 1e-4,
+            verbose: false,
+        }
+    }
+}
+
+impl SqpSettings {
+    /// Checks every field: `Err((field, message))`.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err((
+                    name.to_string(),
+                    format!("expected a finite number > 0, got {v}"),
+                ))
+            }
+        };
+        if self.max_iterations == 0 {
+            return Err(("max_iterations".into(), "expected at least 1".into()));
+        }
+        positive("feasibility_tolerance", self.feasibility_tolerance)?;
+        positive("optimality_tolerance", self.optimality_tolerance)?;
+        positive("hessian_floor", self.hessian_floor)?;
+        positive("elastic_penalty", self.elastic_penalty)?;
+        if !(self.armijo > 0.0 && self.armijo < 0.5) {
+            return Err((
+                "armijo".into(),
+                format!("expected a number in (0, 0.5), got {}", self.armijo),
+            ));
+        }
+        Ok(())
+    }
+}
