@@ -86,7 +86,30 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
-    /// Integrate a guess's torques forward and compare the end with its target.
+    /// Stage two: refine a slew by LGL collocation and SQP, from a guess or from none.
+    Refine {
+        /// Scenario file (JSON).
+        scenario: String,
+        /// A guess written by `slew pso` (default: no guess).
+        #[arg(long)]
+        guess: Option<String>,
+        /// Nodes per segment of the first mesh (default: the scenario's, else 13).
+        #[arg(long)]
+        nodes: Option<usize>,
+        /// Segments of the first mesh (default: the scenario's, else 4).
+        #[arg(long)]
+        segments: Option<usize>,
+        /// Write the plan JSON here (whole or not at all).
+        #[arg(long)]
+        out: Option<String>,
+        /// Print the SQP's iteration log to stderr.
+        #[arg(long)]
+        verbose: bool,
+        /// No summary.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Integrate a guess's or plan's torques forward and compare the end with its target.
     Verify {
         /// A guess file written by `slew pso`.
         file: String,
@@ -175,6 +198,45 @@ pub fn run() -> Result<()> {
             }
             if !quiet {
                 print!("{}", summary(&guess));
+                if let Some(path) = &out {
+                    println!("wrote {path}");
+                }
+            }
+            Ok(())
+        }
+        Command::Refine {
+            scenario,
+            guess,
+            nodes,
+            segments,
+            out,
+            verbose,
+            quiet,
+        } => {
+            let scenario = Scenario::load(&scenario)?;
+            let mut settings = crate::stage_two::LglSettings::from_scenario(&scenario)?;
+            if let Some(n) = nodes {
+                settings.nodes = n;
+            }
+            if let Some(k) = segments {
+                settings.segments = k;
+            }
+            settings.sqp.verbose |= verbose;
+            settings.validate("command line")?;
+            let loaded = match &guess {
+                Some(path) => Some(crate::stats::load_guess(path)?),
+                None => None,
+            };
+            let start = match (&loaded, &guess) {
+                (Some(g), Some(path)) => crate::stage_two::Start::Guess(g, path.clone()),
+                _ => crate::stage_two::Start::None,
+            };
+            let plan = crate::stage_two::refine(&scenario, &start, &settings)?;
+            if let Some(path) = &out {
+                write_json_atomic(path, &plan)?;
+            }
+            if !quiet {
+                print!("{}", plan_summary(&plan));
                 if let Some(path) = &out {
                     println!("wrote {path}");
                 }
@@ -358,6 +420,49 @@ pub fn summary(g: &Guess) -> String {
         s,
         "  {} evaluations in {:.3} s: {:.0} per second on {} threads",
         g.evaluations, g.elapsed_s, g.evaluations_per_s, g.threads
+    );
+    s
+}
+
+/// A short human summary of a plan.
+pub fn plan_summary(p: &crate::stage_two::Plan) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{}: lgl from guess {}, status {:?}, feasible {}, verified {}",
+        p.scenario_name, p.guess, p.status, p.feasible, p.verified
+    );
+    let _ = writeln!(
+        s,
+        "  tf {:.6} {}, {} segments, {} nodes, {} SQP iterations, {} QP solves, kkt {:.1e}, violation {:.1e}",
+        p.tf, p.time_unit, p.segments, p.nodes, p.iterations, p.qp_solves, p.kkt_residual, p.max_violation
+    );
+    let _ = writeln!(
+        s,
+        "  max |H + 1| {:.4} (raw covector mapping {:.4}), PMP agreement [{:.2}, {:.2}, {:.2}]",
+        p.max_hamiltonian_error,
+        p.max_hamiltonian_error_raw,
+        p.pmp_agreement[0],
+        p.pmp_agreement[1],
+        p.pmp_agreement[2]
+    );
+    for (c, e) in p
+        .cone_clearance_deg
+        .iter()
+        .zip(&p.cone_clearance_executed_deg)
+    {
+        let _ = writeln!(
+            s,
+            "  {:<8} worst intrusion {:+.3} deg interpolated, {:+.3} deg executed (negative = clear)",
+            c.name, c.worst_deg, e.worst_deg
+        );
+    }
+    let v = &p.verification;
+    let _ = writeln!(
+        s,
+        "  executed plan: final attitude error {:.3e} deg, final rate error {:.3e}; {:.3} s",
+        v.final_attitude_error_deg, v.final_rate_error, p.elapsed_s
     );
     s
 }

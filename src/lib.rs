@@ -11,10 +11,12 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod attitude;
+pub mod attitude_ocp;
 pub mod bench;
 pub mod cli;
 pub mod direct;
 pub mod error;
+pub mod executed;
 pub mod fast_trig;
 pub mod guess;
 pub mod integrate;
@@ -24,6 +26,7 @@ pub mod normalised;
 pub mod passage;
 pub mod scenario;
 pub mod stage_one;
+pub mod stage_two;
 pub mod stats;
 pub mod verify;
 

@@ -232,17 +232,12 @@ fn summarise(particles: usize, runs: Vec<RunRecord>) -> StatsRow {
 pub fn verify_file(path: &str, tolerance: f64) -> Result<Verification> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| SlewError::input(path, "", format!("cannot read: {e}")))?;
-    let guess: Guess = serde_json::from_str::<serde_json::Value>(&text)
-        .map_err(|e| SlewError::input(path, "", format!("not valid JSON: {e}")))
-        .and_then(|v| {
-            serde_path_to_error::deserialize(&v).map_err(|e| {
-                SlewError::input(
-                    path,
-                    e.path().to_string(),
-                    format!("{} (expected a guess written by `slew pso`)", e.inner()),
-                )
-            })
-        })?;
+    let value: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| SlewError::input(path, "", format!("not valid JSON: {e}")))?;
+    if value.get("stage").and_then(|s| s.as_str()) == Some("lgl") {
+        return verify_plan(path, value, tolerance);
+    }
+    let guess = guess_from_value(path, value)?;
     let scenario_text = guess.scenario.to_string();
     let scenario = Scenario::parse(&format!("{path} (embedded scenario)"), &scenario_text)?;
     let slew = NormalisedSlew::new(&scenario);
@@ -325,4 +320,71 @@ pub fn verify_file(path: &str, tolerance: f64) -> Result<Verification> {
             )
         }
     }
+}
+
+fn guess_from_value(path: &str, value: serde_json::Value) -> Result<Guess> {
+    serde_path_to_error::deserialize(&value).map_err(|e| {
+        SlewError::input(
+            path,
+            e.path().to_string(),
+            format!("{} (expected a guess written by `slew pso`)", e.inner()),
+        )
+    })
+}
+
+/// Reads a guess file written by `slew pso`.
+pub fn load_guess(path: &str) -> Result<Guess> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| SlewError::input(path, "", format!("cannot read the guess: {e}")))?;
+    let value: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| SlewError::input(path, "", format!("not valid JSON: {e}")))?;
+    guess_from_value(path, value)
+}
+
+/// Re-verifies a plan: its executable torque rebuilt from its nodes, integrated forward.
+fn verify_plan(path: &str, value: serde_json::Value, tolerance: f64) -> Result<Verification> {
+    let plan: crate::stage_two::Plan = serde_path_to_error::deserialize(&value).map_err(|e| {
+        SlewError::input(
+            path,
+            e.path().to_string(),
+            format!("{} (expected a plan written by `slew refine`)", e.inner()),
+        )
+    })?;
+    let scenario = Scenario::parse(
+        &format!("{path} (embedded scenario)"),
+        &plan.scenario.to_string(),
+    )?;
+    let slew = NormalisedSlew::new(&scenario);
+    let s = slew.scaling;
+    let nodes: usize = plan.segment_degrees.iter().map(|d| d + 1).sum();
+    if plan.torques.len() != nodes || plan.segment_durations.len() != plan.segment_degrees.len() {
+        return Err(SlewError::input(
+            path,
+            "torques",
+            format!(
+                "expected {nodes} nodes for the segments given, got {}",
+                plan.torques.len()
+            ),
+        ));
+    }
+    let torques: Vec<[f64; 3]> = plan
+        .torques
+        .iter()
+        .map(|u| [u[0] / s.torque, u[1] / s.torque, u[2] / s.torque])
+        .collect();
+    let durations: Vec<f64> = plan.segment_durations.iter().map(|d| d / s.time).collect();
+    let executed = crate::executed::ExecutedTorque::new(
+        &plan.segment_degrees,
+        &durations,
+        &torques,
+        slew.torque_limit,
+    );
+    let tf: f64 = durations.iter().sum();
+    verify(
+        &slew,
+        tf,
+        &|t| executed.at(t),
+        &executed.joints(),
+        tolerance,
+    )
 }

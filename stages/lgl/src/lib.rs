@@ -4,6 +4,8 @@
 //! The engine knows nothing of spacecraft: a problem is an [`OptimalControlProblem`] (dynamics
 //! with Jacobians, path constraints, boundary conditions, bounds, minimum final time).
 #![warn(missing_docs)]
+// Index loops over nodes, rows and components mirror the transcription's equations.
+#![allow(clippy::needless_range_loop)]
 
 pub mod costate;
 pub mod nodes;

@@ -100,15 +100,16 @@ impl Mesh {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SqpSettings {
-    /// Iteration limit. Default 200.
+    /// Iteration limit. Default 300.
     pub max_iterations: usize,
     /// Largest constraint violation (defects are in state units per normalised time) accepted
-    /// at convergence. Default 1e-9.
+    /// at convergence. Default 1e-8.
     pub feasibility_tolerance: f64,
     /// Largest KKT stationarity residual accepted at convergence. Default 1e-6.
     pub optimality_tolerance: f64,
     /// Hessian of the Lagrangian: `exact` (per-node blocks by differences of the analytic
-    /// gradients, eigenvalues clipped) or `identity` (a scaled identity). Default exact.
+    /// gradients, eigenvalues clipped) or `identity` (the adaptive proximal term alone, a
+    /// damped sequential linear programming that converges linearly). Default exact.
     pub hessian: HessianKind,
     /// Smallest eigenvalue kept in each Hessian block. Default 1e-6.
     pub hessian_floor: f64,
@@ -133,8 +134,8 @@ pub enum HessianKind {
 impl Default for SqpSettings {
     fn default() -> Self {
         Self {
-            max_iterations: 200,
-            feasibility_tolerance: 1e-9,
+            max_iterations: 300,
+            feasibility_tolerance: 1e-8,
             optimality_tolerance: 1e-6,
             hessian: HessianKind::Exact,
             hessian_floor: 1e-6,

@@ -134,6 +134,10 @@ pub fn solve<P: OptimalControlProblem>(
     let mut eval = Evaluation::default();
     let mut multipliers = vec![0.0; m_eq + m_in];
     let mut merit_penalty: f64 = 1.0;
+    // A proximal term on the step, raised when the line search cuts the step and lowered when
+    // a full step is taken: the controls of a minimum-time problem enter the Lagrangian
+    // linearly, so without it each QP is nearly an LP whose steps jump between vertices.
+    let mut proximal = 1e-2f64;
     let mut log = Vec::new();
     let mut qp_solves = 0;
     let mut status = SqpStatus::MaxIterations;
@@ -148,7 +152,7 @@ pub fn solve<P: OptimalControlProblem>(
     while iteration < settings.max_iterations {
         t.assemble(&z, &mut eval, &mut |_| {});
         violation = max_violation(&eval, t.path_rows);
-        let hessian = hessian(&t, &z, &multipliers, settings);
+        let hessian = hessian(&t, &z, &multipliers, settings, proximal);
         let Some(qp) = solve_qp(&t, &eval, &hessian, &gradient, None, &mut qp_solves) else {
             status = SqpStatus::QpFailed;
             break;
@@ -203,12 +207,50 @@ pub fn solve<P: OptimalControlProblem>(
             .iter()
             .fold(0.0f64, |a, v| a.max(v.abs()));
         merit_penalty = merit_penalty.max(1.5 * largest_dual + 1e-3).min(1e8);
-        let (alpha, accepted) =
-            line_search(&t, &z, &step, &eval, &gradient, merit_penalty, settings);
+        let (mut alpha, mut accepted) = line_search(
+            &t,
+            &z,
+            &step,
+            &eval,
+            &gradient,
+            merit_penalty,
+            settings,
+            1.0,
+        );
+        let mut step = step;
+        if alpha < 1.0 && !elastic && settings.hessian == HessianKind::Exact {
+            // Second-order correction against the Maratos effect: re-solve the QP with the
+            // constraint values at the full step, so the corrected step follows the curved
+            // constraints; take it if the merit accepts it whole.
+            if let Some(corrected) =
+                second_order_correction(&t, &z, &step, &eval, &hessian, &gradient, &mut qp_solves)
+            {
+                let (a, ok) = line_search(
+                    &t,
+                    &z,
+                    &corrected,
+                    &eval,
+                    &gradient,
+                    merit_penalty,
+                    settings,
+                    1.0,
+                );
+                if ok && a == 1.0 {
+                    step = corrected;
+                    alpha = 1.0;
+                    accepted = true;
+                }
+            }
+        }
         for i in 0..n {
             z[i] += alpha * step[i];
         }
         t.project(&mut z);
+        proximal = if alpha >= 1.0 {
+            (proximal / 4.0).max(settings.hessian_floor)
+        } else {
+            (proximal * 10.0).min(1e6)
+        };
         for (m, d) in multipliers.iter_mut().zip(&duals) {
             *m += alpha * (d - *m);
         }
@@ -320,11 +362,12 @@ fn hessian<P: OptimalControlProblem>(
     z: &[f64],
     multipliers: &[f64],
     settings: &SqpSettings,
+    proximal: f64,
 ) -> Triplets {
     let (nx, nu, np) = (t.nx, t.nu, t.np);
     let b = nx + nu;
     let mut h: Triplets = Vec::new();
-    let floor = settings.hessian_floor;
+    let floor = settings.hessian_floor.max(proximal);
     let n = t.variables();
     let mut diagonal = vec![floor; n];
     if settings.hessian == HessianKind::Exact {
@@ -504,6 +547,7 @@ fn merit(eval: &Evaluation, path_rows: usize, tf: f64, rho: f64) -> f64 {
     tf + rho * (eq + ineq)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn line_search<P: OptimalControlProblem>(
     t: &Transcription<P>,
     z: &[f64],
@@ -512,6 +556,7 @@ fn line_search<P: OptimalControlProblem>(
     gradient: &[f64],
     rho: f64,
     settings: &SqpSettings,
+    first: f64,
 ) -> (f64, bool) {
     let base = merit(eval, t.path_rows, t.final_time(z), rho);
     // Directional derivative of the merit along a QP step that satisfies the linearisation.
@@ -523,7 +568,7 @@ fn line_search<P: OptimalControlProblem>(
             .map(|v| v.max(0.0))
             .sum::<f64>();
     let slope = gradient.iter().zip(step).map(|(g, d)| g * d).sum::<f64>() - rho * infeasibility;
-    let mut alpha = 1.0;
+    let mut alpha = first;
     let mut trial = z.to_vec();
     let mut trial_eval = Evaluation::default();
     for _ in 0..40 {
@@ -539,6 +584,38 @@ fn line_search<P: OptimalControlProblem>(
         alpha *= 0.5;
     }
     (alpha, false)
+}
+
+/// The second-order correction step: the QP with the nonlinear constraints' values taken at
+/// `z + d` (minus their linear part), the rest unchanged.
+fn second_order_correction<P: OptimalControlProblem>(
+    t: &Transcription<P>,
+    z: &[f64],
+    step: &[f64],
+    eval: &Evaluation,
+    hessian: &Triplets,
+    gradient: &[f64],
+    qp_solves: &mut usize,
+) -> Option<Vec<f64>> {
+    let trial: Vec<f64> = z.iter().zip(step).map(|(a, b)| a + b).collect();
+    let mut at_trial = Evaluation::default();
+    t.assemble(&trial, &mut at_trial, &mut |_| {});
+    let rows = t.equality_rows + t.inequality_rows;
+    let mut jd = vec![0.0; rows];
+    for (e, v) in t.entries.iter().zip(&eval.jacobian) {
+        jd[e.row] += v * step[e.col];
+    }
+    let mut corrected = eval.clone();
+    for r in 0..t.equality_rows {
+        corrected.equality[r] = at_trial.equality[r] - jd[r];
+    }
+    for r in 0..t.path_rows {
+        corrected.inequality[r] = at_trial.inequality[r] - jd[t.equality_rows + r];
+    }
+    match solve_qp(t, &corrected, hessian, gradient, None, qp_solves)? {
+        QpOutcome::Solved { step, .. } => Some(step),
+        QpOutcome::Infeasible => None,
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -611,5 +688,49 @@ fn extract<P: OptimalControlProblem>(
         log,
         elapsed_s: start.elapsed().as_secs_f64(),
         mesh: t.mesh.clone(),
+    }
+}
+
+impl OcpSolution {
+    /// State and control at time `t` in [0, tf], by Lagrange interpolation within the segment
+    /// that holds `t` (the later one at a joint).
+    pub fn sample(&self, t: f64) -> (Vec<f64>, Vec<f64>) {
+        let mut begin = 0.0;
+        let mut first = 0;
+        let segments = self.durations.len();
+        for (k, &duration) in self.durations.iter().enumerate() {
+            let count = self.mesh.degrees[k] + 1;
+            if t <= begin + duration || k == segments - 1 {
+                let rule = crate::nodes::LglRule::new(self.mesh.degrees[k]);
+                let tau = (2.0 * (t - begin) / duration - 1.0).clamp(-1.0, 1.0);
+                let column = |values: &Vec<Vec<f64>>, j: usize| -> f64 {
+                    let v: Vec<f64> = (first..first + count).map(|i| values[i][j]).collect();
+                    rule.interpolate(&v, tau)
+                };
+                let x = (0..self.states[0].len())
+                    .map(|j| column(&self.states, j))
+                    .collect();
+                let u = (0..self.controls[0].len())
+                    .map(|j| column(&self.controls, j))
+                    .collect();
+                return (x, u);
+            }
+            begin += duration;
+            first += count;
+        }
+        (self.states[0].clone(), self.controls[0].clone())
+    }
+
+    /// Start time of each segment.
+    pub fn segment_starts(&self) -> Vec<f64> {
+        let mut begin = 0.0;
+        self.durations
+            .iter()
+            .map(|d| {
+                let b = begin;
+                begin += d;
+                b
+            })
+            .collect()
     }
 }

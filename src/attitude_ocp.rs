@@ -1,0 +1,308 @@
+//! Stage two's adapter: the slew posed as a minimum-time optimal-control problem for the LGL
+//! engine. States `[w1, w2, w3, e1, e2, e3, e4]`, controls the three torques (a box), the
+//! keep-out cones as path constraints `d . R(e) b - cos(a + margin) <= 0`, all in normalised
+//! units. Jacobians are exact (tested against central differences).
+
+use slew_lgl::{OptimalControlProblem, ProblemBounds};
+
+use crate::attitude::{cross, dot, quaternion_rate, rate_derivative, Quaternion, Vector3};
+use crate::normalised::NormalisedSlew;
+
+/// The slew as an optimal-control problem.
+pub struct AttitudeProblem {
+    inertia: Vector3,
+    torque_limit: Vector3,
+    sensor_axis: Vector3,
+    cone_axes: Vec<Vector3>,
+    cone_bound: Vec<f64>,
+    initial: [f64; 7],
+    target: [f64; 7],
+    final_time: (f64, f64),
+    rate_bound: f64,
+    bound_states: bool,
+}
+
+impl AttitudeProblem {
+    /// The problem for `slew`, with every cone widened by `margin_deg` and the target
+    /// quaternion's sign chosen nearest to `target_hint` (q and -q are one attitude).
+    pub fn new(slew: &NormalisedSlew, margin_deg: f64, target_hint: &Quaternion) -> Self {
+        let q = slew.target;
+        let sign = if dot4(&q, target_hint) < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        let (w0, wf, e0) = (slew.initial_rates, slew.final_rates, slew.initial);
+        let peak = (0..3)
+            .map(|i| slew.torque_limit[i] / slew.inertia[i])
+            .fold(0.0, f64::max);
+        Self {
+            inertia: slew.inertia,
+            torque_limit: slew.torque_limit,
+            sensor_axis: slew.sensor_axis,
+            cone_axes: slew.keep_out.iter().map(|c| c.direction).collect(),
+            cone_bound: slew
+                .keep_out
+                .iter()
+                .map(|c| {
+                    (c.half_angle + margin_deg.to_radians())
+                        .min(std::f64::consts::FRAC_PI_2)
+                        .cos()
+                })
+                .collect(),
+            initial: [w0[0], w0[1], w0[2], e0[0], e0[1], e0[2], e0[3]],
+            target: [
+                wf[0],
+                wf[1],
+                wf[2],
+                sign * q[0],
+                sign * q[1],
+                sign * q[2],
+                sign * q[3],
+            ],
+            final_time: slew.final_time,
+            // No rate can exceed the largest acceleration times the longest slew (plus the
+            // initial rate); the bound only keeps QP steps finite.
+            rate_bound: peak * slew.final_time.1 + crate::attitude::norm(&w0) + 1.0,
+            bound_states: false,
+        }
+    }
+
+    /// Final conditions: rates, and the quaternion components but the largest. The dynamics
+    /// keep `|e|` constant, so with a unit start the fourth component of a unit target is
+    /// implied; imposing it as well makes the constraints (nearly) dependent, the multipliers
+    /// non-unique and huge, and the Hessian of the Lagrangian erratic.
+    fn final_conditions(&self) -> Vec<Option<f64>> {
+        let largest = (3..7)
+            .max_by(|&a, &b| self.target[a].abs().total_cmp(&self.target[b].abs()))
+            .unwrap_or(6);
+        (0..7)
+            .map(|i| {
+                if i == largest {
+                    None
+                } else {
+                    Some(self.target[i])
+                }
+            })
+            .collect()
+    }
+
+    /// The target state actually imposed (with its chosen quaternion sign).
+    pub fn target_state(&self) -> [f64; 7] {
+        self.target
+    }
+}
+
+fn dot4(a: &Quaternion, b: &Quaternion) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+}
+
+/// `d . R(q) b` as the quadratic form `(q4^2 - v.v)(d.b) + 2 (v.d)(v.b) + 2 q4 d.(v x b)`, and
+/// its gradient in `[v, q4]`.
+pub fn cone_form(q: &[f64], d: &Vector3, b: &Vector3) -> (f64, [f64; 4]) {
+    let v = [q[0], q[1], q[2]];
+    let s = q[3];
+    let db = dot(d, b);
+    let (vd, vb) = (dot(&v, d), dot(&v, b));
+    let vxb = cross(&v, b);
+    let bxd = cross(b, d);
+    let value = (s * s - dot(&v, &v)) * db + 2.0 * vd * vb + 2.0 * s * dot(d, &vxb);
+    let mut grad = [0.0; 4];
+    for i in 0..3 {
+        grad[i] = -2.0 * v[i] * db + 2.0 * d[i] * vb + 2.0 * b[i] * vd + 2.0 * s * bxd[i];
+    }
+    grad[3] = 2.0 * s * db + 2.0 * dot(d, &vxb);
+    (value, grad)
+}
+
+impl OptimalControlProblem for AttitudeProblem {
+    fn state_dim(&self) -> usize {
+        7
+    }
+
+    fn control_dim(&self) -> usize {
+        3
+    }
+
+    fn dynamics(&self, x: &[f64], u: &[f64], f: &mut [f64]) {
+        let w = [x[0], x[1], x[2]];
+        let e = [x[3], x[4], x[5], x[6]];
+        let wd = rate_derivative(&self.inertia, &w, &[u[0], u[1], u[2]]);
+        let ed = quaternion_rate(&e, &w);
+        f[..3].copy_from_slice(&wd);
+        f[3..].copy_from_slice(&ed);
+    }
+
+    fn dynamics_jacobian(&self, x: &[f64], _u: &[f64], fx: &mut [f64], fu: &mut [f64]) {
+        let [i1, i2, i3] = self.inertia;
+        let (w1, w2, w3) = (x[0], x[1], x[2]);
+        let (e1, e2, e3, e4) = (x[3], x[4], x[5], x[6]);
+        fx.fill(0.0);
+        fu.fill(0.0);
+        let mut set = |r: usize, c: usize, v: f64| fx[r * 7 + c] = v;
+        set(0, 1, -(i3 - i2) * w3 / i1);
+        set(0, 2, -(i3 - i2) * w2 / i1);
+        set(1, 0, -(i1 - i3) * w3 / i2);
+        set(1, 2, -(i1 - i3) * w1 / i2);
+        set(2, 0, -(i2 - i1) * w2 / i3);
+        set(2, 1, -(i2 - i1) * w1 / i3);
+        // e' = 1/2 [e4 w1 - e3 w2 + e2 w3, e3 w1 + e4 w2 - e1 w3, -e2 w1 + e1 w2 + e4 w3,
+        //           -(e1 w1 + e2 w2 + e3 w3)]
+        let rows: [[f64; 7]; 4] = [
+            [e4, -e3, e2, 0.0, w3, -w2, w1],
+            [e3, e4, -e1, -w3, 0.0, w1, w2],
+            [-e2, e1, e4, w2, -w1, 0.0, w3],
+            [-e1, -e2, -e3, -w1, -w2, -w3, 0.0],
+        ];
+        for (r, row) in rows.iter().enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                set(3 + r, c, 0.5 * v);
+            }
+        }
+        fu[0] = 1.0 / i1;
+        fu[3 + 1] = 1.0 / i2;
+        fu[6 + 2] = 1.0 / i3;
+    }
+
+    fn path_count(&self) -> usize {
+        self.cone_axes.len()
+    }
+
+    fn path(&self, x: &[f64], _u: &[f64], g: &mut [f64]) {
+        for (p, d) in self.cone_axes.iter().enumerate() {
+            g[p] = cone_form(&x[3..7], d, &self.sensor_axis).0 - self.cone_bound[p];
+        }
+    }
+
+    fn path_jacobian(&self, x: &[f64], _u: &[f64], gx: &mut [f64], gu: &mut [f64]) {
+        gx.fill(0.0);
+        gu.fill(0.0);
+        for (p, d) in self.cone_axes.iter().enumerate() {
+            let (_, grad) = cone_form(&x[3..7], d, &self.sensor_axis);
+            gx[p * 7 + 3..p * 7 + 7].copy_from_slice(&grad);
+        }
+    }
+
+    fn bounds(&self) -> ProblemBounds {
+        let r = self.rate_bound;
+        let t = self.torque_limit;
+        // Rates and quaternion components are left unbounded unless asked for: the SQP's
+        // proximal term keeps its steps finite, and every bound row costs the QP time.
+        let (lo, hi) = if self.bound_states {
+            (
+                vec![-r, -r, -r, -1.05, -1.05, -1.05, -1.05],
+                vec![r, r, r, 1.05, 1.05, 1.05, 1.05],
+            )
+        } else {
+            (vec![f64::NEG_INFINITY; 7], vec![f64::INFINITY; 7])
+        };
+        ProblemBounds {
+            state_lower: lo,
+            state_upper: hi,
+            control_lower: vec![-t[0], -t[1], -t[2]],
+            control_upper: t.to_vec(),
+            initial_state: self.initial.iter().map(|v| Some(*v)).collect(),
+            final_state: self.final_conditions(),
+            final_time: self.final_time,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    fn problem() -> AttitudeProblem {
+        let s = Scenario::parse(
+            "t.json",
+            r#"{"name": "t", "inertia": [1.0, 2.0, 3.5], "torque_limit": [1, 0.8, 1.2],
+            "initial": {"quaternion": [0, 0, 0, 1]}, "target": {"axis": [0, 0, 1], "angle_deg": 135},
+            "sensor_axis": [0.6, 0.8, 0],
+            "keep_out": [{"name": "sun", "direction": [-0.5, 0.866, 0.3], "half_angle_deg": 20},
+                         {"name": "earth", "direction": [0, 0, -1], "half_angle_deg": 30}],
+            "final_time": {"min": 1, "max": 9}}"#,
+        )
+        .unwrap();
+        AttitudeProblem::new(&NormalisedSlew::new(&s), 0.0, &[0.0, 0.0, 0.0, 1.0])
+    }
+
+    /// Pseudo-random states and controls from a fixed sequence.
+    fn points() -> Vec<([f64; 7], [f64; 3])> {
+        (0..20)
+            .map(|k| {
+                let r = |i: usize| ((k * 7 + i) as f64 * 1.618_033_988_75).fract() * 2.0 - 1.0;
+                let mut e = [r(3), r(4), r(5), r(6)];
+                let n = crate::attitude::norm(&e);
+                e.iter_mut().for_each(|v| *v /= n);
+                (
+                    [r(0), r(1), r(2), e[0], e[1], e[2], e[3]],
+                    [r(7), r(8), r(9)],
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn dynamics_jacobians_match_central_differences() {
+        let p = problem();
+        let h = 1e-6;
+        for (x, u) in points() {
+            let mut fx = [0.0; 49];
+            let mut fu = [0.0; 21];
+            p.dynamics_jacobian(&x, &u, &mut fx, &mut fu);
+            for c in 0..10 {
+                let (mut xp, mut xm, mut up, mut um) = (x, x, u, u);
+                if c < 7 {
+                    xp[c] += h;
+                    xm[c] -= h;
+                } else {
+                    up[c - 7] += h;
+                    um[c - 7] -= h;
+                }
+                let (mut fp, mut fm) = ([0.0; 7], [0.0; 7]);
+                p.dynamics(&xp, &up, &mut fp);
+                p.dynamics(&xm, &um, &mut fm);
+                for r in 0..7 {
+                    let fd = (fp[r] - fm[r]) / (2.0 * h);
+                    let exact = if c < 7 {
+                        fx[r * 7 + c]
+                    } else {
+                        fu[r * 3 + c - 7]
+                    };
+                    // f is quadratic: central differences are exact up to round-off eps/h.
+                    assert!((fd - exact).abs() < 1e-8, "df{r}/dz{c}: {fd} vs {exact}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn cone_gradients_match_central_differences_and_the_sensor() {
+        let p = problem();
+        let h = 1e-6;
+        for (x, u) in points() {
+            let mut g = [0.0; 2];
+            p.path(&x, &u, &mut g);
+            let q = [x[3], x[4], x[5], x[6]];
+            let s = crate::attitude::rotate(&q, &p.sensor_axis);
+            assert!((g[0] + p.cone_bound[0] - dot(&s, &p.cone_axes[0])).abs() < 1e-12);
+            let mut gx = [0.0; 14];
+            let mut gu = [0.0; 6];
+            p.path_jacobian(&x, &u, &mut gx, &mut gu);
+            for c in 0..7 {
+                let (mut xp, mut xm) = (x, x);
+                xp[c] += h;
+                xm[c] -= h;
+                let (mut gp, mut gm) = ([0.0; 2], [0.0; 2]);
+                p.path(&xp, &u, &mut gp);
+                p.path(&xm, &u, &mut gm);
+                for r in 0..2 {
+                    let fd = (gp[r] - gm[r]) / (2.0 * h);
+                    assert!((fd - gx[r * 7 + c]).abs() < 1e-8, "dg{r}/dx{c}");
+                }
+            }
+            assert!(gu.iter().all(|v| *v == 0.0));
+        }
+    }
+}

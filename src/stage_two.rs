@@ -1,0 +1,632 @@
+//! Stage two as the pipeline runs it: an initial guess (stage one's, or none), a first LGL
+//! solve on a uniform mesh, a second on a mesh whose segments end at the detected switch
+//! times (free lengths, so the joints move onto the switches), a check of the cones between
+//! the nodes with the constraint tightened where needed, and the executable plan verified by
+//! forward integration.
+
+use serde::{Deserialize, Serialize};
+use slew_lgl::{solve, InitialGuess, Mesh, OcpSolution, SegmentLengths, SqpSettings, SqpStatus};
+
+use crate::attitude::{
+    from_axis_angle, multiply, norm, rotate, to_axis_angle, Quaternion, Vector3,
+};
+use crate::attitude_ocp::AttitudeProblem;
+use crate::error::{Result, SlewError};
+use crate::executed::{ExecutedTorque, SATURATION};
+use crate::guess::Guess;
+use crate::inverse::InverseDynamics;
+use crate::normalised::{ConeIntrusion, NormalisedSlew, Trajectory, Violations};
+use crate::passage::{passages, Passage};
+use crate::scenario::Scenario;
+use crate::verify::{propagate, verify, Verification};
+
+/// A plan whose continuous path enters a cone by more than this is not feasible (degrees).
+pub const CONE_TOLERANCE_DEG: f64 = 0.05;
+
+/// Stage-two settings: the scenario's `lgl` object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LglSettings {
+    /// Nodes per segment of the first, uniform mesh. Default 13.
+    pub nodes: usize,
+    /// Segments of the first mesh. Default 4.
+    pub segments: usize,
+    /// Refine onto a mesh with segments between detected switches. Default true.
+    pub switch_refinement: bool,
+    /// Nodes per segment of the switch mesh. Default 8.
+    pub nodes_per_arc: usize,
+    /// Widening of every cone (degrees) to start with. Default 0.
+    pub cone_margin_deg: f64,
+    /// Solves allowed for tightening the cones after a dense-grid intrusion. Default 3.
+    pub tightening_passes: usize,
+    /// The dense check grid has this many times the nodes. Default 10.
+    pub dense_factor: usize,
+    /// Verification tolerance. Default 1e-10.
+    pub verify_tolerance: f64,
+    /// The SQP's settings.
+    pub sqp: SqpSettings,
+}
+
+impl Default for LglSettings {
+    fn default() -> Self {
+        Self {
+            nodes: 13,
+            segments: 4,
+            switch_refinement: true,
+            nodes_per_arc: 8,
+            cone_margin_deg: 0.0,
+            tightening_passes: 3,
+            dense_factor: 10,
+            verify_tolerance: 1e-10,
+            sqp: SqpSettings::default(),
+        }
+    }
+}
+
+impl LglSettings {
+    /// Reads the scenario's `lgl` object (absent: defaults); errors name `lgl.<field>`.
+    pub fn from_scenario(scenario: &Scenario) -> Result<Self> {
+        let settings: Self = match &scenario.lgl {
+            None => Self::default(),
+            Some(v) => serde_path_to_error::deserialize(v).map_err(|e| {
+                SlewError::input(
+                    &scenario.file,
+                    format!("lgl.{}", e.path()),
+                    e.inner().to_string(),
+                )
+            })?,
+        };
+        settings.validate(&scenario.file)?;
+        Ok(settings)
+    }
+
+    /// Checks every field.
+    pub fn validate(&self, file: &str) -> Result<()> {
+        let bad = |field: &str, m: String| Err(SlewError::input(file, format!("lgl.{field}"), m));
+        if !(3..=200).contains(&self.nodes) {
+            return bad("nodes", format!("expected 3 to 200, got {}", self.nodes));
+        }
+        if !(1..=50).contains(&self.segments) {
+            return bad(
+                "segments",
+                format!("expected 1 to 50, got {}", self.segments),
+            );
+        }
+        if !(3..=60).contains(&self.nodes_per_arc) {
+            return bad(
+                "nodes_per_arc",
+                format!("expected 3 to 60, got {}", self.nodes_per_arc),
+            );
+        }
+        if !(self.cone_margin_deg.is_finite() && (0.0..10.0).contains(&self.cone_margin_deg)) {
+            return bad(
+                "cone_margin_deg",
+                format!("expected 0 to 10, got {}", self.cone_margin_deg),
+            );
+        }
+        if self.dense_factor < 1 {
+            return bad("dense_factor", "expected at least 1".into());
+        }
+        if !(self.verify_tolerance > 0.0 && self.verify_tolerance < 1e-3) {
+            return bad(
+                "verify_tolerance",
+                format!("expected (0, 1e-3), got {}", self.verify_tolerance),
+            );
+        }
+        self.sqp
+            .validate()
+            .map_err(|(f, m)| SlewError::input(file, format!("lgl.sqp.{f}"), m))
+    }
+}
+
+/// One solve of the refinement.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PassLog {
+    /// "uniform", "switches" or "tightened".
+    pub mesh: String,
+    /// Segments and nodes per segment.
+    pub segments: usize,
+    /// Nodes in all.
+    pub nodes: usize,
+    /// Cone margin used (degrees).
+    pub cone_margin_deg: f64,
+    /// How it ended.
+    pub status: SqpStatus,
+    /// Final time (scenario units).
+    pub tf: f64,
+    /// SQP iterations.
+    pub iterations: usize,
+    /// Wall time.
+    pub elapsed_s: f64,
+}
+
+/// Stage two's output.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Plan {
+    /// "lgl".
+    pub stage: String,
+    /// The SQP's status for the plan kept.
+    pub status: SqpStatus,
+    /// Converged, no cone entered by more than 0.05 deg on the dense grid (interpolated and
+    /// executed), and verified.
+    pub feasible: bool,
+    /// The executed plan met the target within 0.1 deg and its rates within 1e-3.
+    pub verified: bool,
+    /// The scenario file.
+    pub scenario_file: String,
+    /// The scenario's name.
+    pub scenario_name: String,
+    /// Time unit label.
+    pub time_unit: String,
+    /// Final time.
+    pub tf: f64,
+    /// Nodes in all (joints counted once per segment).
+    pub nodes: usize,
+    /// Segments.
+    pub segments: usize,
+    /// Degree of each segment.
+    pub segment_degrees: Vec<usize>,
+    /// Duration of each segment (scenario units).
+    pub segment_durations: Vec<f64>,
+    /// SQP iterations over all passes.
+    pub iterations: usize,
+    /// QP solves over all passes.
+    pub qp_solves: usize,
+    /// Final KKT residual.
+    pub kkt_residual: f64,
+    /// Final largest constraint violation (normalised units).
+    pub max_violation: f64,
+    /// Node times (scenario units).
+    pub t: Vec<f64>,
+    /// Attitude at the nodes.
+    pub quaternion: Vec<Quaternion>,
+    /// Rates at the nodes (scenario units).
+    pub rates: Vec<Vector3>,
+    /// Torques at the nodes (scenario units).
+    pub torques: Vec<Vector3>,
+    /// Sensor direction at the nodes.
+    pub sensor: Vec<Vector3>,
+    /// Largest `| |q| - 1 |` over the nodes.
+    pub quaternion_norm_error: f64,
+    /// Costates at the nodes (fitted; normalised units).
+    pub costates: Vec<[f64; 7]>,
+    /// Raw covector-mapping costates `-nu / w`.
+    pub costates_raw: Vec<[f64; 7]>,
+    /// `H` from the fitted costates.
+    pub hamiltonian: Vec<f64>,
+    /// `H` from the raw costates.
+    pub hamiltonian_raw: Vec<f64>,
+    /// `max |H + 1|` from the fitted costates (the final figure).
+    pub max_hamiltonian_error: f64,
+    /// `max |H + 1|` from the raw costates.
+    pub max_hamiltonian_error_raw: f64,
+    /// How the final Hamiltonian figure was obtained.
+    pub hamiltonian_method: String,
+    /// Per axis: share of saturated nodes where `u_i = -M_i sign(lambda_w,i)`.
+    pub pmp_agreement: Vector3,
+    /// Switch times found (scenario units).
+    pub switch_times: Vec<f64>,
+    /// Worst intrusion per cone on the dense interpolated grid (positive inside).
+    pub cone_clearance_deg: Vec<ConeIntrusion>,
+    /// Worst intrusion per cone along the executed, forward-integrated path.
+    pub cone_clearance_executed_deg: Vec<ConeIntrusion>,
+    /// Which way round each cone.
+    pub passages: Vec<Passage>,
+    /// "none" or the guess file.
+    pub guess: String,
+    /// The executed plan integrated forward.
+    pub verification: Verification,
+    /// Every solve made.
+    pub passes: Vec<PassLog>,
+    /// Wall time of stage two, seconds.
+    pub elapsed_s: f64,
+    /// The scenario as read.
+    pub scenario: serde_json::Value,
+}
+
+/// Where a refinement starts.
+pub enum Start<'a> {
+    /// Stage one's guess (and the file it came from).
+    Guess(&'a Guess, String),
+    /// No guess: the eigenaxis rotation at rest, the eigenaxis manoeuvre's tf.
+    None,
+}
+
+/// The eigenaxis rest-to-rest bang-bang time for `slew`: angle `phi` about unit axis `a` with
+/// the largest acceleration along `a` the box allows, `min_i M_i / (I_i |a_i|)`.
+pub fn eigenaxis_time(slew: &NormalisedSlew) -> f64 {
+    let relative = multiply(&crate::attitude::conjugate(&slew.initial), &slew.target);
+    let (axis, angle) = to_axis_angle(&relative);
+    let accel = (0..3)
+        .filter(|&i| axis[i].abs() > 1e-12)
+        .map(|i| slew.torque_limit[i] / (slew.inertia[i] * axis[i].abs()))
+        .fold(f64::INFINITY, f64::min);
+    2.0 * (angle / accel).sqrt()
+}
+
+type GuessFn = Box<dyn Fn(f64) -> (Vec<f64>, Vec<f64>)>;
+
+fn guess_function(
+    slew: &NormalisedSlew,
+    start: &Start,
+    path: &str,
+) -> Result<(f64, GuessFn, Quaternion)> {
+    match start {
+        Start::None => {
+            let relative = multiply(&crate::attitude::conjugate(&slew.initial), &slew.target);
+            let (axis, angle) = to_axis_angle(&relative);
+            let q0 = slew.initial;
+            let f = move |s: f64| {
+                let q = multiply(&q0, &from_axis_angle(&axis, angle * s));
+                (vec![0.0, 0.0, 0.0, q[0], q[1], q[2], q[3]], vec![0.0; 3])
+            };
+            let end = multiply(&q0, &from_axis_angle(&axis, angle));
+            Ok((eigenaxis_time(slew), Box::new(f), end))
+        }
+        Start::Guess(g, _) => {
+            let tf = g.tf / slew.scaling.time;
+            let cp = &g.control_points;
+            if let (Some(a), Some(b), Some(c)) = (&cp.alpha, &cp.beta, &cp.theta) {
+                let free = a.len().saturating_sub(4);
+                if free == 0 || b.len() != a.len() || c.len() != a.len() {
+                    return Err(SlewError::input(
+                        path,
+                        "control_points",
+                        "expected three angle splines of equal length >= 5",
+                    ));
+                }
+                let mut particle: Vec<f64> = [a, b, c]
+                    .iter()
+                    .flat_map(|p| p[2..2 + free].to_vec())
+                    .collect();
+                particle.push(tf);
+                let fitness =
+                    InverseDynamics::new(slew, free, 2, crate::inverse::WeightSet::Cpp.weights());
+                let end = fitness.trajectory(&particle, &[1.0]).quaternion[0];
+                let limit = slew.torque_limit;
+                let f = move |s: f64| {
+                    let t = fitness.trajectory(&particle, &[s]);
+                    let (w, q, u) = (t.rates[0], t.quaternion[0], t.torques[0]);
+                    (
+                        vec![w[0], w[1], w[2], q[0], q[1], q[2], q[3]],
+                        (0..3).map(|i| u[i].clamp(-limit[i], limit[i])).collect(),
+                    )
+                };
+                Ok((tf, Box::new(f), end))
+            } else {
+                // A direct-PSO guess: interpolate its samples linearly.
+                let s = g.samples.clone();
+                let scaling = slew.scaling;
+                let limit = slew.torque_limit;
+                if s.t.len() < 2 {
+                    return Err(SlewError::input(
+                        path,
+                        "samples",
+                        "expected at least two samples",
+                    ));
+                }
+                let end = *s.quaternion.last().unwrap_or(&slew.target);
+                let total = *s.t.last().unwrap_or(&1.0);
+                let f = move |frac: f64| {
+                    let t = frac * total;
+                    let i =
+                        s.t.iter()
+                            .rposition(|&x| x <= t)
+                            .unwrap_or(0)
+                            .min(s.t.len() - 2);
+                    let a = ((t - s.t[i]) / (s.t[i + 1] - s.t[i])).clamp(0.0, 1.0);
+                    let lerp = |x: &[f64], y: &[f64]| -> Vec<f64> {
+                        x.iter().zip(y).map(|(p, q)| p + a * (q - p)).collect()
+                    };
+                    let w: Vec<f64> = lerp(&s.rates[i], &s.rates[i + 1])
+                        .iter()
+                        .map(|v| v * scaling.time)
+                        .collect();
+                    let mut q = lerp(&s.quaternion[i], &s.quaternion[i + 1]);
+                    let n = norm(&q);
+                    q.iter_mut().for_each(|v| *v /= n);
+                    let u: Vec<f64> = lerp(&s.torques[i], &s.torques[i + 1])
+                        .iter()
+                        .enumerate()
+                        .map(|(j, v)| (v / scaling.torque).clamp(-limit[j], limit[j]))
+                        .collect();
+                    (vec![w[0], w[1], w[2], q[0], q[1], q[2], q[3]], u)
+                };
+                Ok((tf, Box::new(f), end))
+            }
+        }
+    }
+}
+
+/// Switch times of the controls: sign changes of `u_i` between consecutive nodes, by linear
+/// interpolation, merged when closer than 2 % of tf.
+pub fn switch_times(solution: &OcpSolution) -> Vec<f64> {
+    let mut times = Vec::new();
+    for j in 0..solution.controls[0].len() {
+        for i in 1..solution.times.len() {
+            let (a, b) = (solution.controls[i - 1][j], solution.controls[i][j]);
+            if a * b < 0.0 {
+                let (ta, tb) = (solution.times[i - 1], solution.times[i]);
+                times.push(ta + (tb - ta) * a / (a - b));
+            }
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    let tf = solution.tf;
+    let mut merged: Vec<f64> = Vec::new();
+    for t in times {
+        if t < 0.02 * tf || t > 0.98 * tf {
+            continue;
+        }
+        match merged.last_mut() {
+            Some(last) if t - *last < 0.02 * tf => *last = 0.5 * (*last + t),
+            _ => merged.push(t),
+        }
+    }
+    merged
+}
+
+struct Attempt {
+    solution: OcpSolution,
+    margin: f64,
+}
+
+/// Refines a slew from `start`.
+pub fn refine(scenario: &Scenario, start: &Start, settings: &LglSettings) -> Result<Plan> {
+    let clock = std::time::Instant::now();
+    let slew = NormalisedSlew::new(scenario);
+    let guess_label = match start {
+        Start::Guess(_, path) => path.clone(),
+        Start::None => "none".to_string(),
+    };
+    let (tf0, at, end_hint) = guess_function(&slew, start, &guess_label)?;
+    let mut passes = Vec::new();
+    let mut iterations = 0;
+    let mut qp_solves = 0;
+    let mut run = |mesh: &Mesh,
+                   label: &str,
+                   margin: f64,
+                   tf: f64,
+                   at: &dyn Fn(f64) -> (Vec<f64>, Vec<f64>)|
+     -> Result<OcpSolution> {
+        let problem = AttitudeProblem::new(&slew, margin, &end_hint);
+        let s = solve(&problem, mesh, &InitialGuess { tf, at }, &settings.sqp)
+            .map_err(|e| SlewError::Bug(format!("stage two set-up: {e}")))?;
+        iterations += s.iterations;
+        qp_solves += s.qp_solves;
+        passes.push(PassLog {
+            mesh: label.to_string(),
+            segments: mesh.segments(),
+            nodes: mesh.degrees.iter().map(|d| d + 1).sum(),
+            cone_margin_deg: margin,
+            status: s.status,
+            tf: s.tf * slew.scaling.time,
+            iterations: s.iterations,
+            elapsed_s: s.elapsed_s,
+        });
+        Ok(s)
+    };
+    let first = run(
+        &Mesh::uniform(settings.segments, settings.nodes),
+        "uniform",
+        settings.cone_margin_deg,
+        tf0,
+        &*at,
+    )?;
+    let mut best = Attempt {
+        solution: first,
+        margin: settings.cone_margin_deg,
+    };
+    if settings.switch_refinement && best.solution.status != SqpStatus::Infeasible {
+        let previous = best.solution.clone();
+        let switches = switch_times(&previous);
+        let mesh = arc_mesh(&switches, previous.tf, settings.nodes_per_arc);
+        let sampled = |s: f64| previous.sample(s * previous.tf);
+        let refined = run(&mesh, "switches", best.margin, previous.tf, &sampled)?;
+        if refined.status == SqpStatus::Converged || previous.status != SqpStatus::Converged {
+            best.solution = refined;
+        }
+    }
+    // Feasibility between the nodes: tighten the cones by the worst intrusion and re-solve.
+    for _ in 0..settings.tightening_passes {
+        let intrusion = worst_intrusion(&slew, &best.solution, settings.dense_factor);
+        if intrusion <= CONE_TOLERANCE_DEG || best.solution.status != SqpStatus::Converged {
+            break;
+        }
+        let margin = best.margin + intrusion + 0.02;
+        let previous = best.solution.clone();
+        let sampled = |s: f64| previous.sample(s * previous.tf);
+        let tightened = run(
+            &previous.mesh.clone(),
+            "tightened",
+            margin,
+            previous.tf,
+            &sampled,
+        )?;
+        if tightened.status == SqpStatus::Converged {
+            best = Attempt {
+                solution: tightened,
+                margin,
+            };
+        } else {
+            break;
+        }
+    }
+    assemble_plan(
+        scenario,
+        &slew,
+        best.solution,
+        settings,
+        guess_label,
+        passes,
+        iterations,
+        qp_solves,
+        clock,
+    )
+}
+
+/// A mesh of free segments between the switch times.
+fn arc_mesh(switches: &[f64], tf: f64, nodes: usize) -> Mesh {
+    let mut edges = vec![0.0];
+    edges.extend_from_slice(switches);
+    edges.push(tf);
+    let fractions: Vec<f64> = edges.windows(2).map(|w| (w[1] - w[0]) / tf).collect();
+    Mesh {
+        degrees: vec![nodes - 1; fractions.len()],
+        lengths: SegmentLengths::Free {
+            min_fraction: 0.002,
+            initial: fractions,
+        },
+    }
+}
+
+/// Worst cone intrusion (degrees) on the interpolated solution, on a grid `factor` times denser
+/// than the nodes.
+fn worst_intrusion(slew: &NormalisedSlew, s: &OcpSolution, factor: usize) -> f64 {
+    let count = s.times.len() * factor;
+    (0..=count)
+        .map(|i| {
+            let (x, _) = s.sample(s.tf * i as f64 / count as f64);
+            let q = [x[3], x[4], x[5], x[6]];
+            let n = norm(&q);
+            let sensor = rotate(&[q[0] / n, q[1] / n, q[2] / n, q[3] / n], &slew.sensor_axis);
+            slew.keep_out
+                .iter()
+                .map(|c| c.intrusion_deg(&sensor))
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn assemble_plan(
+    scenario: &Scenario,
+    slew: &NormalisedSlew,
+    s: OcpSolution,
+    settings: &LglSettings,
+    guess: String,
+    passes: Vec<PassLog>,
+    iterations: usize,
+    qp_solves: usize,
+    clock: std::time::Instant,
+) -> Result<Plan> {
+    let scaling = slew.scaling;
+    let torques: Vec<Vector3> = s.controls.iter().map(|u| [u[0], u[1], u[2]]).collect();
+    let executed = ExecutedTorque::new(&s.mesh.degrees, &s.durations, &torques, slew.torque_limit);
+    let verification = verify(
+        slew,
+        s.tf,
+        &|t| executed.at(t),
+        &executed.joints(),
+        settings.verify_tolerance,
+    )?;
+    // The executed path, integrated, on the dense grid.
+    let count = s.times.len() * settings.dense_factor;
+    let mut stops: Vec<f64> = (0..=count)
+        .map(|i| s.tf * i as f64 / count as f64)
+        .collect();
+    stops.extend(executed.joints());
+    stops.sort_by(f64::total_cmp);
+    stops.dedup();
+    let (states, _) = propagate(slew, &|t| executed.at(t), &stops, settings.verify_tolerance)?;
+    let executed_path = Trajectory {
+        t: stops.clone(),
+        quaternion: states.iter().map(|x| [x[3], x[4], x[5], x[6]]).collect(),
+        rates: states.iter().map(|x| [x[0], x[1], x[2]]).collect(),
+        torques: stops.iter().map(|&t| executed.at(t)).collect(),
+        sensor: states
+            .iter()
+            .map(|x| rotate(&[x[3], x[4], x[5], x[6]], &slew.sensor_axis))
+            .collect(),
+    };
+    let interpolated = Trajectory {
+        t: stops.clone(),
+        quaternion: stops
+            .iter()
+            .map(|&t| {
+                let x = s.sample(t).0;
+                [x[3], x[4], x[5], x[6]]
+            })
+            .collect(),
+        rates: vec![],
+        torques: vec![],
+        sensor: stops
+            .iter()
+            .map(|&t| {
+                let x = s.sample(t).0;
+                let q = [x[3], x[4], x[5], x[6]];
+                let n = norm(&q);
+                rotate(&[q[0] / n, q[1] / n, q[2] / n, q[3] / n], &slew.sensor_axis)
+            })
+            .collect(),
+    };
+    let clearance = Violations::measure(&interpolated, slew).cone_intrusion_deg;
+    let clearance_executed = Violations::measure(&executed_path, slew).cone_intrusion_deg;
+    let within = |c: &[ConeIntrusion]| c.iter().all(|c| c.worst_deg <= CONE_TOLERANCE_DEG);
+    // 0.1 deg and 1e-3 normalised rate units (rad per sqrt(I/M)).
+    let verified = verification.final_attitude_error_deg <= 0.1
+        && verification.final_rate_error * scaling.time <= 1e-3;
+    let converged = s.status == SqpStatus::Converged;
+    let max_err = |h: &[f64]| h.iter().fold(0.0f64, |a, v| a.max((v + 1.0).abs()));
+    let mut agree = [0.0; 3];
+    for j in 0..3 {
+        let (mut saturated, mut matching) = (0usize, 0usize);
+        for (u, l) in s.controls.iter().zip(&s.costates_fitted) {
+            if u[j].abs() >= SATURATION * slew.torque_limit[j] {
+                saturated += 1;
+                let expected = -(l[j] / slew.inertia[j]).signum() * slew.torque_limit[j];
+                if (u[j] - expected).abs() < 1e-6 + (1.0 - SATURATION) * slew.torque_limit[j] {
+                    matching += 1;
+                }
+            }
+        }
+        agree[j] = if saturated == 0 {
+            1.0
+        } else {
+            matching as f64 / saturated as f64
+        };
+    }
+    let to7 = |v: &Vec<f64>| -> [f64; 7] { std::array::from_fn(|i| v[i]) };
+    let quaternions: Vec<Quaternion> = s.states.iter().map(|x| [x[3], x[4], x[5], x[6]]).collect();
+    Ok(Plan {
+        stage: "lgl".into(),
+        status: s.status,
+        feasible: converged && within(&clearance) && within(&clearance_executed) && verified,
+        verified,
+        scenario_file: scenario.file.clone(),
+        scenario_name: scenario.name.clone(),
+        time_unit: scenario.time_unit.clone(),
+        tf: s.tf * scaling.time,
+        nodes: s.times.len(),
+        segments: s.durations.len(),
+        segment_degrees: s.mesh.degrees.clone(),
+        segment_durations: s.durations.iter().map(|d| d * scaling.time).collect(),
+        iterations,
+        qp_solves,
+        kkt_residual: s.kkt_residual,
+        max_violation: s.max_violation,
+        t: s.times.iter().map(|t| t * scaling.time).collect(),
+        quaternion_norm_error: quaternions.iter().map(|q| (norm(q) - 1.0).abs()).fold(0.0, f64::max),
+        sensor: quaternions.iter().map(|q| rotate(q, &slew.sensor_axis)).collect(),
+        quaternion: quaternions,
+        rates: s.states.iter().map(|x| [x[0] / scaling.time, x[1] / scaling.time, x[2] / scaling.time]).collect(),
+        torques: torques.iter().map(|u| [u[0] * scaling.torque, u[1] * scaling.torque, u[2] * scaling.torque]).collect(),
+        costates: s.costates_fitted.iter().map(to7).collect(),
+        costates_raw: s.costates.iter().map(to7).collect(),
+        max_hamiltonian_error: max_err(&s.hamiltonian_fitted),
+        max_hamiltonian_error_raw: max_err(&s.hamiltonian),
+        hamiltonian: s.hamiltonian_fitted.clone(),
+        hamiltonian_raw: s.hamiltonian.clone(),
+        hamiltonian_method: "costates fitted to the collocated adjoint equations at every node with continuity at the joints (closure conditions), closest to the raw covector-mapping estimate in the quadrature-weighted norm; segments end at the detected switches".into(),
+        pmp_agreement: agree,
+        switch_times: switch_times(&s).iter().map(|t| t * scaling.time).collect(),
+        cone_clearance_deg: clearance,
+        cone_clearance_executed_deg: clearance_executed,
+        passages: passages(&executed_path.sensor, &slew.keep_out),
+        guess,
+        verification,
+        passes,
+        elapsed_s: clock.elapsed().as_secs_f64(),
+        scenario: scenario.raw.clone(),
+    })
+}
