@@ -89,3 +89,76 @@ fn bad_stage_two_settings_and_guesses_exit_2() {
     assert_eq!(o.status.code(), Some(2));
     assert!(common::text(&o).1.contains("no/such/guess.json"));
 }
+
+fn pso_then_refine(label: &str, case: &str, seed: &str) -> serde_json::Value {
+    let dir = scratch(label);
+    let guess = dir.join("guess.json");
+    let plan = dir.join("plan.json");
+    let o = run(&[
+        "pso",
+        &fixture(case),
+        "--seed",
+        seed,
+        "--out",
+        guess.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    let o = run(&[
+        "refine",
+        &fixture(case),
+        "--guess",
+        guess.to_str().unwrap(),
+        "--out",
+        plan.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    read_json(&plan)
+}
+
+#[test]
+fn bilimoria_wie_from_a_swarm_guess_reaches_the_tilted_optimum() {
+    let plan = pso_then_refine("bw-refine", "bw180", "2");
+    assert_eq!(plan["status"], "converged", "{}", plan["passes"]);
+    let tf = plan["tf"].as_f64().unwrap();
+    // Bilimoria & Wie (1993): 3.2438; the eigenaxis slew takes 3.5449.
+    assert!((tf - 3.2438).abs() <= 1e-3, "tf {tf}");
+    assert!(plan["max_hamiltonian_error"].as_f64().unwrap() <= 0.05);
+    assert!(
+        plan["verification"]["final_attitude_error_deg"]
+            .as_f64()
+            .unwrap()
+            < 0.1
+    );
+    assert_eq!(plan["feasible"], true);
+    // Bang-bang on all three axes: most nodes of every axis at a limit.
+    for axis in 0..3 {
+        let torques = plan["torques"].as_array().unwrap();
+        let saturated = torques
+            .iter()
+            .filter(|u| u[axis].as_f64().unwrap().abs() > 0.98)
+            .count();
+        assert!(
+            saturated * 10 >= torques.len() * 8,
+            "axis {axis}: {saturated} of {}",
+            torques.len()
+        );
+    }
+    assert_eq!(plan["switch_times"].as_array().unwrap().len(), 5);
+}
+
+#[test]
+fn case_a_refined_is_the_unconstrained_optimum_and_case_fg_cannot_beat_it() {
+    let a = pso_then_refine("a-refine", "case_a", "1");
+    assert_eq!(a["status"], "converged");
+    let ta = a["tf"].as_f64().unwrap();
+    // The unconstrained time-optimal 135 deg slew about z: below the eigenaxis 2 sqrt(3 pi/4).
+    assert!(ta < 3.0699 && ta > 2.8, "{ta}");
+    let fg = pso_then_refine("fg-refine", "case_fg", "1");
+    let tfg = fg["tf"].as_f64().unwrap();
+    // Adding cones can only lengthen the slew; the SQP's tolerance is 1e-8 on the defects.
+    assert!(tfg >= ta - 1e-6, "case FG {tfg} below case A {ta}");
+    assert_eq!(fg["status"], "converged", "{}", fg["passes"]);
+    assert_eq!(fg["feasible"], true);
+}

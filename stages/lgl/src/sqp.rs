@@ -152,6 +152,17 @@ pub fn solve<P: OptimalControlProblem>(
     while iteration < settings.max_iterations {
         t.assemble(&z, &mut eval, &mut |_| {});
         violation = max_violation(&eval, t.path_rows);
+        // The KKT conditions at z with the current multipliers, free of the proximal term.
+        if iteration > 0 {
+            let residual = kkt_residual(&t, &eval, &gradient, &multipliers);
+            if violation <= settings.feasibility_tolerance
+                && residual <= settings.optimality_tolerance
+            {
+                kkt = residual;
+                status = SqpStatus::Converged;
+                break;
+            }
+        }
         let hessian = hessian(&t, &z, &multipliers, settings, proximal);
         let Some(qp) = solve_qp(&t, &eval, &hessian, &gradient, None, &mut qp_solves) else {
             status = SqpStatus::QpFailed;
@@ -247,9 +258,9 @@ pub fn solve<P: OptimalControlProblem>(
         }
         t.project(&mut z);
         proximal = if alpha >= 1.0 {
-            (proximal / 4.0).max(settings.hessian_floor)
+            (proximal / 10.0).max(settings.hessian_floor)
         } else {
-            (proximal * 10.0).min(1e6)
+            (proximal * 4.0).min(1e6)
         };
         for (m, d) in multipliers.iter_mut().zip(&duals) {
             *m += alpha * (d - *m);
@@ -324,6 +335,27 @@ fn initial_point<P: OptimalControlProblem>(t: &Transcription<P>, guess: &Initial
     }
     t.project(&mut z);
     z
+}
+
+/// `max(|grad f + J' y|, max_i |y_i c_i|)` over the inequality rows: stationarity and
+/// complementarity of the NLP at the evaluated point with multipliers `y`.
+fn kkt_residual<P: OptimalControlProblem>(
+    t: &Transcription<P>,
+    eval: &Evaluation,
+    gradient: &[f64],
+    multipliers: &[f64],
+) -> f64 {
+    let mut r = gradient.to_vec();
+    for (e, v) in t.entries.iter().zip(&eval.jacobian) {
+        r[e.col] += v * multipliers[e.row];
+    }
+    let stationarity = infinity_norm(&r);
+    let complementarity = eval
+        .inequality
+        .iter()
+        .zip(&multipliers[t.equality_rows..])
+        .fold(0.0f64, |a, (g, y)| a.max((g * y).abs()));
+    stationarity.max(complementarity)
 }
 
 fn max_violation(eval: &Evaluation, path_rows: usize) -> f64 {

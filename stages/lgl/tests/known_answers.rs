@@ -138,15 +138,22 @@ fn a_speed_limit_path_constraint_gives_d_over_v_plus_v() {
     let s = solve(&p, &free(3, 8), &g, &SqpSettings::default()).unwrap();
     assert_eq!(s.status, SqpStatus::Converged, "{:?}", s.log.last());
     let exact = d / v + v;
-    // The limit holds at the nodes only: between them the speed may exceed it by the
-    // interpolation error, which lets the collocated tf fall below the exact one by about
-    // that much (2e-4 with 8 nodes a segment), never above it by more than the tolerance.
+    assert!(s.states.iter().all(|x| x[1] <= v + 1e-8));
+    // The limit holds at the nodes only: between them the speed polynomial may bulge above
+    // it, and the collocated tf falls below the exact one by about the area of the bulges.
+    // Measure the bulge on a dense grid and check tf against it: the optimum is exact up to
+    // what the cheating between nodes can buy, never above it.
+    let excess = (0..=2000)
+        .map(|i| s.sample(s.tf * i as f64 / 2000.0).0[1] - v)
+        .fold(0.0f64, f64::max);
+    assert!(s.tf < exact + 1e-7, "tf {} vs {exact}", s.tf);
     assert!(
-        s.tf < exact + 1e-7 && s.tf > exact - 1e-3,
-        "tf {} vs {exact}",
+        exact - s.tf <= 2.0 * excess * s.tf + 1e-7,
+        "tf {} vs {exact}, bulge {excess}",
         s.tf
     );
-    assert!(s.states.iter().all(|x| x[1] <= v + 1e-8));
+    // 3 % with 8 nodes a segment: why stage two checks cones on a dense grid.
+    assert!(excess < 0.05, "bulge {excess}");
 }
 
 #[test]
