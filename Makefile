@@ -3,7 +3,6 @@
 CARGO ?= cargo
 SLEW := target/release/slew
 OUT ?= out
-CASES := case_a case_b case_fg bw180
 
 .PHONY: all build test bench pipeline fmt clippy clean
 
@@ -22,12 +21,15 @@ test:
 bench: build
 	$(SLEW) bench --scenario fixtures/cases/case_b.json
 
-# Stage one on the dissertation's cases and the Bilimoria-Wie slew; one guess file each.
+# The guess-vs-no-guess comparison (the dissertation's cases F and G) on case FG, case B and
+# the Bilimoria-Wie slew: one folder each under $(OUT) with the guess, both plans, diff.json
+# and diff.md; the tables are printed.
+PIPELINE_CASES := case_fg case_b bw180
 pipeline: build
 	@mkdir -p $(OUT)
-	@for c in $(CASES); do \
-		echo "== $$c"; \
-		$(SLEW) pso fixtures/cases/$$c.json --seed 1 --out $(OUT)/$$c.guess.json || exit $$?; \
+	@for c in $(PIPELINE_CASES); do \
+		$(SLEW) diff fixtures/cases/$$c.json --seed 1 --out-dir $(OUT)/$$c || exit $$?; \
+		echo; \
 	done
 
 fmt:

@@ -109,6 +109,17 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Case F against case G: refine from no guess and from the stage-one guess, side by side.
+    Diff {
+        /// Scenario file (JSON).
+        scenario: String,
+        /// Stage one's seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Folder for guess.json, plan_f.json, plan_g.json, diff.json and diff.md.
+        #[arg(long, default_value = "out")]
+        out_dir: String,
+    },
     /// Integrate a guess's or plan's torques forward and compare the end with its target.
     Verify {
         /// A guess file written by `slew pso`.
@@ -241,6 +252,15 @@ pub fn run() -> Result<()> {
                     println!("wrote {path}");
                 }
             }
+            Ok(())
+        }
+        Command::Diff {
+            scenario,
+            seed,
+            out_dir,
+        } => {
+            let d = crate::diff::run(&scenario, seed, &out_dir)?;
+            print!("{}", crate::diff::markdown(&d));
             Ok(())
         }
         Command::Verify { file, tolerance } => {

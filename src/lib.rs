@@ -14,6 +14,7 @@ pub mod attitude;
 pub mod attitude_ocp;
 pub mod bench;
 pub mod cli;
+pub mod diff;
 pub mod direct;
 pub mod error;
 pub mod executed;

@@ -162,3 +162,41 @@ fn case_a_refined_is_the_unconstrained_optimum_and_case_fg_cannot_beat_it() {
     assert_eq!(fg["status"], "converged", "{}", fg["passes"]);
     assert_eq!(fg["feasible"], true);
 }
+
+#[test]
+fn diff_writes_both_plans_and_says_what_disagrees_with_the_publication() {
+    let dir = scratch("diff-fg");
+    let o = run(&[
+        "diff",
+        &fixture("case_fg"),
+        "--seed",
+        "1",
+        "--out-dir",
+        dir.to_str().unwrap(),
+    ]);
+    let (stdout, stderr) = common::text(&o);
+    assert!(o.status.success(), "{stderr}");
+    for f in [
+        "guess.json",
+        "plan_f.json",
+        "plan_g.json",
+        "diff.json",
+        "diff.md",
+    ] {
+        assert!(dir.join(f).exists(), "{f} missing");
+    }
+    let d = read_json(&dir.join("diff.json"));
+    let bound = d["unconstrained_tf"].as_f64().unwrap();
+    for side in ["f", "g"] {
+        // No plan can beat the unconstrained optimum of the same rotation.
+        assert!(
+            d[side]["tf"].as_f64().unwrap() >= bound - 1e-6,
+            "{side}: {}",
+            d[side]
+        );
+    }
+    // The published case G time (2.80) is below that bound; the diff must say so.
+    assert!(bound > 2.80);
+    assert!(stdout.contains("cannot be right"), "{stdout}");
+    assert!(stdout.contains("| tf ("), "{stdout}");
+}

@@ -1,0 +1,400 @@
+//! `slew diff`: the dissertation's case F against case G on one scenario. The same slew is
+//! refined from no guess (F) and from stage one's guess (G); the two plans are compared side by
+//! side, with the unconstrained optimum of the same rotation as a lower bound that no plan can
+//! beat, and with the published numbers from the fixture's `reference`.
+
+use serde::Serialize;
+
+use crate::attitude::{angle_between, norm, Quaternion};
+use crate::error::{Result, SlewError};
+use crate::guess::write_json_atomic;
+use crate::scenario::Scenario;
+use crate::stage_one::{self, Method};
+use crate::stage_two::{refine, LglSettings, Plan, Start};
+
+/// One side of the comparison.
+#[derive(Debug, Clone, Serialize)]
+pub struct Side {
+    /// "F (no guess)" or "G (stage-one guess)".
+    pub label: String,
+    /// SQP status.
+    pub status: String,
+    /// Feasible on the dense grid and verified.
+    pub feasible: bool,
+    /// Final time.
+    pub tf: f64,
+    /// Side of each cone passed ("sun above", ...).
+    pub passages: Vec<String>,
+    /// SQP iterations.
+    pub iterations: usize,
+    /// QP solves.
+    pub qp_solves: usize,
+    /// Stage one's wall time (G only).
+    pub stage_one_s: f64,
+    /// Stage two's wall time.
+    pub stage_two_s: f64,
+    /// max |H + 1| (fitted costates) and the raw covector-mapping figure.
+    pub max_hamiltonian_error: f64,
+    /// Raw figure.
+    pub max_hamiltonian_error_raw: f64,
+    /// Worst cone intrusion along the executed path (degrees, negative = clear).
+    pub worst_intrusion_deg: f64,
+    /// Largest |u_i| / limit_i of the executed plan at the nodes (at most 1 by construction).
+    pub torque_use: f64,
+    /// Verification of the executed plan.
+    pub final_attitude_error_deg: f64,
+    /// Verification of the executed plan.
+    pub final_rate_error: f64,
+}
+
+/// The comparison.
+#[derive(Debug, Clone, Serialize)]
+pub struct Diff {
+    /// Scenario name.
+    pub scenario: String,
+    /// Stage one's seed.
+    pub seed: u64,
+    /// Time unit.
+    pub time_unit: String,
+    /// Stage one's tf (its guess).
+    pub guess_tf: f64,
+    /// Stage one's guess feasible at its samples / on the dense grid.
+    pub guess_feasible: (bool, bool),
+    /// The two refinements.
+    pub f: Side,
+    /// See `f`.
+    pub g: Side,
+    /// The same rotation without cones, refined from its own stage-one guess: a lower bound.
+    pub unconstrained_tf: Option<f64>,
+    /// Largest angle between the two plans' attitudes at equal fractions of their slews.
+    pub max_attitude_difference_deg: f64,
+    /// The fixture's published numbers.
+    pub reference: serde_json::Value,
+    /// Plain statements of what agrees and what does not.
+    pub findings: Vec<String>,
+}
+
+fn side(label: &str, plan: &Plan, stage_one_s: f64) -> Side {
+    let limits: Vec<f64> = plan.scenario["torque_limit"]
+        .as_f64()
+        .map(|v| vec![v; 3])
+        .or_else(|| {
+            plan.scenario["torque_limit"]
+                .as_array()
+                .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
+        })
+        .unwrap_or_else(|| vec![1.0; 3]);
+    Side {
+        label: label.into(),
+        status: serde_json::to_value(plan.status)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default(),
+        feasible: plan.feasible,
+        tf: plan.tf,
+        passages: plan
+            .passages
+            .iter()
+            .map(|p| format!("{} {}", p.cone, p.side))
+            .collect(),
+        iterations: plan.iterations,
+        qp_solves: plan.qp_solves,
+        stage_one_s,
+        stage_two_s: plan.elapsed_s,
+        max_hamiltonian_error: plan.max_hamiltonian_error,
+        max_hamiltonian_error_raw: plan.max_hamiltonian_error_raw,
+        worst_intrusion_deg: plan
+            .cone_clearance_executed_deg
+            .iter()
+            .map(|c| c.worst_deg)
+            .fold(f64::NEG_INFINITY, f64::max),
+        torque_use: plan
+            .torques
+            .iter()
+            .flat_map(|u| {
+                let limits = &limits;
+                (0..3).map(move |i| u[i].abs() / limits.get(i).copied().unwrap_or(1.0))
+            })
+            .fold(0.0, f64::max),
+        final_attitude_error_deg: plan.verification.final_attitude_error_deg,
+        final_rate_error: plan.verification.final_rate_error,
+    }
+}
+
+/// Attitude of a plan at fraction `s` of its slew, linear between nodes, renormalised.
+fn attitude_at(plan: &Plan, s: f64) -> Quaternion {
+    let t = s * plan.tf;
+    let i = plan
+        .t
+        .iter()
+        .rposition(|&x| x <= t)
+        .unwrap_or(0)
+        .min(plan.t.len().saturating_sub(2));
+    let (a, b) = (
+        plan.quaternion[i],
+        plan.quaternion[(i + 1).min(plan.t.len() - 1)],
+    );
+    let span = (plan.t[(i + 1).min(plan.t.len() - 1)] - plan.t[i]).max(1e-12);
+    let w = ((t - plan.t[i]) / span).clamp(0.0, 1.0);
+    let b = if a.iter().zip(&b).map(|(x, y)| x * y).sum::<f64>() < 0.0 {
+        b.map(|v| -v)
+    } else {
+        b
+    };
+    let q: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + w * (y - x)).collect();
+    let n = norm(&q);
+    [q[0] / n, q[1] / n, q[2] / n, q[3] / n]
+}
+
+/// Runs F and G (and the unconstrained bound) and writes `diff.json` and `diff.md` to `out_dir`.
+pub fn run(scenario_path: &str, seed: u64, out_dir: &str) -> Result<Diff> {
+    let scenario = Scenario::load(scenario_path)?;
+    let lgl = LglSettings::from_scenario(&scenario)?;
+    std::fs::create_dir_all(out_dir).map_err(|e| SlewError::Io {
+        file: out_dir.into(),
+        source: e,
+    })?;
+    let mut ipso = scenario.ipso.clone();
+    ipso.swarm.seed = seed;
+    eprintln!("{}: stage one (seed {seed})", scenario.name);
+    let guess = stage_one::run(&scenario, Method::Inverse, &ipso, &mut |_| {})?;
+    let guess_path = format!("{out_dir}/guess.json");
+    write_json_atomic(&guess_path, &guess)?;
+    eprintln!("{}: stage two from the guess (G)", scenario.name);
+    let g_plan = refine(&scenario, &Start::Guess(&guess, guess_path.clone()), &lgl)?;
+    write_json_atomic(&format!("{out_dir}/plan_g.json"), &g_plan)?;
+    eprintln!("{}: stage two from no guess (F)", scenario.name);
+    let f_plan = refine(&scenario, &Start::None, &lgl)?;
+    write_json_atomic(&format!("{out_dir}/plan_f.json"), &f_plan)?;
+    let unconstrained_tf = if scenario.keep_out.is_empty() {
+        None
+    } else {
+        eprintln!(
+            "{}: the same rotation without cones (lower bound)",
+            scenario.name
+        );
+        let mut free = scenario.clone();
+        free.keep_out.clear();
+        let free_guess = stage_one::run(&free, Method::Inverse, &ipso, &mut |_| {})?;
+        let plan = refine(
+            &free,
+            &Start::Guess(&free_guess, "unconstrained".into()),
+            &lgl,
+        )?;
+        (plan.status == slew_lgl::SqpStatus::Converged).then_some(plan.tf)
+    };
+    let max_difference = (0..=400)
+        .map(|i| {
+            let s = i as f64 / 400.0;
+            angle_between(&attitude_at(&f_plan, s), &attitude_at(&g_plan, s)).to_degrees()
+        })
+        .fold(0.0, f64::max);
+    let reference = scenario
+        .reference
+        .clone()
+        .unwrap_or(serde_json::Value::Null);
+    let f = side("F (no guess)", &f_plan, 0.0);
+    let g = side("G (stage-one guess)", &g_plan, guess.elapsed_s);
+    let findings = findings(&f, &g, unconstrained_tf, &reference, &scenario.time_unit);
+    let diff = Diff {
+        scenario: scenario.name.clone(),
+        seed,
+        time_unit: scenario.time_unit.clone(),
+        guess_tf: guess.tf,
+        guess_feasible: (guess.feasible, guess.feasible_dense),
+        f,
+        g,
+        unconstrained_tf,
+        max_attitude_difference_deg: max_difference,
+        reference,
+        findings,
+    };
+    write_json_atomic(&format!("{out_dir}/diff.json"), &diff)?;
+    let md = markdown(&diff);
+    std::fs::write(format!("{out_dir}/diff.md.partial"), &md)
+        .and_then(|_| {
+            std::fs::rename(
+                format!("{out_dir}/diff.md.partial"),
+                format!("{out_dir}/diff.md"),
+            )
+        })
+        .map_err(|e| SlewError::Io {
+            file: format!("{out_dir}/diff.md"),
+            source: e,
+        })?;
+    Ok(diff)
+}
+
+fn findings(
+    f: &Side,
+    g: &Side,
+    bound: Option<f64>,
+    reference: &serde_json::Value,
+    unit: &str,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    for s in [f, g] {
+        if s.status != "converged" {
+            out.push(format!(
+                "{} did not converge (status {}); its tf is not an optimum.",
+                s.label, s.status
+            ));
+        } else if !s.feasible {
+            out.push(format!(
+                "{} converged but is not feasible between the nodes or in execution (worst intrusion {:+.3} deg).",
+                s.label, s.worst_intrusion_deg
+            ));
+        }
+    }
+    if f.status == "converged" && g.status == "converged" {
+        let d = g.tf - f.tf;
+        out.push(if d.abs() < 1e-4 * f.tf {
+            format!("F and G reach the same tf ({:.4} {unit}).", f.tf)
+        } else if d < 0.0 {
+            format!(
+                "G is faster than F by {:.4} {unit} ({:.2} %).",
+                -d,
+                -100.0 * d / f.tf
+            )
+        } else {
+            format!(
+                "F is faster than G by {:.4} {unit} ({:.2} %).",
+                d,
+                100.0 * d / g.tf
+            )
+        });
+    }
+    if let Some(b) = bound {
+        for s in [f, g] {
+            if s.tf < b - 1e-6 {
+                out.push(format!(
+                    "{} ({:.4}) is below the unconstrained optimum {:.4}: impossible, a bug.",
+                    s.label, s.tf, b
+                ));
+            }
+        }
+    }
+    let published = |case: &str| {
+        reference
+            .get(case)
+            .and_then(|c| c.get("tf"))
+            .and_then(|v| v.as_f64())
+    };
+    for (case, s) in [("case_f", f), ("case_g", g)] {
+        if let Some(p) = published(case) {
+            let mut line = format!("Published {case} tf {p:.2}; ours {:.4}.", s.tf);
+            if let Some(b) = bound {
+                if p < b - 1e-6 {
+                    line += &format!(
+                        " The published figure is below the unconstrained optimum of the same rotation ({b:.4}), so it cannot be right."
+                    );
+                }
+            }
+            out.push(line);
+        }
+    }
+    out
+}
+
+/// The comparison as Markdown.
+pub fn markdown(d: &Diff) -> String {
+    let mut s = format!(
+        "## {}: no guess (F) vs stage-one guess (G), seed {}\n\nStage one: tf {:.4} {}, feasible at its samples {}, on the dense grid {}.\n\n",
+        d.scenario, d.seed, d.guess_tf, d.time_unit, d.guess_feasible.0, d.guess_feasible.1
+    );
+    s += "| | F (no guess) | G (stage-one guess) |\n| --- | --- | --- |\n";
+    let row = |name: &str, a: String, b: String| format!("| {name} | {a} | {b} |\n");
+    let (f, g) = (&d.f, &d.g);
+    s += &row("status", f.status.clone(), g.status.clone());
+    s += &row(
+        "feasible (dense grid, executed, verified)",
+        f.feasible.to_string(),
+        g.feasible.to_string(),
+    );
+    s += &row(
+        &format!("tf ({})", d.time_unit),
+        format!("{:.4}", f.tf),
+        format!("{:.4}", g.tf),
+    );
+    let round = |p: &[String]| {
+        if p.is_empty() {
+            "no cones".to_string()
+        } else {
+            p.join(", ")
+        }
+    };
+    s += &row("way round", round(&f.passages), round(&g.passages));
+    s += &row(
+        "SQP iterations / QP solves",
+        format!("{} / {}", f.iterations, f.qp_solves),
+        format!("{} / {}", g.iterations, g.qp_solves),
+    );
+    s += &row(
+        "stage one time (s)",
+        "-".into(),
+        format!("{:.2}", g.stage_one_s),
+    );
+    s += &row(
+        "stage two time (s)",
+        format!("{:.2}", f.stage_two_s),
+        format!("{:.2}", g.stage_two_s),
+    );
+    s += &row(
+        "total time (s)",
+        format!("{:.2}", f.stage_two_s),
+        format!("{:.2}", g.stage_one_s + g.stage_two_s),
+    );
+    s += &row(
+        "max abs(H + 1), fitted (raw)",
+        format!(
+            "{:.4} ({:.1})",
+            f.max_hamiltonian_error, f.max_hamiltonian_error_raw
+        ),
+        format!(
+            "{:.4} ({:.1})",
+            g.max_hamiltonian_error, g.max_hamiltonian_error_raw
+        ),
+    );
+    let intrusion = |v: f64| {
+        if v.is_finite() {
+            format!("{v:+.3}")
+        } else {
+            "no cones".to_string()
+        }
+    };
+    s += &row(
+        "worst cone intrusion, executed (deg)",
+        intrusion(f.worst_intrusion_deg),
+        intrusion(g.worst_intrusion_deg),
+    );
+    s += &row(
+        "largest torque / limit",
+        format!("{:.4}", f.torque_use),
+        format!("{:.4}", g.torque_use),
+    );
+    s += &row(
+        "final attitude error (deg)",
+        format!("{:.2e}", f.final_attitude_error_deg),
+        format!("{:.2e}", g.final_attitude_error_deg),
+    );
+    s += &row(
+        "final rate error",
+        format!("{:.2e}", f.final_rate_error),
+        format!("{:.2e}", g.final_rate_error),
+    );
+    s += &format!(
+        "\nLargest attitude difference between the plans: {:.2} deg.\n",
+        d.max_attitude_difference_deg
+    );
+    if let Some(b) = d.unconstrained_tf {
+        s += &format!(
+            "The same rotation without cones (lower bound): tf {b:.4} {}.\n",
+            d.time_unit
+        );
+    }
+    s += "\n";
+    for f in &d.findings {
+        s += &format!("- {f}\n");
+    }
+    s
+}
