@@ -103,6 +103,51 @@ pub struct Guess {
     pub scenario: Value,
 }
 
+impl Guess {
+    /// The inverse-dynamics particle (free control points of alpha, beta, theta, then the
+    /// normalised tf) and the number of free points per angle, rebuilt from this file's
+    /// control points; `path` names the file in errors.
+    pub fn inverse_particle(&self, path: &str, time_scale: f64) -> Result<(usize, Vec<f64>)> {
+        let cp = &self.control_points;
+        let mut particle = Vec::new();
+        let mut free = None;
+        for (name, points) in [
+            ("alpha", &cp.alpha),
+            ("beta", &cp.beta),
+            ("theta", &cp.theta),
+        ] {
+            let field = format!("control_points.{name}");
+            let points = points
+                .as_ref()
+                .ok_or_else(|| SlewError::input(path, &field, "missing"))?;
+            let max = crate::inverse::MAX_FREE_CONTROL_POINTS + 4;
+            if points.len() < 5 || points.len() > max || free.is_some_and(|f| f + 4 != points.len())
+            {
+                return Err(SlewError::input(
+                    path,
+                    field,
+                    format!(
+                        "expected 5 to {max} control points, the same for every angle, got {}",
+                        points.len()
+                    ),
+                ));
+            }
+            if points.iter().any(|v| !v.is_finite() || v.abs() > 1e3) {
+                return Err(SlewError::input(
+                    path,
+                    field,
+                    "expected finite angles (rad)",
+                ));
+            }
+            let n = points.len() - 4;
+            free = Some(n);
+            particle.extend_from_slice(&points[2..2 + n]);
+        }
+        particle.push(self.tf / time_scale);
+        Ok((free.unwrap_or(0), particle))
+    }
+}
+
 /// Writes `value` as pretty JSON to `path` atomically: a temporary file beside it, then a
 /// rename, so an interrupted run leaves the old file or none, never half of one.
 pub fn write_json_atomic<T: Serialize>(path: &str, value: &T) -> Result<()> {

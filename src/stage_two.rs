@@ -266,20 +266,8 @@ fn guess_function(
         Start::Guess(g, _) => {
             let tf = g.tf / slew.scaling.time;
             let cp = &g.control_points;
-            if let (Some(a), Some(b), Some(c)) = (&cp.alpha, &cp.beta, &cp.theta) {
-                let free = a.len().saturating_sub(4);
-                if free == 0 || b.len() != a.len() || c.len() != a.len() {
-                    return Err(SlewError::input(
-                        path,
-                        "control_points",
-                        "expected three angle splines of equal length >= 5",
-                    ));
-                }
-                let mut particle: Vec<f64> = [a, b, c]
-                    .iter()
-                    .flat_map(|p| p[2..2 + free].to_vec())
-                    .collect();
-                particle.push(tf);
+            if cp.alpha.is_some() {
+                let (free, particle) = g.inverse_particle(path, slew.scaling.time)?;
                 let fitness =
                     InverseDynamics::new(slew, free, 2, crate::inverse::WeightSet::Cpp.weights());
                 let end = fitness.trajectory(&particle, &[1.0]).quaternion[0];

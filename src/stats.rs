@@ -247,30 +247,7 @@ pub fn verify_file(path: &str, tolerance: f64) -> Result<Verification> {
         |field: &str| SlewError::input(path, format!("control_points.{field}"), "missing");
     match guess.method {
         Method::Inverse => {
-            let angles = [
-                ("alpha", &cp.alpha),
-                ("beta", &cp.beta),
-                ("theta", &cp.theta),
-            ];
-            let mut particle = Vec::new();
-            let mut free = 0;
-            for (name, points) in angles {
-                let points = points.as_ref().ok_or_else(|| missing(name))?;
-                if points.len() < 5 || points.len() > crate::inverse::MAX_FREE_CONTROL_POINTS + 4 {
-                    return Err(SlewError::input(
-                        path,
-                        format!("control_points.{name}"),
-                        format!(
-                            "expected 5 to {} control points, got {}",
-                            crate::inverse::MAX_FREE_CONTROL_POINTS + 4,
-                            points.len()
-                        ),
-                    ));
-                }
-                free = points.len() - 4;
-                particle.extend_from_slice(&points[2..2 + free]);
-            }
-            particle.push(tf);
+            let (free, particle) = guess.inverse_particle(path, slew.scaling.time)?;
             let f = InverseDynamics::new(&slew, free, 2, scenario.ipso.penalty_weights());
             let knots: Vec<f64> = f.breakpoints().iter().map(|u| u * tf).collect();
             verify(

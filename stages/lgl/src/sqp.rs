@@ -201,13 +201,7 @@ pub fn solve<P: OptimalControlProblem>(
         }
         // Local infeasibility: the elastic QP cannot reduce the linearised l1 violation any
         // further (its slacks already carry all of the current violation), repeatedly.
-        let current: f64 = eval.equality.iter().map(|v| v.abs()).sum::<f64>()
-            + eval
-                .inequality
-                .iter()
-                .take(t.path_rows)
-                .map(|v| v.max(0.0))
-                .sum::<f64>();
+        let current = l1_infeasibility(&eval, t.path_rows);
         let stuck = elastic && current - slack <= 1e-6 * (1.0 + current);
         elastic_streak = if stuck { elastic_streak + 1 } else { 0 };
         if elastic_streak >= 3 {
@@ -575,6 +569,11 @@ fn solve_qp<P: OptimalControlProblem>(
 /// l1 merit `tf + rho (|c|_1 + |g+|_1)` over the nonlinear rows (linear rows hold along the
 /// step by convexity).
 fn merit(eval: &Evaluation, path_rows: usize, tf: f64, rho: f64) -> f64 {
+    tf + rho * l1_infeasibility(eval, path_rows)
+}
+
+/// `|c|_1 + |g+|_1` over the equality rows and the (nonlinear) path rows.
+fn l1_infeasibility(eval: &Evaluation, path_rows: usize) -> f64 {
     let eq: f64 = eval.equality.iter().map(|v| v.abs()).sum();
     let ineq: f64 = eval
         .inequality
@@ -582,7 +581,7 @@ fn merit(eval: &Evaluation, path_rows: usize, tf: f64, rho: f64) -> f64 {
         .take(path_rows)
         .map(|v| v.max(0.0))
         .sum();
-    tf + rho * (eq + ineq)
+    eq + ineq
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -598,13 +597,7 @@ fn line_search<P: OptimalControlProblem>(
 ) -> (f64, bool) {
     let base = merit(eval, t.path_rows, t.final_time(z), rho);
     // Directional derivative of the merit along a QP step that satisfies the linearisation.
-    let infeasibility: f64 = eval.equality.iter().map(|v| v.abs()).sum::<f64>()
-        + eval
-            .inequality
-            .iter()
-            .take(t.path_rows)
-            .map(|v| v.max(0.0))
-            .sum::<f64>();
+    let infeasibility = l1_infeasibility(eval, t.path_rows);
     let slope = gradient.iter().zip(step).map(|(g, d)| g * d).sum::<f64>() - rho * infeasibility;
     let mut alpha = first;
     let mut trial = z.to_vec();
