@@ -10,6 +10,39 @@ use crate::normalised::NormalisedSlew;
 use crate::scenario::Scenario;
 use crate::stage_one::{self, evaluation_rate, Method};
 
+/// Stage two's wall time on case FG and case B, from stage one's guess and from none, at 50
+/// nodes in one segment (without switch refinement) and at the default settings.
+pub fn stage_two() -> Result<()> {
+    use crate::stage_two::{refine, LglSettings, Start};
+    println!("| stage two (seed 1 guess) | mesh | status | tf | SQP iterations | wall time |");
+    println!("| --- | --- | --- | --- | --- | --- |");
+    for case in ["case_fg", "case_b"] {
+        let path = format!("fixtures/cases/{case}.json");
+        let scenario = Scenario::load(&path)?;
+        let guess = stage_one::run(&scenario, Method::Inverse, &scenario.ipso, &mut |_| {})?;
+        let defaults = LglSettings::from_scenario(&scenario)?;
+        let single = LglSettings {
+            nodes: 50,
+            segments: 1,
+            switch_refinement: false,
+            ..defaults.clone()
+        };
+        for (mesh, settings) in [("50 nodes, 1 segment", &single), ("default", &defaults)] {
+            for (label, start) in [
+                ("guess", Start::Guess(&guess, "stage one".into())),
+                ("no guess", Start::None),
+            ] {
+                let plan = refine(&scenario, &start, settings)?;
+                println!(
+                    "| {case} from {label} | {mesh} | {:?} | {:.4} | {} | {:.2} s |",
+                    plan.status, plan.tf, plan.iterations, plan.elapsed_s
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Runs the benchmark and prints its figures as Markdown.
 pub fn run(scenario_path: &str, seconds: f64, full_run: bool) -> Result<()> {
     let scenario = Scenario::load(scenario_path)?;

@@ -168,7 +168,7 @@ enum Command {
         /// Seconds per kernel measurement.
         #[arg(long, default_value_t = 2.0)]
         seconds: f64,
-        /// Skip the full 500 x 3000 run.
+        /// Skip the full 500 x 3000 run and stage two.
         #[arg(long)]
         kernel_only: bool,
     },
@@ -321,7 +321,14 @@ pub fn run() -> Result<()> {
             scenario,
             seconds,
             kernel_only,
-        } => crate::bench::run(&scenario, seconds, !kernel_only),
+        } => {
+            crate::bench::run(&scenario, seconds, !kernel_only)?;
+            if !kernel_only {
+                println!();
+                crate::bench::stage_two()?;
+            }
+            Ok(())
+        }
     }
 }
 

@@ -546,12 +546,6 @@ fn solve_qp<P: OptimalControlProblem>(
     let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).ok()?;
     solver.solve();
     *qp_solves += 1;
-    if std::env::var_os("SLEW_QP_TRACE").is_some() {
-        eprintln!(
-            "qp: {} iterations, {:.4} s, {:?}",
-            solver.solution.iterations, solver.solution.solve_time, solver.solution.status
-        );
-    }
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {
             let step = solver.solution.x[..n].to_vec();
