@@ -210,19 +210,51 @@ pub fn run(scenario_path: &str, seed: u64, out_dir: &str) -> Result<Diff> {
         findings,
     };
     write_json_atomic(&format!("{out_dir}/diff.json"), &diff)?;
-    let md = markdown(&diff);
-    std::fs::write(format!("{out_dir}/diff.md.partial"), &md)
-        .and_then(|_| {
-            std::fs::rename(
-                format!("{out_dir}/diff.md.partial"),
-                format!("{out_dir}/diff.md"),
-            )
-        })
-        .map_err(|e| SlewError::Io {
-            file: format!("{out_dir}/diff.md"),
-            source: e,
-        })?;
+    let sky = crate::sky::sky_map(
+        &format!(
+            "{}: sensor path on the sky, F (no guess) and G (stage-one guess)",
+            scenario.name
+        ),
+        &scenario.keep_out,
+        &[
+            ("F: refined from no guess", &f_plan.sensor),
+            ("G: refined from the stage-one guess", &g_plan.sensor),
+            ("stage-one guess", &guess.samples.sensor),
+        ],
+    );
+    write_text_atomic(&format!("{out_dir}/sky.svg"), &sky)?;
+    let limit = scenario.torque_limit.iter().cloned().fold(0.0, f64::max);
+    let torque_plot = crate::sky::torques(
+        &format!(
+            "{}: torques of the executed plans and the guess",
+            scenario.name
+        ),
+        &scenario.time_unit,
+        limit,
+        &[
+            ("F (no guess)", &f_plan.t, &f_plan.torques),
+            ("G (stage-one guess)", &g_plan.t, &g_plan.torques),
+            ("stage-one guess", &guess.samples.t, &guess.samples.torques),
+        ],
+    );
+    write_text_atomic(&format!("{out_dir}/torques.svg"), &torque_plot)?;
+    let md = markdown(&diff) + "\n![sensor path on the sky](sky.svg)\n\n![torques](torques.svg)\n";
+    write_text_atomic(&format!("{out_dir}/diff.md"), &md)?;
     Ok(diff)
+}
+
+/// Writes text whole or not at all: a temporary beside the target, then a rename.
+fn write_text_atomic(path: &str, text: &str) -> Result<()> {
+    let partial = format!("{path}.partial");
+    std::fs::write(&partial, text)
+        .and_then(|_| std::fs::rename(&partial, path))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&partial);
+            SlewError::Io {
+                file: path.to_string(),
+                source: e,
+            }
+        })
 }
 
 fn findings(

@@ -26,6 +26,7 @@ pub mod keep_out;
 pub mod normalised;
 pub mod passage;
 pub mod scenario;
+pub mod sky;
 pub mod stage_one;
 pub mod stage_two;
 pub mod stats;

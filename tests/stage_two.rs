@@ -199,4 +199,43 @@ fn diff_writes_both_plans_and_says_what_disagrees_with_the_publication() {
     assert!(bound > 2.80);
     assert!(stdout.contains("cannot be right"), "{stdout}");
     assert!(stdout.contains("| tf ("), "{stdout}");
+    // The plots are well-formed SVG with every cone outline and both refined paths in them.
+    let sky = std::fs::read_to_string(dir.join("sky.svg")).unwrap();
+    let doc = roxmltree::Document::parse(&sky).expect("sky.svg is well-formed XML");
+    let polylines: Vec<_> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polyline"))
+        .collect();
+    for cone in ["sun", "moon", "earth"] {
+        assert!(
+            polylines
+                .iter()
+                .any(|n| n.attribute("data-cone") == Some(cone)),
+            "{cone} outline"
+        );
+    }
+    for path in [
+        "F: refined from no guess",
+        "G: refined from the stage-one guess",
+    ] {
+        let p = polylines
+            .iter()
+            .find(|n| n.attribute("data-path") == Some(path))
+            .expect(path);
+        assert!(
+            p.attribute("points").unwrap().split_whitespace().count() > 20,
+            "{path}"
+        );
+    }
+    let torques = std::fs::read_to_string(dir.join("torques.svg")).unwrap();
+    let doc = roxmltree::Document::parse(&torques).expect("torques.svg is well-formed XML");
+    assert_eq!(
+        doc.descendants()
+            .filter(|n| n.attribute("class") == Some("torque"))
+            .count(),
+        9
+    );
+    assert!(std::fs::read_to_string(dir.join("diff.md"))
+        .unwrap()
+        .contains("sky.svg"));
 }

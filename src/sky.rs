@@ -1,0 +1,260 @@
+//! SVG plots a person can read at a glance, written without a plotting crate (the output is
+//! a few polylines): the sensor's path on an azimuth-elevation map of the sky with the keep-out
+//! cones drawn, and torque histories.
+
+use std::fmt::Write;
+
+use crate::attitude::{cross, unit, Vector3};
+use crate::keep_out::KeepOut;
+
+const WIDTH: f64 = 900.0;
+const HEIGHT: f64 = 480.0;
+const LEFT: f64 = 60.0;
+const TOP: f64 = 30.0;
+const PLOT_W: f64 = 780.0;
+const PLOT_H: f64 = 390.0;
+/// Colours of successive paths and cones.
+const PATH_COLOURS: [&str; 4] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"];
+const CONE_COLOURS: [&str; 4] = ["#ff9f1c", "#2e86ab", "#7d7d7d", "#8c564b"];
+
+/// Azimuth and elevation of a unit vector, degrees.
+fn az_el(v: &Vector3) -> (f64, f64) {
+    (
+        v[1].atan2(v[0]).to_degrees(),
+        v[2].clamp(-1.0, 1.0).asin().to_degrees(),
+    )
+}
+
+fn to_px(az: f64, el: f64) -> (f64, f64) {
+    (
+        LEFT + (az + 180.0) / 360.0 * PLOT_W,
+        TOP + (90.0 - el) / 180.0 * PLOT_H,
+    )
+}
+
+/// Polyline point lists of a curve on the sphere, split where it wraps in azimuth.
+fn pieces(points: &[Vector3]) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut current = String::new();
+    let mut last_az: Option<f64> = None;
+    for p in points {
+        let (az, el) = az_el(p);
+        if let Some(prev) = last_az {
+            if (az - prev).abs() > 180.0 && !current.is_empty() {
+                out.push(std::mem::take(&mut current));
+            }
+        }
+        let (x, y) = to_px(az, el);
+        let _ = write!(current, "{x:.1},{y:.1} ");
+        last_az = Some(az);
+    }
+    if !current.is_empty() {
+        out.push(current);
+    }
+    out
+}
+
+/// The outline of a cone: the circle at its half-angle from its axis.
+fn cone_outline(cone: &KeepOut) -> Vec<Vector3> {
+    let d = cone.direction;
+    let helper = if d[2].abs() < 0.9 {
+        [0.0, 0.0, 1.0]
+    } else {
+        [1.0, 0.0, 0.0]
+    };
+    let e1 = unit(&cross(&d, &helper));
+    let e2 = cross(&d, &e1);
+    let (s, c) = cone.half_angle.sin_cos();
+    (0..=180)
+        .map(|i| {
+            let phi = i as f64 / 180.0 * std::f64::consts::TAU;
+            let (sp, cp) = phi.sin_cos();
+            [0, 1, 2].map(|k| c * d[k] + s * (cp * e1[k] + sp * e2[k]))
+        })
+        .collect()
+}
+
+/// The sky map: every cone outlined and labelled, every `(label, sensor path)` drawn, start
+/// and end marked.
+pub fn sky_map(title: &str, cones: &[KeepOut], paths: &[(&str, &[Vector3])]) -> String {
+    let mut s = header(title);
+    // Grid and axes.
+    for az in (-180..=180).step_by(45) {
+        let (x, _) = to_px(az as f64, 0.0);
+        let _ = write!(
+            s,
+            r##"<line class="grid" x1="{x:.1}" y1="{TOP}" x2="{x:.1}" y2="{:.1}" stroke="#ddd"/>"##,
+            TOP + PLOT_H
+        );
+        let _ = write!(
+            s,
+            r#"<text x="{x:.1}" y="{:.1}" text-anchor="middle" font-size="12">{az}</text>"#,
+            TOP + PLOT_H + 16.0
+        );
+    }
+    for el in (-90..=90).step_by(30) {
+        let (_, y) = to_px(0.0, el as f64);
+        let _ = write!(
+            s,
+            r##"<line class="grid" x1="{LEFT}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#ddd"/>"##,
+            LEFT + PLOT_W
+        );
+        let _ = write!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" text-anchor="end" font-size="12">{el}</text>"#,
+            LEFT - 6.0,
+            y + 4.0
+        );
+    }
+    let _ = write!(
+        s,
+        r#"<text x="{:.1}" y="{:.1}" text-anchor="middle" font-size="13">azimuth (deg)</text>"#,
+        LEFT + PLOT_W / 2.0,
+        HEIGHT - 8.0
+    );
+    let _ = write!(
+        s,
+        r#"<text x="16" y="{:.1}" font-size="13" transform="rotate(-90 16 {:.1})" text-anchor="middle">elevation (deg)</text>"#,
+        TOP + PLOT_H / 2.0,
+        TOP + PLOT_H / 2.0
+    );
+    for (i, cone) in cones.iter().enumerate() {
+        let colour = CONE_COLOURS[i % CONE_COLOURS.len()];
+        for piece in pieces(&cone_outline(cone)) {
+            let _ = write!(
+                s,
+                r#"<polyline class="cone" data-cone="{}" points="{piece}" fill="none" stroke="{colour}" stroke-width="2"/>"#,
+                escape(&cone.name)
+            );
+        }
+        let (x, y) = to_px(az_el(&cone.direction).0, az_el(&cone.direction).1);
+        let _ = write!(
+            s,
+            r#"<text x="{x:.1}" y="{y:.1}" text-anchor="middle" font-size="13" fill="{colour}">{} ({:.0} deg)</text>"#,
+            escape(&cone.name),
+            cone.half_angle.to_degrees()
+        );
+    }
+    for (i, (label, path)) in paths.iter().enumerate() {
+        let colour = PATH_COLOURS[i % PATH_COLOURS.len()];
+        for piece in pieces(path) {
+            let _ = write!(
+                s,
+                r#"<polyline class="path" data-path="{}" points="{piece}" fill="none" stroke="{colour}" stroke-width="2.5"/>"#,
+                escape(label)
+            );
+        }
+        if let (Some(a), Some(b)) = (path.first(), path.last()) {
+            for (p, mark) in [(a, "start"), (b, "end")] {
+                let (x, y) = to_px(az_el(p).0, az_el(p).1);
+                let _ = write!(
+                    s,
+                    r#"<circle cx="{x:.1}" cy="{y:.1}" r="4" fill="{colour}"><title>{mark}</title></circle>"#
+                );
+            }
+        }
+        let _ = write!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" font-size="13" fill="{colour}">{}</text>"#,
+            LEFT + 10.0,
+            TOP + 18.0 + 18.0 * i as f64,
+            escape(label)
+        );
+    }
+    s + "</svg>\n"
+}
+
+/// Torque histories `(label, times, torques)` per axis against time, with the limit marked.
+pub fn torques(
+    title: &str,
+    time_unit: &str,
+    limit: f64,
+    series: &[(&str, &[f64], &[Vector3])],
+) -> String {
+    let mut s = header(title);
+    let t_max = series
+        .iter()
+        .filter_map(|(_, t, _)| t.last().copied())
+        .fold(1e-9, f64::max);
+    let row_h = PLOT_H / 3.0;
+    for axis in 0..3 {
+        let top = TOP + axis as f64 * row_h;
+        let y_of = |u: f64| top + row_h * (0.5 - 0.45 * u / (1.15 * limit));
+        let _ = write!(
+            s,
+            r##"<rect x="{LEFT}" y="{top:.1}" width="{PLOT_W}" height="{:.1}" fill="none" stroke="#999"/>"##,
+            row_h - 6.0
+        );
+        for u in [-limit, 0.0, limit] {
+            let y = y_of(u);
+            let _ = write!(
+                s,
+                r##"<line x1="{LEFT}" y1="{y:.1}" x2="{:.1}" y2="{y:.1}" stroke="#ddd" stroke-dasharray="4 3"/>"##,
+                LEFT + PLOT_W
+            );
+            let _ = write!(
+                s,
+                r#"<text x="{:.1}" y="{:.1}" text-anchor="end" font-size="11">{u:+.2}</text>"#,
+                LEFT - 6.0,
+                y + 4.0
+            );
+        }
+        let _ = write!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" font-size="12">u{} (torque)</text>"#,
+            LEFT + PLOT_W - 90.0,
+            top + 14.0,
+            axis + 1
+        );
+        for (i, (label, t, u)) in series.iter().enumerate() {
+            let colour = PATH_COLOURS[i % PATH_COLOURS.len()];
+            let mut points = String::new();
+            for (ti, ui) in t.iter().zip(u.iter()) {
+                let _ = write!(
+                    points,
+                    "{:.1},{:.1} ",
+                    LEFT + ti / t_max * PLOT_W,
+                    y_of(ui[axis])
+                );
+            }
+            let _ = write!(
+                s,
+                r#"<polyline class="torque" data-series="{}" points="{points}" fill="none" stroke="{colour}" stroke-width="1.8"/>"#,
+                escape(label)
+            );
+            if axis == 0 {
+                let _ = write!(
+                    s,
+                    r#"<text x="{:.1}" y="{:.1}" font-size="12" fill="{colour}">{}</text>"#,
+                    LEFT + 10.0 + 220.0 * i as f64,
+                    TOP + PLOT_H + 22.0,
+                    escape(label)
+                );
+            }
+        }
+    }
+    let _ = write!(
+        s,
+        r#"<text x="{:.1}" y="{:.1}" text-anchor="middle" font-size="13">time ({}), 0 to {t_max:.3}</text>"#,
+        LEFT + PLOT_W / 2.0,
+        HEIGHT - 8.0,
+        escape(time_unit)
+    );
+    s + "</svg>\n"
+}
+
+fn header(title: &str) -> String {
+    format!(
+        r#"<?xml version="1.0" encoding="UTF-8"?>
+<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" viewBox="0 0 {WIDTH} {HEIGHT}" font-family="sans-serif"><title>{}</title><rect width="100%" height="100%" fill="white"/><text x="{LEFT}" y="18" font-size="15" font-weight="bold">{}</text>"#,
+        escape(title),
+        escape(title)
+    )
+}
+
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
