@@ -11,7 +11,7 @@ use crate::inverse::{InverseDynamics, WeightSet, MAX_FREE_CONTROL_POINTS};
 use crate::normalised::{uniform_parameters, NormalisedSlew, Trajectory, Violations};
 use crate::passage::passages;
 use crate::scenario::Scenario;
-use crate::verify::{verify, DEFAULT_TOLERANCE};
+use crate::verify::{verify_in_u, DEFAULT_TOLERANCE};
 
 /// Which stage-one method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
@@ -165,6 +165,20 @@ pub fn run(
     }
 }
 
+/// The swarm on one fitness, timed.
+fn run_swarm<O: Objective>(
+    scenario: &Scenario,
+    fitness: &O,
+    bounds: slew_swarm::Bounds,
+    settings: &IpsoSettings,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(slew_swarm::SwarmOutcome, f64)> {
+    let start = std::time::Instant::now();
+    let outcome = minimise(fitness, &bounds, &settings.swarm, progress)
+        .map_err(|e| SlewError::input(&scenario.file, "ipso.swarm", e.to_string()))?;
+    Ok((outcome, start.elapsed().as_secs_f64()))
+}
+
 fn run_inverse(
     scenario: &Scenario,
     slew: &NormalisedSlew,
@@ -192,21 +206,16 @@ fn run_inverse(
         settings.samples,
         settings.penalty_weights(),
     );
-    let bounds = fitness.bounds();
-    let start = std::time::Instant::now();
-    let outcome = minimise(&fitness, &bounds, &settings.swarm, progress)
-        .map_err(|e| SlewError::input(&scenario.file, "ipso.swarm", e.to_string()))?;
-    let elapsed = start.elapsed().as_secs_f64();
+    let (outcome, elapsed) = run_swarm(scenario, &fitness, fitness.bounds(), settings, progress)?;
     let best = &outcome.best_position;
     let tf = fitness.final_time(best);
     let samples = fitness.trajectory(best, &uniform_parameters(settings.samples));
     let dense = fitness.trajectory(best, &uniform_parameters(settings.dense_samples()));
-    let breakpoints: Vec<f64> = fitness.breakpoints().iter().map(|u| u * tf).collect();
-    let verification = verify(
+    let verification = verify_in_u(
         slew,
         tf,
-        &|t| fitness.torque_at(best, (t / tf).clamp(0.0, 1.0)),
-        &breakpoints,
+        &|u| fitness.torque_at(best, u),
+        fitness.breakpoints(),
         settings.verify_tolerance,
     )?;
     let [alpha, beta, theta] = fitness.all_control_points(best);
@@ -244,11 +253,7 @@ fn run_direct(
         settings.penalty_weights(),
         settings.direct_end_weight,
     );
-    let bounds = fitness.bounds();
-    let start = std::time::Instant::now();
-    let outcome = minimise(&fitness, &bounds, &settings.swarm, progress)
-        .map_err(|e| SlewError::input(&scenario.file, "ipso.swarm", e.to_string()))?;
-    let elapsed = start.elapsed().as_secs_f64();
+    let (outcome, elapsed) = run_swarm(scenario, &fitness, fitness.bounds(), settings, progress)?;
     let best = &outcome.best_position;
     let tf = fitness.final_time(best);
     let torque = |t: f64| fitness.torque_at(best, (t / tf).clamp(0.0, 1.0));
@@ -277,8 +282,13 @@ fn run_direct(
     };
     let samples = trajectory_at(settings.samples)?;
     let dense = trajectory_at(settings.dense_samples())?;
-    let breakpoints: Vec<f64> = fitness.breakpoints().iter().map(|u| u * tf).collect();
-    let verification = verify(slew, tf, &torque, &breakpoints, settings.verify_tolerance)?;
+    let verification = verify_in_u(
+        slew,
+        tf,
+        &|u| fitness.torque_at(best, u),
+        fitness.breakpoints(),
+        settings.verify_tolerance,
+    )?;
     let n = settings.direct_control_points;
     let axis = |k: usize| Some(best[k * n..(k + 1) * n].to_vec());
     let control_points = ControlPoints {

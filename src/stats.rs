@@ -9,7 +9,7 @@ use crate::inverse::InverseDynamics;
 use crate::normalised::NormalisedSlew;
 use crate::scenario::Scenario;
 use crate::stage_one::{self, IpsoSettings, Method};
-use crate::verify::{verify, Verification};
+use crate::verify::{verify, verify_in_u, Verification};
 
 /// A run is a "minor" violation when, at the samples, no torque exceeds its limit by more than
 /// this fraction of the limit...
@@ -249,12 +249,11 @@ pub fn verify_file(path: &str, tolerance: f64) -> Result<Verification> {
         Method::Inverse => {
             let (free, particle) = guess.inverse_particle(path, slew.scaling.time)?;
             let f = InverseDynamics::new(&slew, free, 2, scenario.ipso.penalty_weights());
-            let knots: Vec<f64> = f.breakpoints().iter().map(|u| u * tf).collect();
-            verify(
+            verify_in_u(
                 &slew,
                 tf,
-                &|t| f.torque_at(&particle, (t / tf).clamp(0.0, 1.0)),
-                &knots,
+                &|u| f.torque_at(&particle, u),
+                f.breakpoints(),
                 tolerance,
             )
         }
@@ -287,12 +286,11 @@ pub fn verify_file(path: &str, tolerance: f64) -> Result<Verification> {
                 scenario.ipso.penalty_weights(),
                 1.0,
             );
-            let knots: Vec<f64> = f.breakpoints().iter().map(|u| u * tf).collect();
-            verify(
+            verify_in_u(
                 &slew,
                 tf,
-                &|t| f.torque_at(&particle, (t / tf).clamp(0.0, 1.0)),
-                &knots,
+                &|u| f.torque_at(&particle, u),
+                f.breakpoints(),
                 tolerance,
             )
         }

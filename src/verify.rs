@@ -65,6 +65,25 @@ pub fn verify(
     Ok(compare_with_target(slew, &end, tolerance, stats.steps))
 }
 
+/// [`verify`] for a torque history given as a function of normalised time `u = t / tf`, with
+/// breakpoints (spline knots) given in `u` as well.
+pub fn verify_in_u(
+    slew: &NormalisedSlew,
+    tf: f64,
+    torque_at_u: &dyn Fn(f64) -> Vector3,
+    knots_u: &[f64],
+    tolerance: f64,
+) -> Result<Verification> {
+    let knots: Vec<f64> = knots_u.iter().map(|u| u * tf).collect();
+    verify(
+        slew,
+        tf,
+        &|t| torque_at_u((t / tf).clamp(0.0, 1.0)),
+        &knots,
+        tolerance,
+    )
+}
+
 /// Compares a final state `[w, e]` (normalised) with the target.
 pub fn compare_with_target(
     slew: &NormalisedSlew,
