@@ -235,7 +235,7 @@ pub fn run() -> Result<()> {
             settings.sqp.verbose |= verbose;
             settings.validate("command line")?;
             let loaded = match &guess {
-                Some(path) => Some(crate::stats::load_guess(path)?),
+                Some(path) => Some(crate::files::load_guess(path)?),
                 None => None,
             };
             let start = match (&loaded, &guess) {
@@ -271,7 +271,7 @@ pub fn run() -> Result<()> {
                     format!("expected a number in (0, 1e-3), got {tolerance}"),
                 ));
             }
-            let v = crate::stats::verify_file(&file, tolerance)?;
+            let v = crate::files::verify_file(&file, tolerance)?;
             println!(
                 "{file}: final attitude error {:.3e} deg, final rate error {:.3e} (tolerance {tolerance:e}, {} steps)",
                 v.final_attitude_error_deg, v.final_rate_error, v.steps

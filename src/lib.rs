@@ -19,6 +19,7 @@ pub mod direct;
 pub mod error;
 pub mod executed;
 pub mod fast_trig;
+pub mod files;
 pub mod guess;
 pub mod integrate;
 pub mod inverse;

@@ -1,15 +1,12 @@
 //! Run statistics of stage one over swarm sizes and seeds (the dissertation's table in
-//! REFERENCE.md section 3), and re-verification of written guess files.
+//! REFERENCE.md section 3).
 
 use serde::Serialize;
 
-use crate::error::{Result, SlewError};
+use crate::error::Result;
 use crate::guess::Guess;
-use crate::inverse::InverseDynamics;
-use crate::normalised::NormalisedSlew;
 use crate::scenario::Scenario;
 use crate::stage_one::{self, IpsoSettings, Method};
-use crate::verify::{verify, verify_in_u, Verification};
 
 /// A run is a "minor" violation when, at the samples, no torque exceeds its limit by more than
 /// this fraction of the limit...
@@ -225,141 +222,4 @@ fn summarise(particles: usize, runs: Vec<RunRecord>) -> StatsRow {
         below: runs.iter().filter(|r| r.side == "below").count(),
         runs,
     }
-}
-
-/// Re-verifies a guess file by forward integration of its torque history, rebuilt from its
-/// control points and its embedded scenario.
-pub fn verify_file(path: &str, tolerance: f64) -> Result<Verification> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| SlewError::input(path, "", format!("cannot read: {e}")))?;
-    let value: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| SlewError::input(path, "", format!("not valid JSON: {e}")))?;
-    if value.get("stage").and_then(|s| s.as_str()) == Some("lgl") {
-        return verify_plan(path, value, tolerance);
-    }
-    let guess = guess_from_value(path, value)?;
-    let scenario_text = guess.scenario.to_string();
-    let scenario = Scenario::parse(&format!("{path} (embedded scenario)"), &scenario_text)?;
-    let slew = NormalisedSlew::new(&scenario);
-    let tf = guess.tf / slew.scaling.time;
-    let cp = &guess.control_points;
-    let missing =
-        |field: &str| SlewError::input(path, format!("control_points.{field}"), "missing");
-    match guess.method {
-        Method::Inverse => {
-            let (free, particle) = guess.inverse_particle(path, slew.scaling.time)?;
-            let f = InverseDynamics::new(&slew, free, 2, scenario.ipso.penalty_weights());
-            verify_in_u(
-                &slew,
-                tf,
-                &|u| f.torque_at(&particle, u),
-                f.breakpoints(),
-                tolerance,
-            )
-        }
-        Method::Direct => {
-            let axes = [
-                ("torque_1", &cp.torque_1),
-                ("torque_2", &cp.torque_2),
-                ("torque_3", &cp.torque_3),
-            ];
-            let mut particle = Vec::new();
-            let mut n = 0;
-            for (name, points) in axes {
-                let points = points.as_ref().ok_or_else(|| missing(name))?;
-                n = points.len();
-                particle.extend_from_slice(points);
-            }
-            if n < 4 {
-                return Err(SlewError::input(
-                    path,
-                    "control_points",
-                    "expected at least 4 per axis",
-                ));
-            }
-            particle.push(tf);
-            let f = crate::direct::DirectShooting::new(
-                &slew,
-                n,
-                2,
-                1,
-                scenario.ipso.penalty_weights(),
-                1.0,
-            );
-            verify_in_u(
-                &slew,
-                tf,
-                &|u| f.torque_at(&particle, u),
-                f.breakpoints(),
-                tolerance,
-            )
-        }
-    }
-}
-
-fn guess_from_value(path: &str, value: serde_json::Value) -> Result<Guess> {
-    serde_path_to_error::deserialize(&value).map_err(|e| {
-        SlewError::input(
-            path,
-            e.path().to_string(),
-            format!("{} (expected a guess written by `slew pso`)", e.inner()),
-        )
-    })
-}
-
-/// Reads a guess file written by `slew pso`.
-pub fn load_guess(path: &str) -> Result<Guess> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| SlewError::input(path, "", format!("cannot read the guess: {e}")))?;
-    let value: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| SlewError::input(path, "", format!("not valid JSON: {e}")))?;
-    guess_from_value(path, value)
-}
-
-/// Re-verifies a plan: its executable torque rebuilt from its nodes, integrated forward.
-fn verify_plan(path: &str, value: serde_json::Value, tolerance: f64) -> Result<Verification> {
-    let plan: crate::stage_two::Plan = serde_path_to_error::deserialize(&value).map_err(|e| {
-        SlewError::input(
-            path,
-            e.path().to_string(),
-            format!("{} (expected a plan written by `slew refine`)", e.inner()),
-        )
-    })?;
-    let scenario = Scenario::parse(
-        &format!("{path} (embedded scenario)"),
-        &plan.scenario.to_string(),
-    )?;
-    let slew = NormalisedSlew::new(&scenario);
-    let s = slew.scaling;
-    let nodes: usize = plan.segment_degrees.iter().map(|d| d + 1).sum();
-    if plan.torques.len() != nodes || plan.segment_durations.len() != plan.segment_degrees.len() {
-        return Err(SlewError::input(
-            path,
-            "torques",
-            format!(
-                "expected {nodes} nodes for the segments given, got {}",
-                plan.torques.len()
-            ),
-        ));
-    }
-    let torques: Vec<[f64; 3]> = plan
-        .torques
-        .iter()
-        .map(|u| [u[0] / s.torque, u[1] / s.torque, u[2] / s.torque])
-        .collect();
-    let durations: Vec<f64> = plan.segment_durations.iter().map(|d| d / s.time).collect();
-    let executed = crate::executed::ExecutedTorque::new(
-        &plan.segment_degrees,
-        &durations,
-        &torques,
-        slew.torque_limit,
-    );
-    let tf: f64 = durations.iter().sum();
-    verify(
-        &slew,
-        tf,
-        &|t| executed.at(t),
-        &executed.joints(),
-        tolerance,
-    )
 }
