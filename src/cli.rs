@@ -116,6 +116,10 @@ enum Command {
         /// Stage one's seed.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// A range of seeds, `A..B` inclusive: the full comparison for the first, then stage
+        /// one and G for every seed, with statistics (overrides --seed).
+        #[arg(long)]
+        seeds: Option<String>,
         /// Folder for guess.json, plan_f.json, plan_g.json, diff.json and diff.md.
         #[arg(long, default_value = "out")]
         out_dir: String,
@@ -257,10 +261,20 @@ pub fn run() -> Result<()> {
         Command::Diff {
             scenario,
             seed,
+            seeds,
             out_dir,
         } => {
-            let d = crate::diff::run(&scenario, seed, &out_dir)?;
+            let range = match &seeds {
+                Some(text) => Some(parse_seed_range(text)?),
+                None => None,
+            };
+            let first = range.as_ref().map_or(seed, |r| *r.start());
+            let d = crate::diff::run(&scenario, first, &out_dir)?;
             print!("{}", crate::diff::markdown(&d));
+            if let Some(range) = range {
+                let table = crate::diff::across_seeds(&scenario, range, &d, &out_dir)?;
+                print!("{}", crate::diff::seeds_markdown(&table));
+            }
             Ok(())
         }
         Command::Verify { file, tolerance } => {
@@ -330,6 +344,26 @@ pub fn run() -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// `A..B` (inclusive) with `A <= B`.
+fn parse_seed_range(text: &str) -> Result<std::ops::RangeInclusive<u64>> {
+    let bad = || {
+        SlewError::input(
+            "--seeds",
+            "",
+            format!("expected a seed range such as 1..20 (first <= last), got '{text}'"),
+        )
+    };
+    let (a, b) = text.split_once("..").ok_or_else(bad)?;
+    let (a, b): (u64, u64) = (
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    );
+    if a > b {
+        return Err(bad());
+    }
+    Ok(a..=b)
 }
 
 fn apply_swarm_args(settings: &mut stage_one::IpsoSettings, args: &SwarmArgs) {

@@ -239,3 +239,34 @@ fn diff_writes_both_plans_and_says_what_disagrees_with_the_publication() {
         .unwrap()
         .contains("sky.svg"));
 }
+
+#[test]
+fn a_seed_range_that_does_not_parse_exits_2() {
+    for bad in ["x", "5..2", "1..", "..3", "1-20"] {
+        let o = run(&["diff", &fixture("case_a"), "--seeds", bad]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(common::text(&o).1.contains("--seeds"), "{bad}");
+    }
+}
+
+#[test]
+fn diff_across_seeds_counts_the_seeds_that_reach_the_best_basin() {
+    let dir = scratch("diff-seeds");
+    let o = run(&[
+        "diff",
+        &fixture("case_a"),
+        "--seeds",
+        "1..2",
+        "--out-dir",
+        dir.to_str().unwrap(),
+    ]);
+    let (stdout, stderr) = common::text(&o);
+    assert!(o.status.success(), "{stderr}");
+    let t = read_json(&dir.join("seeds.json"));
+    assert_eq!(t["seeds"].as_array().unwrap().len(), 2);
+    let best = t["best_tf"].as_f64().unwrap();
+    // Case A has no cones: every guess should refine to the one unconstrained optimum.
+    assert_eq!(t["best_basin_seeds"], 2, "{t}");
+    assert!(best > 2.8 && best < 3.0699, "{best}");
+    assert!(stdout.contains("across 2 seeds"), "{stdout}");
+}
