@@ -109,6 +109,18 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Plan one or more slews: stage one, stage two from its guess, verification, report, plots.
+    Pipeline {
+        /// Scenario files, or folders of them (planned in turn).
+        #[arg(required = true)]
+        scenarios: Vec<String>,
+        /// Stage one's seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Folder for one sub-folder per scenario and summary.json.
+        #[arg(long, default_value = "out")]
+        out_dir: String,
+    },
     /// Case F against case G: refine from no guess and from the stage-one guess, side by side.
     Diff {
         /// Scenario file (JSON).
@@ -256,6 +268,16 @@ pub fn run() -> Result<()> {
                     println!("wrote {path}");
                 }
             }
+            Ok(())
+        }
+        Command::Pipeline {
+            scenarios,
+            seed,
+            out_dir,
+        } => {
+            let files = crate::pipeline::scenario_files(&scenarios)?;
+            let rows = crate::pipeline::run(&files, seed, &out_dir)?;
+            print!("{}", crate::pipeline::summary_markdown(&rows));
             Ok(())
         }
         Command::Diff {

@@ -244,7 +244,7 @@ pub fn run(scenario_path: &str, seed: u64, out_dir: &str) -> Result<Diff> {
 }
 
 /// Writes text whole or not at all: a temporary beside the target, then a rename.
-fn write_text_atomic(path: &str, text: &str) -> Result<()> {
+pub(crate) fn write_text_atomic(path: &str, text: &str) -> Result<()> {
     let partial = format!("{path}.partial");
     std::fs::write(&partial, text)
         .and_then(|_| std::fs::rename(&partial, path))

@@ -26,6 +26,7 @@ pub mod inverse;
 pub mod keep_out;
 pub mod normalised;
 pub mod passage;
+pub mod pipeline;
 pub mod scenario;
 pub mod sky;
 pub mod stage_one;

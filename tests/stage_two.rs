@@ -270,3 +270,42 @@ fn diff_across_seeds_counts_the_seeds_that_reach_the_best_basin() {
     assert!(best > 2.8 && best < 3.0699, "{best}");
     assert!(stdout.contains("across 2 seeds"), "{stdout}");
 }
+
+#[test]
+fn pipeline_plans_a_queue_and_rejects_bad_arguments() {
+    let queue = scratch("pipeline-queue");
+    std::fs::copy(fixture("case_a"), queue.join("case_a.json")).unwrap();
+    let out = scratch("pipeline-out");
+    let o = run(&[
+        "pipeline",
+        queue.to_str().unwrap(),
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    let (stdout, stderr) = common::text(&o);
+    assert!(o.status.success(), "{stderr}");
+    for f in [
+        "guess.json",
+        "plan.json",
+        "report.md",
+        "sky.svg",
+        "torques.svg",
+    ] {
+        assert!(out.join("case_a").join(f).exists(), "{f} missing");
+    }
+    let rows = read_json(&out.join("summary.json"));
+    assert_eq!(rows[0]["status"], "converged");
+    assert_eq!(rows[0]["feasible"], true);
+    assert!(stdout.contains("| case_a |"), "{stdout}");
+    // Progress for each stage goes to stderr.
+    assert!(
+        stderr.contains("stage one") && stderr.contains("stage two"),
+        "{stderr}"
+    );
+    let empty = scratch("pipeline-empty");
+    let o = run(&["pipeline", empty.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = run(&["pipeline", "no/such/scenario.json"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(common::text(&o).1.contains("no/such/scenario.json"));
+}

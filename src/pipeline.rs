@@ -1,0 +1,180 @@
+//! `slew pipeline`: stage one, stage two from its guess, verification, and a report with plots,
+//! for one scenario or a queue of them (a burst-chasing telescope's list of targets).
+
+use serde::Serialize;
+
+use crate::error::{Result, SlewError};
+use crate::guess::write_json_atomic;
+use crate::scenario::Scenario;
+use crate::stage_one::{self, Method};
+use crate::stage_two::{refine, LglSettings, Start};
+
+/// One line of the summary table.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    /// Scenario name.
+    pub scenario: String,
+    /// Folder written.
+    pub folder: String,
+    /// Stage one's tf and feasibility at its samples.
+    pub guess_tf: f64,
+    /// See `guess_tf`.
+    pub guess_feasible: bool,
+    /// Stage two's status.
+    pub status: String,
+    /// Stage two's plan is feasible (dense grid, executed, verified).
+    pub feasible: bool,
+    /// The plan's tf.
+    pub tf: f64,
+    /// The executed plan's final attitude error, degrees.
+    pub attitude_error_deg: f64,
+    /// Wall time of both stages, seconds.
+    pub total_s: f64,
+}
+
+/// The scenario files named: files as given, folders expanded to their `*.json` (sorted).
+pub fn scenario_files(args: &[String]) -> Result<Vec<String>> {
+    let mut out = Vec::new();
+    for arg in args {
+        let path = std::path::Path::new(arg);
+        if path.is_dir() {
+            let mut found: Vec<String> = std::fs::read_dir(path)
+                .map_err(|e| SlewError::input(arg, "", format!("cannot read the folder: {e}")))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "json"))
+                .map(|p| p.to_string_lossy().into_owned())
+                .collect();
+            if found.is_empty() {
+                return Err(SlewError::input(
+                    arg,
+                    "",
+                    "the folder holds no scenario (*.json) files",
+                ));
+            }
+            found.sort();
+            out.extend(found);
+        } else if path.is_file() {
+            out.push(arg.clone());
+        } else {
+            return Err(SlewError::input(arg, "", "no such file or folder"));
+        }
+    }
+    Ok(out)
+}
+
+/// Plans every scenario in turn into `out_dir/<name>/` and returns the summary rows.
+pub fn run(files: &[String], seed: u64, out_dir: &str) -> Result<Vec<Row>> {
+    // Read and validate every scenario before planning any, so a bad file in the queue is
+    // reported at once and nothing is half done.
+    let scenarios: Vec<Scenario> = files
+        .iter()
+        .map(|f| Scenario::load(f))
+        .collect::<Result<_>>()?;
+    let mut rows = Vec::new();
+    for scenario in &scenarios {
+        let lgl = LglSettings::from_scenario(scenario)?;
+        let folder = format!("{out_dir}/{}", scenario.name);
+        std::fs::create_dir_all(&folder).map_err(|e| SlewError::Io {
+            file: folder.clone(),
+            source: e,
+        })?;
+        let mut ipso = scenario.ipso.clone();
+        ipso.swarm.seed = seed;
+        eprintln!(
+            "{}: stage one (seed {seed}, {} particles x {} iterations)",
+            scenario.name, ipso.swarm.particles, ipso.swarm.iterations
+        );
+        let guess = stage_one::run(scenario, Method::Inverse, &ipso, &mut |_| {})?;
+        let guess_path = format!("{folder}/guess.json");
+        write_json_atomic(&guess_path, &guess)?;
+        eprintln!(
+            "{}: stage two from the guess (tf {:.4})",
+            scenario.name, guess.tf
+        );
+        let plan = refine(scenario, &Start::Guess(&guess, guess_path), &lgl)?;
+        write_json_atomic(&format!("{folder}/plan.json"), &plan)?;
+        let sky = crate::sky::sky_map(
+            &format!("{}: sensor path on the sky", scenario.name),
+            &scenario.keep_out,
+            &[
+                ("refined plan", &plan.sensor),
+                ("stage-one guess", &guess.samples.sensor),
+            ],
+        );
+        crate::diff::write_text_atomic(&format!("{folder}/sky.svg"), &sky)?;
+        let limit = scenario.torque_limit.iter().cloned().fold(0.0, f64::max);
+        let torques = crate::sky::torques(
+            &format!("{}: torques", scenario.name),
+            &scenario.time_unit,
+            limit,
+            &[
+                ("refined plan", &plan.t, &plan.torques),
+                ("stage-one guess", &guess.samples.t, &guess.samples.torques),
+            ],
+        );
+        crate::diff::write_text_atomic(&format!("{folder}/torques.svg"), &torques)?;
+        let status = serde_json::to_value(plan.status)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default();
+        let report = format!(
+            "# {name}\n\n{description}\n\n| | stage one (guess) | stage two (plan) |\n| --- | --- | --- |\n\
+             | status | {gs} | {status} |\n| feasible | {gf} at its samples, {gd} on the dense grid | {pf} |\n\
+             | tf ({unit}) | {gtf:.4} | {ptf:.4} |\n| verification: final attitude error (deg) | {gv:.2e} | {pv:.2e} |\n\
+             | wall time (s) | {gt:.2} | {pt:.2} |\n\nmax abs(H + 1) of the plan: {h:.4} (raw covector mapping {hr:.1}).\n\n\
+             ![sensor path on the sky](sky.svg)\n\n![torques](torques.svg)\n",
+            name = scenario.name,
+            description = scenario.description.clone().unwrap_or_default(),
+            gs = "done",
+            gf = guess.feasible,
+            gd = guess.feasible_dense,
+            pf = plan.feasible,
+            unit = scenario.time_unit,
+            gtf = guess.tf,
+            ptf = plan.tf,
+            gv = guess.verification.final_attitude_error_deg,
+            pv = plan.verification.final_attitude_error_deg,
+            gt = guess.elapsed_s,
+            pt = plan.elapsed_s,
+            h = plan.max_hamiltonian_error,
+            hr = plan.max_hamiltonian_error_raw,
+        );
+        crate::diff::write_text_atomic(&format!("{folder}/report.md"), &report)?;
+        rows.push(Row {
+            scenario: scenario.name.clone(),
+            folder,
+            guess_tf: guess.tf,
+            guess_feasible: guess.feasible,
+            status,
+            feasible: plan.feasible,
+            tf: plan.tf,
+            attitude_error_deg: plan.verification.final_attitude_error_deg,
+            total_s: guess.elapsed_s + plan.elapsed_s,
+        });
+    }
+    write_json_atomic(&format!("{out_dir}/summary.json"), &rows)?;
+    Ok(rows)
+}
+
+/// The summary table as Markdown.
+pub fn summary_markdown(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "| scenario | guess tf | guess feasible (samples) | plan status | plan feasible | plan tf | attitude error (deg) | time (s) | folder |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for r in rows {
+        s += &format!(
+            "| {} | {:.4} | {} | {} | {} | {:.4} | {:.2e} | {:.2} | {} |\n",
+            r.scenario,
+            r.guess_tf,
+            r.guess_feasible,
+            r.status,
+            r.feasible,
+            r.tf,
+            r.attitude_error_deg,
+            r.total_s,
+            r.folder
+        );
+    }
+    s
+}
