@@ -86,10 +86,7 @@ fn side(label: &str, plan: &Plan, stage_one_s: f64) -> Side {
         .unwrap_or_else(|| vec![1.0; 3]);
     Side {
         label: label.into(),
-        status: serde_json::to_value(plan.status)
-            .ok()
-            .and_then(|v| v.as_str().map(str::to_string))
-            .unwrap_or_default(),
+        status: plan.status_name(),
         feasible: plan.feasible,
         tf: plan.tf,
         passages: plan

@@ -113,10 +113,7 @@ pub fn run(files: &[String], seed: u64, out_dir: &str) -> Result<Vec<Row>> {
             ],
         );
         crate::diff::write_text_atomic(&format!("{folder}/torques.svg"), &torques)?;
-        let status = serde_json::to_value(plan.status)
-            .ok()
-            .and_then(|v| v.as_str().map(str::to_string))
-            .unwrap_or_default();
+        let status = plan.status_name();
         let report = format!(
             "# {name}\n\n{description}\n\n| | stage one (guess) | stage two (plan) |\n| --- | --- | --- |\n\
              | status | {gs} | {status} |\n| feasible | {gf} at its samples, {gd} on the dense grid | {pf} |\n\

@@ -224,6 +224,16 @@ pub struct Plan {
     pub scenario: serde_json::Value,
 }
 
+impl Plan {
+    /// The status as written in the plan file (`converged`, `line_search_failed`, ...).
+    pub fn status_name(&self) -> String {
+        serde_json::to_value(self.status)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_string))
+            .unwrap_or_default()
+    }
+}
+
 /// Where a refinement starts.
 pub enum Start<'a> {
     /// Stage one's guess (and the file it came from).
