@@ -113,13 +113,70 @@ pub fn run(files: &[String], seed: u64, out_dir: &str) -> Result<Vec<Row>> {
             ],
         );
         crate::diff::write_text_atomic(&format!("{folder}/torques.svg"), &torques)?;
+        let rates: Vec<[f64; 3]> = plan.rates.clone();
+        let axis = |v: &[[f64; 3]], i: usize| -> Vec<f64> { v.iter().map(|w| w[i]).collect() };
+        let (w1, w2, w3) = (axis(&rates, 0), axis(&rates, 1), axis(&rates, 2));
+        let (g1, g2, g3) = (
+            axis(&guess.samples.rates, 0),
+            axis(&guess.samples.rates, 1),
+            axis(&guess.samples.rates, 2),
+        );
+        let (gt, pt) = (&guess.samples.t, &plan.t);
+        let rate_plot = crate::sky::lines(
+            &format!("{}: body rates, plan and guess", scenario.name),
+            &format!("time ({})", scenario.time_unit),
+            &format!("rate (rad per {})", scenario.time_unit),
+            &[
+                ("w1 plan", pt, &w1),
+                ("w2 plan", pt, &w2),
+                ("w3 plan", pt, &w3),
+                ("w1 guess", gt, &g1),
+                ("w2 guess", gt, &g2),
+                ("w3 guess", gt, &g3),
+            ],
+        );
+        crate::diff::write_text_atomic(&format!("{folder}/rates.svg"), &rate_plot)?;
+        let quaternion: Vec<Vec<f64>> = (0..4)
+            .map(|k| plan.quaternion.iter().map(|q| q[k]).collect())
+            .collect();
+        let quaternion_plot = crate::sky::lines(
+            &format!("{}: attitude quaternion of the plan", scenario.name),
+            &format!("time ({})", scenario.time_unit),
+            "quaternion component",
+            &[
+                ("e1", pt, &quaternion[0]),
+                ("e2", pt, &quaternion[1]),
+                ("e3", pt, &quaternion[2]),
+                ("e4", pt, &quaternion[3]),
+            ],
+        );
+        crate::diff::write_text_atomic(&format!("{folder}/quaternion.svg"), &quaternion_plot)?;
+        let hamiltonian_plot = crate::sky::lines(
+            &format!(
+                "{}: Hamiltonian at the nodes (optimum: flat at -1)",
+                scenario.name
+            ),
+            &format!("time ({})", scenario.time_unit),
+            "H",
+            &[("H, fitted costates", pt, &plan.hamiltonian)],
+        );
+        crate::diff::write_text_atomic(&format!("{folder}/hamiltonian.svg"), &hamiltonian_plot)?;
+        let iterations: Vec<f64> = (0..guess.history.len()).map(|i| i as f64).collect();
+        let history_plot = crate::sky::lines(
+            &format!("{}: the swarm's best cost per iteration", scenario.name),
+            "iteration",
+            "best cost J",
+            &[("global best", &iterations, &guess.history)],
+        );
+        crate::diff::write_text_atomic(&format!("{folder}/history.svg"), &history_plot)?;
         let status = plan.status_name();
         let report = format!(
             "# {name}\n\n{description}\n\n| | stage one (guess) | stage two (plan) |\n| --- | --- | --- |\n\
              | status | {gs} | {status} |\n| feasible | {gf} at its samples, {gd} on the dense grid | {pf} |\n\
              | tf ({unit}) | {gtf:.4} | {ptf:.4} |\n| verification: final attitude error (deg) | {gv:.2e} | {pv:.2e} |\n\
              | wall time (s) | {gt:.2} | {pt:.2} |\n\nmax abs(H + 1) of the plan: {h:.4} (raw covector mapping {hr:.1}).\n\n\
-             ![sensor path on the sky](sky.svg)\n\n![torques](torques.svg)\n",
+             ![sensor path on the sky](sky.svg)\n\n![torques](torques.svg)\n\n![body rates](rates.svg)\n\n\
+             ![quaternion](quaternion.svg)\n\n![Hamiltonian](hamiltonian.svg)\n\n![swarm convergence](history.svg)\n",
             name = scenario.name,
             description = scenario.description.clone().unwrap_or_default(),
             gs = "done",

@@ -9,7 +9,7 @@ use crate::keep_out::KeepOut;
 
 const WIDTH: f64 = 900.0;
 const HEIGHT: f64 = 480.0;
-const LEFT: f64 = 60.0;
+const LEFT: f64 = 95.0;
 const TOP: f64 = 30.0;
 const PLOT_W: f64 = 780.0;
 const PLOT_H: f64 = 390.0;
@@ -257,4 +257,100 @@ fn escape(text: &str) -> String {
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
+}
+
+/// A line plot of several `(label, x, y)` series on shared axes.
+pub fn lines(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[(&str, &[f64], &[f64])],
+) -> String {
+    let finite = |v: &&f64| v.is_finite();
+    let all_x = series.iter().flat_map(|(_, x, _)| x.iter()).filter(finite);
+    let all_y = series.iter().flat_map(|(_, _, y)| y.iter()).filter(finite);
+    let (x0, x1) = all_x.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(*v), b.max(*v))
+    });
+    let (mut y0, mut y1) = all_y.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(*v), b.max(*v))
+    });
+    // An empty or flat series still gets a visible range (a NaN range compares false too).
+    if y1.partial_cmp(&y0) != Some(std::cmp::Ordering::Greater) {
+        y0 = if y0.is_finite() { y0 - 1.0 } else { -1.0 };
+        y1 = if y1.is_finite() { y1 + 1.0 } else { 1.0 };
+    }
+    let pad = 0.05 * (y1 - y0);
+    let (y0, y1) = (y0 - pad, y1 + pad);
+    let span = if x1 > x0 { x1 - x0 } else { 1.0 };
+    let px = |x: f64, y: f64| {
+        (
+            LEFT + (x - x0) / span * PLOT_W,
+            TOP + (y1 - y) / (y1 - y0) * PLOT_H,
+        )
+    };
+    let mut s = header(title);
+    let _ = write!(
+        s,
+        r##"<rect x="{LEFT}" y="{TOP}" width="{PLOT_W}" height="{PLOT_H}" fill="none" stroke="#999"/>"##
+    );
+    // Enough digits that the ticks differ, however narrow the range (H is flat to 1e-6).
+    let digits = ((-(y1 - y0).log10()).ceil() as i64 + 2).clamp(3, 12) as usize;
+    for k in 0..=4 {
+        let y = y0 + (y1 - y0) * k as f64 / 4.0;
+        let (_, py) = px(x0, y);
+        let _ = write!(
+            s,
+            r##"<line x1="{LEFT}" y1="{py:.1}" x2="{:.1}" y2="{py:.1}" stroke="#eee"/><text x="{:.1}" y="{:.1}" text-anchor="end" font-size="11">{y:.digits$}</text>"##,
+            LEFT + PLOT_W,
+            LEFT - 6.0,
+            py + 4.0
+        );
+        let x = x0 + span * k as f64 / 4.0;
+        let (pxx, _) = px(x, y0);
+        let _ = write!(
+            s,
+            r#"<text x="{pxx:.1}" y="{:.1}" text-anchor="middle" font-size="11">{x:.3}</text>"#,
+            TOP + PLOT_H + 15.0
+        );
+    }
+    let _ = write!(
+        s,
+        r#"<text x="{:.1}" y="{:.1}" text-anchor="middle" font-size="13">{}</text>"#,
+        LEFT + PLOT_W / 2.0,
+        HEIGHT - 8.0,
+        escape(x_label)
+    );
+    let _ = write!(
+        s,
+        r#"<text x="16" y="{:.1}" font-size="13" transform="rotate(-90 16 {:.1})" text-anchor="middle">{}</text>"#,
+        TOP + PLOT_H / 2.0,
+        TOP + PLOT_H / 2.0,
+        escape(y_label)
+    );
+    for (i, (label, x, y)) in series.iter().enumerate() {
+        let colour = PATH_COLOURS[i % PATH_COLOURS.len()];
+        let mut points = String::new();
+        for (a, b) in x
+            .iter()
+            .zip(y.iter())
+            .filter(|(a, b)| a.is_finite() && b.is_finite())
+        {
+            let (u, v) = px(*a, *b);
+            let _ = write!(points, "{u:.1},{v:.1} ");
+        }
+        let _ = write!(
+            s,
+            r#"<polyline class="series" data-series="{}" points="{points}" fill="none" stroke="{colour}" stroke-width="1.8"/>"#,
+            escape(label)
+        );
+        let _ = write!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" font-size="12" fill="{colour}">{}</text>"#,
+            LEFT + 10.0 + 200.0 * i as f64,
+            TOP + 16.0,
+            escape(label)
+        );
+    }
+    s + "</svg>\n"
 }
