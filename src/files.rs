@@ -46,19 +46,24 @@ pub fn verify_file(path: &str, tolerance: f64) -> Result<Verification> {
                 ("torque_3", &cp.torque_3),
             ];
             let mut particle = Vec::new();
-            let mut n = 0;
+            let mut n = None;
             for (name, points) in axes {
                 let points = points.as_ref().ok_or_else(|| missing(name))?;
-                n = points.len();
+                // Unequal or short axes would misassign (or overrun) the torque splines.
+                if points.len() < 4 || n.is_some_and(|n| n != points.len()) {
+                    return Err(SlewError::input(
+                        path,
+                        format!("control_points.{name}"),
+                        format!(
+                            "expected at least 4 control points, the same on every axis, got {}",
+                            points.len()
+                        ),
+                    ));
+                }
+                n = Some(points.len());
                 particle.extend_from_slice(points);
             }
-            if n < 4 {
-                return Err(SlewError::input(
-                    path,
-                    "control_points",
-                    "expected at least 4 per axis",
-                ));
-            }
+            let n = n.unwrap_or(4);
             particle.push(tf);
             let f = crate::direct::DirectShooting::new(
                 &slew,

@@ -260,3 +260,33 @@ fn stats_prints_the_table() {
     );
     assert!(stdout.contains("no violation"));
 }
+
+#[test]
+fn a_tampered_guess_is_rejected_not_panicked_on() {
+    let dir = scratch("tampered");
+    let out = dir.join("guess.json");
+    let o = run(&[
+        "pso",
+        &fixture("case_a"),
+        "--method",
+        "direct",
+        "--particles",
+        "10",
+        "--iterations",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success());
+    let mut g = read_json(&out);
+    g["control_points"]["torque_1"] = serde_json::json!([0.1, 0.2, 0.3, 0.4]);
+    std::fs::write(&out, g.to_string()).unwrap();
+    let o = run(&["verify", out.to_str().unwrap()]);
+    let (_, stderr) = common::text(&o);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("control_points.torque_2") && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+}
