@@ -207,19 +207,26 @@ pub fn run(scenario_path: &str, seed: u64, out_dir: &str) -> Result<Diff> {
         findings,
     };
     write_json_atomic(&format!("{out_dir}/diff.json"), &diff)?;
+    let paths: [(&str, &[crate::attitude::Vector3]); 3] = [
+        ("F: refined from no guess", &f_plan.sensor),
+        ("G: refined from the stage-one guess", &g_plan.sensor),
+        ("stage-one guess", &guess.samples.sensor),
+    ];
     let sky = crate::sky::sky_map(
         &format!(
             "{}: sensor path on the sky, F (no guess) and G (stage-one guess)",
             scenario.name
         ),
         &scenario.keep_out,
-        &[
-            ("F: refined from no guess", &f_plan.sensor),
-            ("G: refined from the stage-one guess", &g_plan.sensor),
-            ("stage-one guess", &guess.samples.sensor),
-        ],
+        &paths,
     );
     write_text_atomic(&format!("{out_dir}/sky.svg"), &sky)?;
+    let sphere = crate::sky::sphere_view(
+        &format!("{}: F and G on the celestial sphere", scenario.name),
+        &scenario.keep_out,
+        &paths,
+    );
+    write_text_atomic(&format!("{out_dir}/sphere.svg"), &sphere)?;
     let limit = scenario.torque_limit.iter().cloned().fold(0.0, f64::max);
     let torque_plot = crate::sky::torques(
         &format!(
@@ -235,7 +242,8 @@ pub fn run(scenario_path: &str, seed: u64, out_dir: &str) -> Result<Diff> {
         ],
     );
     write_text_atomic(&format!("{out_dir}/torques.svg"), &torque_plot)?;
-    let md = markdown(&diff) + "\n![sensor path on the sky](sky.svg)\n\n![torques](torques.svg)\n";
+    let md = markdown(&diff)
+        + "\n![sensor path on the sky](sky.svg)\n\n![sensor path on the sphere](sphere.svg)\n\n![torques](torques.svg)\n";
     write_text_atomic(&format!("{out_dir}/diff.md"), &md)?;
     Ok(diff)
 }

@@ -102,6 +102,15 @@ pub fn run(files: &[String], seed: u64, out_dir: &str) -> Result<Vec<Row>> {
             ],
         );
         crate::diff::write_text_atomic(&format!("{folder}/sky.svg"), &sky)?;
+        let sphere = crate::sky::sphere_view(
+            &format!("{}: sensor path on the celestial sphere", scenario.name),
+            &scenario.keep_out,
+            &[
+                ("refined plan", &plan.sensor),
+                ("stage-one guess", &guess.samples.sensor),
+            ],
+        );
+        crate::diff::write_text_atomic(&format!("{folder}/sphere.svg"), &sphere)?;
         let limit = scenario.torque_limit.iter().cloned().fold(0.0, f64::max);
         let torques = crate::sky::torques(
             &format!("{}: torques", scenario.name),
@@ -161,6 +170,27 @@ pub fn run(files: &[String], seed: u64, out_dir: &str) -> Result<Vec<Row>> {
             &[("H, fitted costates", pt, &plan.hamiltonian)],
         );
         crate::diff::write_text_atomic(&format!("{folder}/hamiltonian.svg"), &hamiltonian_plot)?;
+        let costate: Vec<Vec<f64>> = (0..7)
+            .map(|k| plan.costates.iter().map(|l| l[k]).collect())
+            .collect();
+        let costate_plot = crate::sky::lines(
+            &format!(
+                "{}: costates at the nodes (a torque switches where its rate costate crosses 0)",
+                scenario.name
+            ),
+            &format!("time ({})", scenario.time_unit),
+            "costate (normalised units)",
+            &[
+                ("lambda_w1", pt, &costate[0]),
+                ("lambda_w2", pt, &costate[1]),
+                ("lambda_w3", pt, &costate[2]),
+                ("lambda_q1", pt, &costate[3]),
+                ("lambda_q2", pt, &costate[4]),
+                ("lambda_q3", pt, &costate[5]),
+                ("lambda_q4", pt, &costate[6]),
+            ],
+        );
+        crate::diff::write_text_atomic(&format!("{folder}/costates.svg"), &costate_plot)?;
         let iterations: Vec<f64> = (0..guess.history.len()).map(|i| i as f64).collect();
         let history_plot = crate::sky::lines(
             &format!("{}: the swarm's best cost per iteration", scenario.name),
@@ -175,8 +205,9 @@ pub fn run(files: &[String], seed: u64, out_dir: &str) -> Result<Vec<Row>> {
              | status | {gs} | {status} |\n| feasible | {gf} at its samples, {gd} on the dense grid | {pf} |\n\
              | tf ({unit}) | {gtf:.4} | {ptf:.4} |\n| verification: final attitude error (deg) | {gv:.2e} | {pv:.2e} |\n\
              | wall time (s) | {gt:.2} | {pt:.2} |\n\nmax abs(H + 1) of the plan: {h:.4} (raw covector mapping {hr:.1}).\n\n\
-             ![sensor path on the sky](sky.svg)\n\n![torques](torques.svg)\n\n![body rates](rates.svg)\n\n\
-             ![quaternion](quaternion.svg)\n\n![Hamiltonian](hamiltonian.svg)\n\n![swarm convergence](history.svg)\n",
+             ![sensor path on the sky](sky.svg)\n\n![sensor path on the sphere](sphere.svg)\n\n![torques](torques.svg)\n\n\
+             ![body rates](rates.svg)\n\n![quaternion](quaternion.svg)\n\n![Hamiltonian](hamiltonian.svg)\n\n\
+             ![costates](costates.svg)\n\n![swarm convergence](history.svg)\n",
             name = scenario.name,
             description = scenario.description.clone().unwrap_or_default(),
             gs = "done",

@@ -1,6 +1,6 @@
 //! SVG plots a person can read at a glance, written without a plotting crate (the output is
-//! a few polylines): the sensor's path on an azimuth-elevation map of the sky with the keep-out
-//! cones drawn, and torque histories.
+//! a few polylines): the sensor's path on an azimuth-elevation map of the sky and on a 3-D view
+//! of the celestial sphere, with the keep-out cones drawn, and time histories.
 
 use std::fmt::Write;
 
@@ -14,7 +14,9 @@ const TOP: f64 = 30.0;
 const PLOT_W: f64 = 780.0;
 const PLOT_H: f64 = 390.0;
 /// Colours of successive paths and cones.
-const PATH_COLOURS: [&str; 4] = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd"];
+const PATH_COLOURS: [&str; 8] = [
+    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#e377c2", "#17becf", "#bcbd22", "#8c564b",
+];
 const CONE_COLOURS: [&str; 4] = ["#ff9f1c", "#2e86ab", "#7d7d7d", "#8c564b"];
 
 /// Azimuth and elevation of a unit vector, degrees.
@@ -161,6 +163,154 @@ pub fn sky_map(title: &str, cones: &[KeepOut], paths: &[(&str, &[Vector3])]) -> 
             escape(label)
         );
     }
+    s + "</svg>\n"
+}
+
+/// The celestial sphere seen from outside, in orthographic projection, from the direction of
+/// the paths' mean (so the manoeuvre faces the reader), tilted up by 25 deg for depth. Front
+/// halves solid, far halves dashed and faint; a latitude-longitude grid every 30 deg.
+pub fn sphere_view(title: &str, cones: &[KeepOut], paths: &[(&str, &[Vector3])]) -> String {
+    let mut mean = [0.0; 3];
+    for p in paths.iter().flat_map(|(_, p)| p.iter()) {
+        (0..3).for_each(|k| mean[k] += p[k]);
+    }
+    let horizontal = (mean[0] * mean[0] + mean[1] * mean[1]).sqrt();
+    let azimuth = if horizontal > 1e-9 {
+        mean[1].atan2(mean[0])
+    } else {
+        0.0
+    };
+    let tilt = 25f64.to_radians();
+    let view = [
+        tilt.cos() * azimuth.cos(),
+        tilt.cos() * azimuth.sin(),
+        tilt.sin(),
+    ];
+    let right = unit(&cross(&[0.0, 0.0, 1.0], &view));
+    let up = cross(&view, &right);
+    let radius = 0.46 * PLOT_H.min(PLOT_W);
+    let (cx, cy) = (LEFT + PLOT_W / 2.0, TOP + PLOT_H / 2.0 + 10.0);
+    let dot = |a: &Vector3, b: &Vector3| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let project = |p: &Vector3| (cx + radius * dot(p, &right), cy - radius * dot(p, &up));
+    // Pieces of a curve on one side of the limb: (front, points).
+    let sides = |points: &[Vector3]| -> Vec<(bool, String)> {
+        let mut out: Vec<(bool, String)> = Vec::new();
+        for p in points {
+            let front = dot(p, &view) >= 0.0;
+            let (x, y) = project(p);
+            match out.last_mut() {
+                Some((f, text)) if *f == front => {
+                    let _ = write!(text, "{x:.1},{y:.1} ");
+                }
+                _ => out.push((front, format!("{x:.1},{y:.1} "))),
+            }
+        }
+        out
+    };
+    let style = |front: bool| {
+        if front {
+            ""
+        } else {
+            r#" stroke-dasharray="4 4" opacity="0.35""#
+        }
+    };
+    let mut s = header(title);
+    let _ = write!(
+        s,
+        r##"<circle class="limb" cx="{cx:.1}" cy="{cy:.1}" r="{radius:.1}" fill="#f7f9fc" stroke="#999"/>"##
+    );
+    let circle = |f: &dyn Fn(f64) -> Vector3| -> Vec<Vector3> {
+        (0..=120)
+            .map(|i| f(i as f64 / 120.0 * std::f64::consts::TAU))
+            .collect()
+    };
+    for el in (-60..=60).step_by(30) {
+        let e = (el as f64).to_radians();
+        let ring = circle(&|a| [e.cos() * a.cos(), e.cos() * a.sin(), e.sin()]);
+        for (front, points) in sides(&ring).into_iter().filter(|(f, _)| *f) {
+            let _ = write!(
+                s,
+                r##"<polyline class="grid" points="{points}" fill="none" stroke="{}" stroke-width="{}"/>"##,
+                if front { "#ccc" } else { "#eee" },
+                if el == 0 { 1.5 } else { 0.8 }
+            );
+        }
+    }
+    for az in (0..360).step_by(30) {
+        let a = (az as f64).to_radians();
+        let meridian = circle(&|e| [e.cos() * a.cos(), e.cos() * a.sin(), e.sin()]);
+        for (_, points) in sides(&meridian).into_iter().filter(|(f, _)| *f) {
+            let _ = write!(
+                s,
+                r##"<polyline class="grid" points="{points}" fill="none" stroke="#ccc" stroke-width="0.8"/>"##
+            );
+        }
+    }
+    for (i, cone) in cones.iter().enumerate() {
+        let colour = CONE_COLOURS[i % CONE_COLOURS.len()];
+        for (front, points) in sides(&cone_outline(cone)) {
+            let _ = write!(
+                s,
+                r#"<polyline class="cone" data-cone="{}" points="{points}" fill="none" stroke="{colour}" stroke-width="2"{}/>"#,
+                escape(&cone.name),
+                style(front)
+            );
+        }
+        if dot(&cone.direction, &view) >= 0.0 {
+            let (x, y) = project(&cone.direction);
+            let _ = write!(
+                s,
+                r#"<text x="{x:.1}" y="{y:.1}" text-anchor="middle" font-size="13" fill="{colour}">{}</text>"#,
+                escape(&cone.name)
+            );
+        }
+        // The legend names every cone, those on the far side too.
+        let _ = write!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" font-size="13" fill="{colour}">{} cone ({:.0} deg)</text>"#,
+            WIDTH - 160.0,
+            TOP + 18.0 + 18.0 * i as f64,
+            escape(&cone.name),
+            cone.half_angle.to_degrees()
+        );
+    }
+    for (i, (label, path)) in paths.iter().enumerate() {
+        let colour = PATH_COLOURS[i % PATH_COLOURS.len()];
+        for (front, points) in sides(path) {
+            let _ = write!(
+                s,
+                r#"<polyline class="path" data-path="{}" points="{points}" fill="none" stroke="{colour}" stroke-width="2.5"{}/>"#,
+                escape(label),
+                style(front)
+            );
+        }
+        if let (Some(a), Some(b)) = (path.first(), path.last()) {
+            for (p, mark) in [(a, "start"), (b, "end")] {
+                let (x, y) = project(p);
+                let _ = write!(
+                    s,
+                    r#"<circle cx="{x:.1}" cy="{y:.1}" r="4" fill="{colour}"{}><title>{mark}</title></circle>"#,
+                    style(dot(p, &view) >= 0.0)
+                );
+            }
+        }
+        let _ = write!(
+            s,
+            r#"<text x="{:.1}" y="{:.1}" font-size="13" fill="{colour}">{}</text>"#,
+            LEFT - 80.0,
+            TOP + 18.0 + 18.0 * i as f64,
+            escape(label)
+        );
+    }
+    let (nx, ny) = project(&[0.0, 0.0, 1.0]);
+    let _ = write!(
+        s,
+        r#"<text x="{nx:.1}" y="{:.1}" text-anchor="middle" font-size="12">+z (elevation 90 deg)</text><text x="{:.1}" y="{:.1}" font-size="12" text-anchor="end">seen from azimuth {:.0} deg, elevation 25 deg; far side dashed; grid every 30 deg</text>"#,
+        ny - 6.0,
+        WIDTH - 10.0,
+        HEIGHT - 8.0,
+        azimuth.to_degrees()
+    );
     s + "</svg>\n"
 }
 
@@ -344,11 +494,12 @@ pub fn lines(
             r#"<polyline class="series" data-series="{}" points="{points}" fill="none" stroke="{colour}" stroke-width="1.8"/>"#,
             escape(label)
         );
+        // Four legend entries to a row, so seven costates still fit inside the frame.
         let _ = write!(
             s,
             r#"<text x="{:.1}" y="{:.1}" font-size="12" fill="{colour}">{}</text>"#,
-            LEFT + 10.0 + 200.0 * i as f64,
-            TOP + 16.0,
+            LEFT + 10.0 + 190.0 * (i % 4) as f64,
+            TOP + 16.0 + 15.0 * (i / 4) as f64,
             escape(label)
         );
     }

@@ -157,7 +157,7 @@ fn case_a_refined_is_the_unconstrained_optimum_and_case_fg_cannot_beat_it() {
     assert!(ta < 3.0699 && ta > 2.8, "{ta}");
     let fg = pso_then_refine("fg-refine", "case_fg", "1");
     let tfg = fg["tf"].as_f64().unwrap();
-    // Adding cones can only lengthen the slew; the SQP's tolerance is 1e-8 on the defects.
+    // Adding cones can only lengthen the slew; the SQP's tolerance is 1e-7 on the defects.
     assert!(tfg >= ta - 1e-6, "case FG {tfg} below case A {ta}");
     assert_eq!(fg["status"], "converged", "{}", fg["passes"]);
     assert_eq!(fg["feasible"], true);
@@ -227,6 +227,22 @@ fn diff_writes_both_plans_and_says_what_disagrees_with_the_publication() {
             "{path}"
         );
     }
+    // The 3-D view holds the same cone outlines and paths (front and far pieces).
+    let sphere = std::fs::read_to_string(dir.join("sphere.svg")).unwrap();
+    let doc = roxmltree::Document::parse(&sphere).expect("sphere.svg is well-formed XML");
+    for (attribute, name) in [
+        ("data-cone", "sun"),
+        ("data-cone", "moon"),
+        ("data-cone", "earth"),
+        ("data-path", "F: refined from no guess"),
+        ("data-path", "G: refined from the stage-one guess"),
+    ] {
+        assert!(
+            doc.descendants()
+                .any(|n| n.attribute(attribute) == Some(name)),
+            "sphere.svg: {name}"
+        );
+    }
     let torques = std::fs::read_to_string(dir.join("torques.svg")).unwrap();
     let doc = roxmltree::Document::parse(&torques).expect("torques.svg is well-formed XML");
     assert_eq!(
@@ -292,6 +308,35 @@ fn pipeline_plans_a_queue_and_rejects_bad_arguments() {
         "torques.svg",
     ] {
         assert!(out.join("case_a").join(f).exists(), "{f} missing");
+    }
+    // Every plot is well-formed SVG with its content in it.
+    let svg = |name: &str| {
+        let text = std::fs::read_to_string(out.join("case_a").join(name)).expect(name);
+        roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
+        text
+    };
+    let sphere = svg("sphere.svg");
+    assert!(sphere.contains(r#"data-path="refined plan""#), "sphere.svg");
+    assert!(sphere.contains(r#"class="limb""#), "sphere.svg");
+    for (name, series) in [
+        ("rates.svg", vec!["w1 plan", "w2 plan", "w3 plan"]),
+        ("quaternion.svg", vec!["e1", "e2", "e3", "e4"]),
+        ("hamiltonian.svg", vec!["H, fitted costates"]),
+        (
+            "costates.svg",
+            vec!["lambda_w1", "lambda_w2", "lambda_w3", "lambda_q4"],
+        ),
+        ("history.svg", vec!["global best"]),
+    ] {
+        let text = svg(name);
+        for label in series {
+            let needle = format!(r#"data-series="{label}""#);
+            assert!(text.contains(&needle), "{name}: {label}");
+        }
+    }
+    let report = std::fs::read_to_string(out.join("case_a").join("report.md")).unwrap();
+    for plot in ["sky.svg", "sphere.svg", "costates.svg", "hamiltonian.svg"] {
+        assert!(report.contains(plot), "report.md does not embed {plot}");
     }
     let rows = read_json(&out.join("summary.json"));
     assert_eq!(rows[0]["status"], "converged");

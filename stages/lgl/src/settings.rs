@@ -103,7 +103,8 @@ pub struct SqpSettings {
     /// Iteration limit. Default 300.
     pub max_iterations: usize,
     /// Largest constraint violation (defects are in state units per normalised time) accepted
-    /// at convergence. Default 1e-8.
+    /// at convergence. Default 1e-7: tighter than clarabel's own accuracy lets the last steps
+    /// achieve reliably, and far below what the executed plan's 0.1 deg needs.
     pub feasibility_tolerance: f64,
     /// Largest KKT stationarity residual accepted at convergence. Default 1e-6.
     pub optimality_tolerance: f64,
@@ -135,7 +136,7 @@ impl Default for SqpSettings {
     fn default() -> Self {
         Self {
             max_iterations: 300,
-            feasibility_tolerance: 1e-8,
+            feasibility_tolerance: 1e-7,
             optimality_tolerance: 1e-6,
             hessian: HessianKind::Exact,
             hessian_floor: 1e-6,

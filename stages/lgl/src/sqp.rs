@@ -211,7 +211,11 @@ pub fn solve<P: OptimalControlProblem>(
         let largest_dual = duals[..m_eq + t.path_rows]
             .iter()
             .fold(0.0f64, |a, v| a.max(v.abs()));
-        merit_penalty = merit_penalty.max(1.5 * largest_dual + 1e-3).min(1e8);
+        // Powell's update: the penalty follows the multipliers down as well as up, so the
+        // large duals of an early elastic step (priced at `elastic_penalty`) do not make every
+        // later step pay for second-order constraint errors at that price.
+        let needed = 1.5 * largest_dual + 1e-3;
+        merit_penalty = needed.max(0.5 * (merit_penalty + needed)).min(1e8);
         let (mut alpha, mut accepted) = line_search(
             &t,
             &z,
@@ -256,8 +260,13 @@ pub fn solve<P: OptimalControlProblem>(
         } else {
             (proximal * 4.0).min(1e6)
         };
-        for (m, d) in multipliers.iter_mut().zip(&duals) {
-            *m += alpha * (d - *m);
+        // An elastic QP's duals are its slack prices, not estimates of the NLP's multipliers:
+        // folded into the Hessian they would give it curvature of the order of the elastic
+        // penalty and freeze the steps.
+        if !elastic {
+            for (m, d) in multipliers.iter_mut().zip(&duals) {
+                *m += alpha * (d - *m);
+            }
         }
         iteration += 1;
         let entry = IterationLog {
