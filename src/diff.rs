@@ -192,7 +192,16 @@ pub fn run(scenario_path: &str, seed: u64, out_dir: &str) -> Result<Diff> {
         .unwrap_or(serde_json::Value::Null);
     let f = side("F (no guess)", &f_plan, 0.0);
     let g = side("G (stage-one guess)", &g_plan, guess.elapsed_s);
-    let findings = findings(&f, &g, unconstrained_tf, &reference, &scenario.time_unit);
+    let slew = crate::normalised::NormalisedSlew::new(&scenario);
+    let eigenaxis_tf = crate::stage_two::eigenaxis_time(&slew) * slew.scaling.time;
+    let findings = findings(
+        &f,
+        &g,
+        eigenaxis_tf,
+        unconstrained_tf,
+        &reference,
+        &scenario.time_unit,
+    );
     let diff = Diff {
         scenario: scenario.name.clone(),
         seed,
@@ -265,6 +274,7 @@ pub(crate) fn write_text_atomic(path: &str, text: &str) -> Result<()> {
 fn findings(
     f: &Side,
     g: &Side,
+    eigenaxis_tf: f64,
     bound: Option<f64>,
     reference: &serde_json::Value,
     unit: &str,
@@ -277,9 +287,23 @@ fn findings(
                 s.label, s.status
             ));
         } else if !s.feasible {
+            let why = if s.worst_intrusion_deg > crate::stage_two::CONE_TOLERANCE_DEG {
+                format!(
+                    "its path enters a cone by {:.3} deg between the nodes or in execution",
+                    s.worst_intrusion_deg
+                )
+            } else {
+                format!(
+                    "its executed torques miss the target by {:.3} deg (tolerance 0.1 deg) and {:.1e} in rate",
+                    s.final_attitude_error_deg, s.final_rate_error
+                )
+            };
+            out.push(format!("{} converged but is not feasible: {why}.", s.label));
+        }
+        if s.status == "converged" && (s.tf - eigenaxis_tf).abs() <= 1e-3 * eigenaxis_tf {
             out.push(format!(
-                "{} converged but is not feasible between the nodes or in execution (worst intrusion {:+.3} deg).",
-                s.label, s.worst_intrusion_deg
+                "{} stopped at the eigenaxis extremal (tf {:.4}; the eigenaxis manoeuvre takes {:.4}): a stationary point of the problem, not its optimum.",
+                s.label, s.tf, eigenaxis_tf
             ));
         }
     }
