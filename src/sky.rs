@@ -4,7 +4,7 @@
 
 use std::fmt::Write;
 
-use crate::attitude::{cross, unit, Vector3};
+use crate::attitude::{cross, dot, unit, Vector3};
 use crate::keep_out::KeepOut;
 
 const WIDTH: f64 = 900.0;
@@ -190,7 +190,6 @@ pub fn sphere_view(title: &str, cones: &[KeepOut], paths: &[(&str, &[Vector3])])
     let up = cross(&view, &right);
     let radius = 0.46 * PLOT_H.min(PLOT_W);
     let (cx, cy) = (LEFT + PLOT_W / 2.0, TOP + PLOT_H / 2.0 + 10.0);
-    let dot = |a: &Vector3, b: &Vector3| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let project = |p: &Vector3| (cx + radius * dot(p, &right), cy - radius * dot(p, &up));
     // Pieces of a curve on one side of the limb: (front, points).
     let sides = |points: &[Vector3]| -> Vec<(bool, String)> {
@@ -227,11 +226,10 @@ pub fn sphere_view(title: &str, cones: &[KeepOut], paths: &[(&str, &[Vector3])])
     for el in (-60..=60).step_by(30) {
         let e = (el as f64).to_radians();
         let ring = circle(&|a| [e.cos() * a.cos(), e.cos() * a.sin(), e.sin()]);
-        for (front, points) in sides(&ring).into_iter().filter(|(f, _)| *f) {
+        for (_, points) in sides(&ring).into_iter().filter(|(f, _)| *f) {
             let _ = write!(
                 s,
-                r##"<polyline class="grid" points="{points}" fill="none" stroke="{}" stroke-width="{}"/>"##,
-                if front { "#ccc" } else { "#eee" },
+                r##"<polyline class="grid" points="{points}" fill="none" stroke="#ccc" stroke-width="{}"/>"##,
                 if el == 0 { 1.5 } else { 0.8 }
             );
         }
