@@ -281,24 +281,28 @@ fn findings(
 ) -> Vec<String> {
     let mut out = Vec::new();
     for s in [f, g] {
-        if s.status != "converged" {
-            out.push(format!(
-                "{} did not converge (status {}); its tf is not an optimum.",
+        let why = if s.worst_intrusion_deg > crate::stage_two::CONE_TOLERANCE_DEG {
+            format!(
+                "its path enters a cone by {:.3} deg between the nodes or in execution",
+                s.worst_intrusion_deg
+            )
+        } else {
+            format!(
+                "its executed torques miss the target by {:.3} deg (tolerance 0.1 deg) and {:.1e} in rate",
+                s.final_attitude_error_deg, s.final_rate_error
+            )
+        };
+        match (s.status == "converged", s.feasible) {
+            (true, true) => {}
+            (true, false) => out.push(format!("{} converged but is not feasible: {why}.", s.label)),
+            (false, true) => out.push(format!(
+                "{} did not converge (status {}); the plan kept flies (clear of every cone on the dense grid, verified by integration) but its tf is not proven optimal.",
                 s.label, s.status
-            ));
-        } else if !s.feasible {
-            let why = if s.worst_intrusion_deg > crate::stage_two::CONE_TOLERANCE_DEG {
-                format!(
-                    "its path enters a cone by {:.3} deg between the nodes or in execution",
-                    s.worst_intrusion_deg
-                )
-            } else {
-                format!(
-                    "its executed torques miss the target by {:.3} deg (tolerance 0.1 deg) and {:.1e} in rate",
-                    s.final_attitude_error_deg, s.final_rate_error
-                )
-            };
-            out.push(format!("{} converged but is not feasible: {why}.", s.label));
+            )),
+            (false, false) => out.push(format!(
+                "{} did not converge (status {}) and its plan is not feasible: {why}.",
+                s.label, s.status
+            )),
         }
         if s.status == "converged" && (s.tf - eigenaxis_tf).abs() <= 1e-3 * eigenaxis_tf {
             out.push(format!(

@@ -32,6 +32,7 @@ pub mod sky;
 pub mod stage_one;
 pub mod stage_two;
 pub mod stats;
+pub mod switched;
 pub mod verify;
 
 pub use error::{Result, SlewError};

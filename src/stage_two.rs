@@ -18,6 +18,7 @@ use crate::inverse::InverseDynamics;
 use crate::normalised::{ConeIntrusion, NormalisedSlew, Trajectory, Violations};
 use crate::passage::{passages, Passage};
 use crate::scenario::Scenario;
+use crate::switched::SwitchedTorque;
 use crate::verify::{propagate, verify, Verification};
 
 /// A plan whose continuous path enters a cone by more than this is not feasible (degrees).
@@ -147,8 +148,8 @@ pub struct Plan {
     pub stage: String,
     /// The SQP's status for the plan kept.
     pub status: SqpStatus,
-    /// Converged, no cone entered by more than 0.05 deg on the dense grid (interpolated and
-    /// executed), and verified.
+    /// No cone entered by more than 0.05 deg on the dense grid (interpolated and executed), and
+    /// verified: the plan flies. Whether it is optimal is `status`.
     pub feasible: bool,
     /// The executed plan met the target within 0.1 deg and its rates within 1e-3.
     pub verified: bool,
@@ -206,6 +207,13 @@ pub struct Plan {
     pub pmp_agreement: Vector3,
     /// Switch times found (scenario units).
     pub switch_times: Vec<f64>,
+    /// How the executed torques are formed from the nodes.
+    #[serde(default)]
+    pub executed_torque: String,
+    /// Per axis, the executed plan's switch times (scenario units) when it is bang-bang; empty
+    /// otherwise. With `sign(torques[0])` these are the whole open-loop command.
+    #[serde(default)]
+    pub executed_switch_times: [Vec<f64>; 3],
     /// Worst intrusion per cone on the dense interpolated grid (positive inside).
     pub cone_clearance_deg: Vec<ConeIntrusion>,
     /// Worst intrusion per cone along the executed, forward-integrated path.
@@ -415,12 +423,16 @@ pub fn refine(scenario: &Scenario, start: &Start, settings: &LglSettings) -> Res
         solution: first,
         margin: settings.cone_margin_deg,
     };
+    // Every solve's end point is a candidate plan: a pass that fails may still end on a plan
+    // that flies (clear of the cones and verified), and a later pass is not always better.
+    let mut candidates = vec![best.solution.clone()];
     if settings.switch_refinement && best.solution.status != SqpStatus::Infeasible {
         let previous = best.solution.clone();
         let switches = switch_times(&previous);
         let mesh = arc_mesh(&switches, previous.tf, settings.nodes_per_arc);
         let sampled = |s: f64| previous.sample(s * previous.tf);
         let refined = run(&mesh, "switches", best.margin, previous.tf, &sampled)?;
+        candidates.push(refined.clone());
         if refined.status == SqpStatus::Converged || previous.status != SqpStatus::Converged {
             best.solution = refined;
         }
@@ -441,6 +453,7 @@ pub fn refine(scenario: &Scenario, start: &Start, settings: &LglSettings) -> Res
             previous.tf,
             &sampled,
         )?;
+        candidates.push(tightened.clone());
         if tightened.status == SqpStatus::Converged {
             best = Attempt {
                 solution: tightened,
@@ -450,17 +463,28 @@ pub fn refine(scenario: &Scenario, start: &Start, settings: &LglSettings) -> Res
             break;
         }
     }
-    assemble_plan(
-        scenario,
-        &slew,
-        best.solution,
-        settings,
-        guess_label,
-        passes,
-        iterations,
-        qp_solves,
-        clock,
-    )
+    // The plan kept: feasible before not, converged before not, then the shortest.
+    let mut plans = Vec::new();
+    let mut failure = None;
+    for c in candidates {
+        match assemble_plan(scenario, &slew, c, settings, guess_label.clone(), clock) {
+            Ok(p) => plans.push(p),
+            Err(e) => failure = Some(e),
+        }
+    }
+    if let (true, Some(e)) = (plans.is_empty(), failure) {
+        return Err(e);
+    }
+    let rank = |p: &Plan| (!p.feasible, p.status != SqpStatus::Converged);
+    let mut plan = plans
+        .into_iter()
+        .min_by(|a, b| rank(a).cmp(&rank(b)).then(a.tf.total_cmp(&b.tf)))
+        .expect("at least one candidate plan");
+    plan.passes = passes;
+    plan.iterations = iterations;
+    plan.qp_solves = qp_solves;
+    plan.elapsed_s = clock.elapsed().as_secs_f64();
+    Ok(plan)
 }
 
 /// A mesh of free segments between the switch times.
@@ -496,42 +520,67 @@ fn worst_intrusion(slew: &NormalisedSlew, s: &OcpSolution, factor: usize) -> f64
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The plan of one solve; the caller fills in the passes, iteration counts and time.
 fn assemble_plan(
     scenario: &Scenario,
     slew: &NormalisedSlew,
     s: OcpSolution,
     settings: &LglSettings,
     guess: String,
-    passes: Vec<PassLog>,
-    iterations: usize,
-    qp_solves: usize,
     clock: std::time::Instant,
 ) -> Result<Plan> {
     let scaling = slew.scaling;
     let torques: Vec<Vector3> = s.controls.iter().map(|u| [u[0], u[1], u[2]]).collect();
-    let executed = ExecutedTorque::new(&s.mesh.degrees, &s.durations, &torques, slew.torque_limit);
-    let verification = verify(
+    let interpolant =
+        ExecutedTorque::new(&s.mesh.degrees, &s.durations, &torques, slew.torque_limit);
+    let mut executed: Box<dyn Fn(f64) -> Vector3> = Box::new(|t| interpolant.at(t));
+    let mut breakpoints = interpolant.joints();
+    let mut verification = verify(
         slew,
         s.tf,
-        &|t| executed.at(t),
-        &executed.joints(),
+        &executed,
+        &breakpoints,
         settings.verify_tolerance,
     )?;
+    let mut executed_torque = "per segment: constant at the limit on bang arcs, else the interpolant clipped to the limit".to_string();
+    let mut executed_switches: [Vec<f64>; 3] = Default::default();
+    // Where every torque is bang-bang, the switch times corrected by shooting meet the target
+    // far better than any interpolant; kept when they do.
+    if let Some(bang) = SwitchedTorque::from_nodes(&s.times, &torques, slew.torque_limit, 0.9) {
+        let (corrected, _) = bang.corrected(slew, s.tf, settings.verify_tolerance, 8, 1e-10)?;
+        let breaks = corrected.breakpoints();
+        let check = verify(
+            slew,
+            s.tf,
+            &|t| corrected.at(t),
+            &breaks,
+            settings.verify_tolerance,
+        )?;
+        if check.final_attitude_error_deg < verification.final_attitude_error_deg {
+            verification = check;
+            breakpoints = breaks;
+            executed_switches = corrected
+                .switches
+                .clone()
+                .map(|axis| axis.iter().map(|t| t * slew.scaling.time).collect());
+            executed_torque = "bang-bang at the switch times read off the nodes and corrected by shooting onto the target".to_string();
+            executed = Box::new(move |t| corrected.at(t));
+        }
+    }
     // The executed path, integrated, on the dense grid.
     let count = s.times.len() * settings.dense_factor;
     let mut stops: Vec<f64> = (0..=count)
         .map(|i| s.tf * i as f64 / count as f64)
         .collect();
-    stops.extend(executed.joints());
+    stops.extend(breakpoints.iter().copied());
     stops.sort_by(f64::total_cmp);
     stops.dedup();
-    let (states, _) = propagate(slew, &|t| executed.at(t), &stops, settings.verify_tolerance)?;
+    let (states, _) = propagate(slew, &executed, &stops, settings.verify_tolerance)?;
     let executed_path = Trajectory {
         t: stops.clone(),
         quaternion: states.iter().map(|x| [x[3], x[4], x[5], x[6]]).collect(),
         rates: states.iter().map(|x| [x[0], x[1], x[2]]).collect(),
-        torques: stops.iter().map(|&t| executed.at(t)).collect(),
+        torques: stops.iter().map(|&t| executed(t)).collect(),
         sensor: states
             .iter()
             .map(|x| rotate(&[x[3], x[4], x[5], x[6]], &slew.sensor_axis))
@@ -564,7 +613,6 @@ fn assemble_plan(
     // 0.1 deg and 1e-3 normalised rate units (rad per sqrt(I/M)).
     let verified = verification.final_attitude_error_deg <= 0.1
         && verification.final_rate_error * scaling.time <= 1e-3;
-    let converged = s.status == SqpStatus::Converged;
     let max_err = |h: &[f64]| h.iter().fold(0.0f64, |a, v| a.max((v + 1.0).abs()));
     let mut agree = [0.0; 3];
     for j in 0..3 {
@@ -589,7 +637,7 @@ fn assemble_plan(
     Ok(Plan {
         stage: "lgl".into(),
         status: s.status,
-        feasible: converged && within(&clearance) && within(&clearance_executed) && verified,
+        feasible: within(&clearance) && within(&clearance_executed) && verified,
         verified,
         scenario_file: scenario.file.clone(),
         scenario_name: scenario.name.clone(),
@@ -599,8 +647,8 @@ fn assemble_plan(
         segments: s.durations.len(),
         segment_degrees: s.mesh.degrees.clone(),
         segment_durations: s.durations.iter().map(|d| d * scaling.time).collect(),
-        iterations,
-        qp_solves,
+        iterations: s.iterations,
+        qp_solves: s.qp_solves,
         kkt_residual: s.kkt_residual,
         max_violation: s.max_violation,
         t: s.times.iter().map(|t| t * scaling.time).collect(),
@@ -618,12 +666,14 @@ fn assemble_plan(
         hamiltonian_method: "costates fitted to the collocated adjoint equations at every node with continuity at the joints (closure conditions), closest to the raw covector-mapping estimate in the quadrature-weighted norm; segments end at the detected switches".into(),
         pmp_agreement: agree,
         switch_times: switch_times(&s).iter().map(|t| t * scaling.time).collect(),
+        executed_torque,
+        executed_switch_times: executed_switches,
         cone_clearance_deg: clearance,
         cone_clearance_executed_deg: clearance_executed,
         passages: passages(&executed_path.sensor, &slew.keep_out),
         guess,
         verification,
-        passes,
+        passes: Vec::new(),
         elapsed_s: clock.elapsed().as_secs_f64(),
         scenario: scenario.raw.clone(),
     })

@@ -24,8 +24,9 @@ fn an_unconverged_refinement_says_so_and_still_verifies() {
     assert_eq!(plan["stage"], "lgl");
     assert_eq!(plan["guess"], "none");
     // Five iterations cannot converge from the eigenaxis start; the plan must not claim it.
+    // Whether it flies is a separate question: with no cones, feasible means verified.
     assert_eq!(plan["status"], "max_iterations");
-    assert_eq!(plan["feasible"], false);
+    assert_eq!(plan["feasible"], plan["verified"]);
     for key in [
         "tf",
         "nodes",
@@ -161,6 +162,46 @@ fn case_a_refined_is_the_unconstrained_optimum_and_case_fg_cannot_beat_it() {
     assert!(tfg >= ta - 1e-6, "case FG {tfg} below case A {ta}");
     assert_eq!(fg["status"], "converged", "{}", fg["passes"]);
     assert_eq!(fg["feasible"], true);
+}
+
+#[test]
+fn case_b_from_no_guess_goes_below_the_sun_and_flies() {
+    // Case B's cones close the short ways round; from the eigenaxis start the SQP finds the
+    // route between the Sun and the Earth. Its torques are bang-bang with a touch of the Sun
+    // cone, so the executed plan is the switch times corrected by shooting.
+    let dir = scratch("refine-case-b");
+    let out = dir.join("plan.json");
+    let o = run(&[
+        "refine",
+        &fixture("case_b"),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    let plan = read_json(&out);
+    assert_eq!(plan["feasible"], true, "{}", plan["passes"]);
+    let tf = plan["tf"].as_f64().unwrap();
+    // Above the unconstrained 2.8845 of the same rotation, below the swarm's best feasible
+    // times the dissertation reports (4.16 to 4.6).
+    assert!(tf > 2.8845 && tf < 4.16, "{tf}");
+    let verification = &plan["verification"];
+    // The executed plan meets the target to the integrator's accuracy, not the mesh's.
+    assert!(verification["final_attitude_error_deg"].as_f64().unwrap() < 1e-3);
+    assert!(plan["executed_torque"]
+        .as_str()
+        .unwrap()
+        .starts_with("bang-bang"));
+    for cone in plan["cone_clearance_executed_deg"].as_array().unwrap() {
+        assert!(cone["worst_deg"].as_f64().unwrap() <= 0.05, "{cone}");
+    }
+    let sun = plan["passages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["cone"] == "sun")
+        .expect("sun passage");
+    assert_eq!(sun["side"], "below", "{sun}");
 }
 
 #[test]

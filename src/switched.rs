@@ -1,0 +1,231 @@
+//! A bang-bang executable plan: each torque axis at `+limit` or `-limit`, flipping at its own
+//! switch times. The switch times are read off the collocated torques (sign changes between
+//! nodes) and then corrected by shooting, Gauss-Newton on the final attitude and rate errors of
+//! the integrated plan, so the plan a controller runs meets the target to the integrator's
+//! accuracy instead of to the mesh's. Collocation fixes a switch only to within a node spacing;
+//! an interpolant through the switch overshoots and then is clipped, and either costs tenths of
+//! a degree at the target.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::attitude::{conjugate, multiply, Vector3};
+use crate::error::Result;
+use crate::normalised::NormalisedSlew;
+use crate::verify::propagate;
+
+/// The torque `sign_j * limit_j`, the sign flipping at each of axis `j`'s switch times.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SwitchedTorque {
+    /// Sign of each axis at t = 0.
+    pub first_sign: Vector3,
+    /// Switch times per axis, increasing (normalised time).
+    pub switches: [Vec<f64>; 3],
+    /// Torque limit per axis (normalised).
+    pub limit: Vector3,
+}
+
+impl SwitchedTorque {
+    /// From the torques at the node `times` (joints appear twice, once per segment): a switch
+    /// wherever an axis changes sign between consecutive nodes, at the linear zero crossing.
+    /// `None` if an axis is unsaturated away from its switches (a singular or constrained arc:
+    /// that torque is not bang-bang), judged by `saturation`, a share of the limit.
+    pub fn from_nodes(
+        times: &[f64],
+        torques: &[Vector3],
+        limit: Vector3,
+        saturation: f64,
+    ) -> Option<Self> {
+        let mut switches: [Vec<f64>; 3] = Default::default();
+        let mut first_sign = [1.0; 3];
+        for j in 0..3 {
+            let sign_of = |u: f64| if u >= 0.0 { 1.0 } else { -1.0 };
+            first_sign[j] = sign_of(torques.first()?[j]);
+            // Nodes within two of a sign change may sit on the ramp collocation puts there.
+            let mut crossing = vec![false; times.len()];
+            for i in 1..times.len() {
+                let (a, b) = (torques[i - 1][j], torques[i][j]);
+                if sign_of(a) != sign_of(b) {
+                    for near in crossing.iter_mut().take(i + 2).skip(i.saturating_sub(2)) {
+                        *near = true;
+                    }
+                    let (ta, tb) = (times[i - 1], times[i]);
+                    let t = if tb > ta {
+                        ta + (tb - ta) * a / (a - b)
+                    } else {
+                        ta
+                    };
+                    switches[j].push(t);
+                }
+            }
+            let unsaturated_elsewhere = torques
+                .iter()
+                .zip(&crossing)
+                .any(|(u, &near)| !near && u[j].abs() < saturation * limit[j]);
+            if unsaturated_elsewhere {
+                return None;
+            }
+        }
+        Some(Self {
+            first_sign,
+            switches,
+            limit,
+        })
+    }
+
+    /// The torque at time `t`.
+    pub fn at(&self, t: f64) -> Vector3 {
+        [0, 1, 2].map(|j| {
+            let flips = self.switches[j].iter().filter(|&&s| s <= t).count();
+            let sign = if flips % 2 == 0 { 1.0 } else { -1.0 };
+            sign * self.first_sign[j] * self.limit[j]
+        })
+    }
+
+    /// Every switch time, sorted: breakpoints for an integrator.
+    pub fn breakpoints(&self) -> Vec<f64> {
+        let mut all: Vec<f64> = self.switches.iter().flatten().copied().collect();
+        all.sort_by(f64::total_cmp);
+        all
+    }
+
+    fn parameters(&self) -> Vec<f64> {
+        self.switches.iter().flatten().copied().collect()
+    }
+
+    fn with_parameters(&self, p: &[f64], tf: f64) -> Self {
+        let mut out = self.clone();
+        let mut k = 0;
+        for axis in out.switches.iter_mut() {
+            for s in axis.iter_mut() {
+                *s = p[k].clamp(0.0, tf);
+                k += 1;
+            }
+            axis.sort_by(f64::total_cmp);
+        }
+        out
+    }
+
+    /// Moves the switch times (tf fixed) until the integrated plan meets the target: at most
+    /// `iterations` Gauss-Newton steps (minimum-norm, by SVD, differences for the Jacobian),
+    /// stopping when the residual is below `goal` or stops falling. Returns the corrected plan
+    /// and its residual.
+    pub fn corrected(
+        &self,
+        slew: &NormalisedSlew,
+        tf: f64,
+        tolerance: f64,
+        iterations: usize,
+        goal: f64,
+    ) -> Result<(Self, f64)> {
+        let mut plan = self.clone();
+        let mut r = end_residual(slew, &plan, tf, tolerance)?;
+        let m = plan.parameters().len();
+        if m == 0 {
+            return Ok((plan, r.norm()));
+        }
+        for _ in 0..iterations {
+            if r.norm() <= goal {
+                break;
+            }
+            let p = plan.parameters();
+            let mut jacobian = DMatrix::<f64>::zeros(6, m);
+            for k in 0..m {
+                let h = 1e-6 * tf;
+                let mut q = p.clone();
+                q[k] += h;
+                let shifted = end_residual(slew, &plan.with_parameters(&q, tf), tf, tolerance)?;
+                jacobian.set_column(k, &((shifted - &r) / h));
+            }
+            let step = jacobian
+                .svd(true, true)
+                .solve(&r, 1e-10)
+                .unwrap_or_else(|_| DVector::zeros(m));
+            // Halve the step until the residual falls (switches may not cross each other).
+            let mut scale = 1.0;
+            let mut accepted = false;
+            while scale > 1e-3 {
+                let q: Vec<f64> = p
+                    .iter()
+                    .zip(step.iter())
+                    .map(|(a, d)| a - scale * d)
+                    .collect();
+                let trial = plan.with_parameters(&q, tf);
+                let rt = end_residual(slew, &trial, tf, tolerance)?;
+                if rt.norm() < r.norm() {
+                    plan = trial;
+                    r = rt;
+                    accepted = true;
+                    break;
+                }
+                scale *= 0.5;
+            }
+            if !accepted {
+                break;
+            }
+        }
+        Ok((plan, r.norm()))
+    }
+}
+
+/// Final attitude error (twice the vector part of `target^-1 (x) q`, radians for small angles)
+/// and final rate error, normalised units.
+fn end_residual(
+    slew: &NormalisedSlew,
+    plan: &SwitchedTorque,
+    tf: f64,
+    tolerance: f64,
+) -> Result<DVector<f64>> {
+    let mut stops = vec![0.0];
+    stops.extend(
+        plan.breakpoints()
+            .into_iter()
+            .filter(|&t| t > 0.0 && t < tf),
+    );
+    stops.push(tf);
+    stops.dedup();
+    let (states, _) = propagate(slew, &|t| plan.at(t), &stops, tolerance)?;
+    let x = states.last().copied().unwrap_or([0.0; 7]);
+    let q = [x[3], x[4], x[5], x[6]];
+    let e = multiply(&conjugate(&slew.target), &q);
+    let sign = if e[3] >= 0.0 { 2.0 } else { -2.0 };
+    Ok(DVector::from_vec(vec![
+        sign * e[0],
+        sign * e[1],
+        sign * e[2],
+        x[0] - slew.final_rates[0],
+        x[1] - slew.final_rates[1],
+        x[2] - slew.final_rates[2],
+    ]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn switches_are_read_at_the_sign_changes_and_joints() {
+        // Axis 0 flips between 0.4 and 0.6 (crossing at 0.5); axis 1 flips at a joint (1.0
+        // twice); axis 2 never flips.
+        let times = [0.0, 0.4, 0.6, 1.0, 1.0, 1.5];
+        let u = |a: f64, b: f64, c: f64| [a, b, c];
+        let torques = [
+            u(1.0, -1.0, 1.0),
+            u(1.0, -1.0, 1.0),
+            u(-1.0, -1.0, 1.0),
+            u(-1.0, -1.0, 1.0),
+            u(-1.0, 1.0, 1.0),
+            u(-1.0, 1.0, 1.0),
+        ];
+        let plan = SwitchedTorque::from_nodes(&times, &torques, [1.0; 3], 0.98).unwrap();
+        assert_eq!(plan.first_sign, [1.0, -1.0, 1.0]);
+        assert!((plan.switches[0][0] - 0.5).abs() < 1e-15);
+        assert_eq!(plan.switches[1], vec![1.0]);
+        assert!(plan.switches[2].is_empty());
+        assert_eq!(plan.at(0.49), [1.0, -1.0, 1.0]);
+        assert_eq!(plan.at(1.2), [-1.0, 1.0, 1.0]);
+        // An unsaturated node away from any switch: not a bang-bang torque.
+        let mut singular = torques;
+        singular[5][2] = 0.5;
+        assert!(SwitchedTorque::from_nodes(&times, &singular, [1.0; 3], 0.98).is_none());
+    }
+}
