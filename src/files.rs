@@ -142,11 +142,6 @@ fn verify_plan(path: &str, value: serde_json::Value, tolerance: f64) -> Result<V
         slew.torque_limit,
     );
     let tf: f64 = durations.iter().sum();
-    verify(
-        &slew,
-        tf,
-        &|t| executed.at(t),
-        &executed.joints(),
-        tolerance,
-    )
+    let (torque, breaks) = plan.executed.torque(&executed, slew.torque_limit, s, tf);
+    verify(&slew, tf, &torque, &breaks, tolerance)
 }

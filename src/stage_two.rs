@@ -12,13 +12,13 @@ use crate::attitude::{
 };
 use crate::attitude_ocp::AttitudeProblem;
 use crate::error::{Result, SlewError};
-use crate::executed::{ExecutedTorque, SATURATION};
+use crate::executed::{ExecutedPlan, ExecutedTorque, SATURATION};
 use crate::guess::Guess;
 use crate::inverse::InverseDynamics;
 use crate::normalised::{ConeIntrusion, NormalisedSlew, Trajectory, Violations};
 use crate::passage::{passages, Passage};
 use crate::scenario::Scenario;
-use crate::switched::SwitchedTorque;
+use crate::switched::{shoot, SwitchedTorque};
 use crate::verify::{propagate, verify, Verification};
 
 /// A plan whose continuous path enters a cone by more than this is not feasible (degrees).
@@ -207,13 +207,9 @@ pub struct Plan {
     pub pmp_agreement: Vector3,
     /// Switch times found (scenario units).
     pub switch_times: Vec<f64>,
-    /// How the executed torques are formed from the nodes.
+    /// How the torques are executed (what `slew verify` integrates).
     #[serde(default)]
-    pub executed_torque: String,
-    /// Per axis, the executed plan's switch times (scenario units) when it is bang-bang; empty
-    /// otherwise. With `sign(torques[0])` these are the whole open-loop command.
-    #[serde(default)]
-    pub executed_switch_times: [Vec<f64>; 3],
+    pub executed: ExecutedPlan,
     /// Worst intrusion per cone on the dense interpolated grid (positive inside).
     pub cone_clearance_deg: Vec<ConeIntrusion>,
     /// Worst intrusion per cone along the executed, forward-integrated path.
@@ -520,6 +516,64 @@ fn worst_intrusion(slew: &NormalisedSlew, s: &OcpSolution, factor: usize) -> f64
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
+/// The executed plan of a solve and its verification: the switch times corrected by shooting
+/// where every torque is bang-bang, else the interpolant with an offset and slope per axis
+/// found by shooting, else the interpolant as it is; whichever meets the target best.
+fn execution(
+    slew: &NormalisedSlew,
+    s: &OcpSolution,
+    interpolant: &ExecutedTorque,
+    settings: &LglSettings,
+) -> Result<(ExecutedPlan, Verification)> {
+    let (tf, tolerance, scaling) = (s.tf, settings.verify_tolerance, slew.scaling);
+    let check = |plan: &ExecutedPlan| {
+        let (torque, breaks) = plan.torque(interpolant, slew.torque_limit, scaling, tf);
+        verify(slew, tf, &torque, &breaks, tolerance)
+    };
+    let mut best = ExecutedPlan::default();
+    let mut verification = check(&best)?;
+    let torques: Vec<Vector3> = s.controls.iter().map(|u| [u[0], u[1], u[2]]).collect();
+    if let Some(bang) = SwitchedTorque::from_nodes(&s.times, &torques, slew.torque_limit, 0.9) {
+        let (corrected, _) = bang.corrected(slew, tf, tolerance, 8, 1e-10)?;
+        let candidate = ExecutedPlan::Switches {
+            first_sign: corrected.first_sign,
+            switch_times: corrected
+                .switches
+                .map(|axis| axis.iter().map(|t| t * scaling.time).collect()),
+        };
+        let v = check(&candidate)?;
+        if v.final_attitude_error_deg < verification.final_attitude_error_deg {
+            (best, verification) = (candidate, v);
+        }
+    }
+    if verification.final_attitude_error_deg > 1e-3 {
+        let shifted = |p: &[f64], t: f64| {
+            let ramp = 2.0 * t / tf - 1.0;
+            interpolant.at_shifted(t, &[0, 1, 2].map(|j| p[j] + p[3 + j] * ramp))
+        };
+        let joints = interpolant.joints();
+        let (p, _) = shoot(
+            slew,
+            tf,
+            &[0.0; 6],
+            &shifted,
+            &|_| joints.clone(),
+            tolerance,
+            8,
+            1e-10,
+        )?;
+        let candidate = ExecutedPlan::Interpolant {
+            offset: [p[0], p[1], p[2]].map(|v| v * scaling.torque),
+            slope: [p[3], p[4], p[5]].map(|v| v * scaling.torque),
+        };
+        let v = check(&candidate)?;
+        if v.final_attitude_error_deg < verification.final_attitude_error_deg {
+            (best, verification) = (candidate, v);
+        }
+    }
+    Ok((best, verification))
+}
+
 /// The plan of one solve; the caller fills in the passes, iteration counts and time.
 fn assemble_plan(
     scenario: &Scenario,
@@ -533,40 +587,8 @@ fn assemble_plan(
     let torques: Vec<Vector3> = s.controls.iter().map(|u| [u[0], u[1], u[2]]).collect();
     let interpolant =
         ExecutedTorque::new(&s.mesh.degrees, &s.durations, &torques, slew.torque_limit);
-    let mut executed: Box<dyn Fn(f64) -> Vector3> = Box::new(|t| interpolant.at(t));
-    let mut breakpoints = interpolant.joints();
-    let mut verification = verify(
-        slew,
-        s.tf,
-        &executed,
-        &breakpoints,
-        settings.verify_tolerance,
-    )?;
-    let mut executed_torque = "per segment: constant at the limit on bang arcs, else the interpolant clipped to the limit".to_string();
-    let mut executed_switches: [Vec<f64>; 3] = Default::default();
-    // Where every torque is bang-bang, the switch times corrected by shooting meet the target
-    // far better than any interpolant; kept when they do.
-    if let Some(bang) = SwitchedTorque::from_nodes(&s.times, &torques, slew.torque_limit, 0.9) {
-        let (corrected, _) = bang.corrected(slew, s.tf, settings.verify_tolerance, 8, 1e-10)?;
-        let breaks = corrected.breakpoints();
-        let check = verify(
-            slew,
-            s.tf,
-            &|t| corrected.at(t),
-            &breaks,
-            settings.verify_tolerance,
-        )?;
-        if check.final_attitude_error_deg < verification.final_attitude_error_deg {
-            verification = check;
-            breakpoints = breaks;
-            executed_switches = corrected
-                .switches
-                .clone()
-                .map(|axis| axis.iter().map(|t| t * slew.scaling.time).collect());
-            executed_torque = "bang-bang at the switch times read off the nodes and corrected by shooting onto the target".to_string();
-            executed = Box::new(move |t| corrected.at(t));
-        }
-    }
+    let (execution, verification) = execution(slew, &s, &interpolant, settings)?;
+    let (executed, breakpoints) = execution.torque(&interpolant, slew.torque_limit, scaling, s.tf);
     // The executed path, integrated, on the dense grid.
     let count = s.times.len() * settings.dense_factor;
     let mut stops: Vec<f64> = (0..=count)
@@ -666,8 +688,7 @@ fn assemble_plan(
         hamiltonian_method: "costates fitted to the collocated adjoint equations at every node with continuity at the joints (closure conditions), closest to the raw covector-mapping estimate in the quadrature-weighted norm; segments end at the detected switches".into(),
         pmp_agreement: agree,
         switch_times: switch_times(&s).iter().map(|t| t * scaling.time).collect(),
-        executed_torque,
-        executed_switch_times: executed_switches,
+        executed: execution.clone(),
         cone_clearance_deg: clearance,
         cone_clearance_executed_deg: clearance_executed,
         passages: passages(&executed_path.sensor, &slew.keep_out),

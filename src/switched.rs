@@ -4,7 +4,8 @@
 //! the integrated plan, so the plan a controller runs meets the target to the integrator's
 //! accuracy instead of to the mesh's. Collocation fixes a switch only to within a node spacing;
 //! an interpolant through the switch overshoots and then is clipped, and either costs tenths of
-//! a degree at the target.
+//! a degree at the target. [`shoot`] does the same for any torque family with a few
+//! parameters (the clipped interpolant with offsets, where an arc is not bang-bang).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -105,10 +106,8 @@ impl SwitchedTorque {
         out
     }
 
-    /// Moves the switch times (tf fixed) until the integrated plan meets the target: at most
-    /// `iterations` Gauss-Newton steps (minimum-norm, by SVD, differences for the Jacobian),
-    /// stopping when the residual is below `goal` or stops falling. Returns the corrected plan
-    /// and its residual.
+    /// Moves the switch times (tf fixed) until the integrated plan meets the target (see
+    /// [`shoot`]). Returns the corrected plan and its residual.
     pub fn corrected(
         &self,
         slew: &NormalisedSlew,
@@ -117,73 +116,94 @@ impl SwitchedTorque {
         iterations: usize,
         goal: f64,
     ) -> Result<(Self, f64)> {
-        let mut plan = self.clone();
-        let mut r = end_residual(slew, &plan, tf, tolerance)?;
-        let m = plan.parameters().len();
-        if m == 0 {
-            return Ok((plan, r.norm()));
-        }
-        for _ in 0..iterations {
-            if r.norm() <= goal {
-                break;
-            }
-            let p = plan.parameters();
-            let mut jacobian = DMatrix::<f64>::zeros(6, m);
-            for k in 0..m {
-                let h = 1e-6 * tf;
-                let mut q = p.clone();
-                q[k] += h;
-                let shifted = end_residual(slew, &plan.with_parameters(&q, tf), tf, tolerance)?;
-                jacobian.set_column(k, &((shifted - &r) / h));
-            }
-            let step = jacobian
-                .svd(true, true)
-                .solve(&r, 1e-10)
-                .unwrap_or_else(|_| DVector::zeros(m));
-            // Halve the step until the residual falls (switches may not cross each other).
-            let mut scale = 1.0;
-            let mut accepted = false;
-            while scale > 1e-3 {
-                let q: Vec<f64> = p
-                    .iter()
-                    .zip(step.iter())
-                    .map(|(a, d)| a - scale * d)
-                    .collect();
-                let trial = plan.with_parameters(&q, tf);
-                let rt = end_residual(slew, &trial, tf, tolerance)?;
-                if rt.norm() < r.norm() {
-                    plan = trial;
-                    r = rt;
-                    accepted = true;
-                    break;
-                }
-                scale *= 0.5;
-            }
-            if !accepted {
-                break;
-            }
-        }
-        Ok((plan, r.norm()))
+        let (p, residual) = shoot(
+            slew,
+            tf,
+            &self.parameters(),
+            &|p, t| self.with_parameters(p, tf).at(t),
+            &|p| self.with_parameters(p, tf).breakpoints(),
+            tolerance,
+            iterations,
+            goal,
+        )?;
+        Ok((self.with_parameters(&p, tf), residual))
     }
+}
+
+/// Shooting onto the target: Gauss-Newton on the final attitude and rate errors of the torque
+/// family `torque(p, t)` integrated over `[0, tf]` (breakpoints `breaks(p)`), from `p0`. At
+/// most `iterations` minimum-norm steps (SVD; forward differences for the Jacobian), each
+/// halved until the residual falls; stops below `goal` or when it stops falling. Returns the
+/// parameters and the residual norm (normalised units).
+#[allow(clippy::too_many_arguments)]
+pub fn shoot(
+    slew: &NormalisedSlew,
+    tf: f64,
+    p0: &[f64],
+    torque: &dyn Fn(&[f64], f64) -> Vector3,
+    breaks: &dyn Fn(&[f64]) -> Vec<f64>,
+    tolerance: f64,
+    iterations: usize,
+    goal: f64,
+) -> Result<(Vec<f64>, f64)> {
+    let residual = |p: &[f64]| end_residual(slew, &|t| torque(p, t), &breaks(p), tf, tolerance);
+    let mut p = p0.to_vec();
+    let mut r = residual(&p)?;
+    let m = p.len();
+    for _ in 0..iterations {
+        if m == 0 || r.norm() <= goal {
+            break;
+        }
+        let mut jacobian = DMatrix::<f64>::zeros(6, m);
+        for k in 0..m {
+            let h = 1e-6 * (1.0 + p[k].abs());
+            let mut q = p.clone();
+            q[k] += h;
+            jacobian.set_column(k, &((residual(&q)? - &r) / h));
+        }
+        let step = jacobian
+            .svd(true, true)
+            .solve(&r, 1e-10)
+            .unwrap_or_else(|_| DVector::zeros(m));
+        let mut scale = 1.0;
+        let mut accepted = false;
+        while scale > 1e-3 {
+            let q: Vec<f64> = p
+                .iter()
+                .zip(step.iter())
+                .map(|(a, d)| a - scale * d)
+                .collect();
+            let rq = residual(&q)?;
+            if rq.norm() < r.norm() {
+                p = q;
+                r = rq;
+                accepted = true;
+                break;
+            }
+            scale *= 0.5;
+        }
+        if !accepted {
+            break;
+        }
+    }
+    Ok((p, r.norm()))
 }
 
 /// Final attitude error (twice the vector part of `target^-1 (x) q`, radians for small angles)
 /// and final rate error, normalised units.
 fn end_residual(
     slew: &NormalisedSlew,
-    plan: &SwitchedTorque,
+    torque: &dyn Fn(f64) -> Vector3,
+    breakpoints: &[f64],
     tf: f64,
     tolerance: f64,
 ) -> Result<DVector<f64>> {
     let mut stops = vec![0.0];
-    stops.extend(
-        plan.breakpoints()
-            .into_iter()
-            .filter(|&t| t > 0.0 && t < tf),
-    );
+    stops.extend(breakpoints.iter().copied().filter(|&t| t > 0.0 && t < tf));
+    stops.sort_by(f64::total_cmp);
     stops.push(tf);
     stops.dedup();
-    let (states, _) = propagate(slew, &|t| plan.at(t), &stops, tolerance)?;
+    let (states, _) = propagate(slew, torque, &stops, tolerance)?;
     let x = states.last().copied().unwrap_or([0.0; 7]);
     let q = [x[3], x[4], x[5], x[6]];
     let e = multiply(&conjugate(&slew.target), &q);

@@ -188,10 +188,18 @@ fn case_b_from_no_guess_goes_below_the_sun_and_flies() {
     let verification = &plan["verification"];
     // The executed plan meets the target to the integrator's accuracy, not the mesh's.
     assert!(verification["final_attitude_error_deg"].as_f64().unwrap() < 1e-3);
-    assert!(plan["executed_torque"]
-        .as_str()
-        .unwrap()
-        .starts_with("bang-bang"));
+    assert_eq!(plan["executed"]["kind"], "switches", "{}", plan["executed"]);
+    // `slew verify` rebuilds the same executed plan from the file and integrates it again.
+    let o = run(&["verify", out.to_str().unwrap()]);
+    let (stdout, stderr) = common::text(&o);
+    assert!(o.status.success(), "{stderr}");
+    let again: f64 = stdout
+        .split("final attitude error ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap();
+    assert!(again < 1e-3, "slew verify: {again} deg");
     for cone in plan["cone_clearance_executed_deg"].as_array().unwrap() {
         assert!(cone["worst_deg"].as_f64().unwrap() <= 0.05, "{cone}");
     }
