@@ -15,6 +15,8 @@ use crate::stage_two::{refine, LglSettings, Plan, Start};
 /// One side of the comparison.
 #[derive(Debug, Clone, Serialize)]
 pub struct Side {
+    /// Largest angle between the rotation axis so far and the whole rotation's axis (deg).
+    pub eigenaxis_deviation_deg: f64,
     /// "F (no guess)" or "G (stage-one guess)".
     pub label: String,
     /// SQP status.
@@ -84,7 +86,35 @@ fn side(label: &str, plan: &Plan, stage_one_s: f64) -> Side {
                 .map(|a| a.iter().filter_map(|x| x.as_f64()).collect())
         })
         .unwrap_or_else(|| vec![1.0; 3]);
+    // How far the rotation axis strays from the eigenaxis (the axis of the whole rotation):
+    // zero along the eigenaxis extremal, which a time near the eigenaxis time alone does not
+    // prove (case B's route below the Sun takes within 0.1 % of it).
+    let eigenaxis_deviation_deg = match (plan.quaternion.first(), plan.quaternion.last()) {
+        (Some(first), Some(last)) => {
+            let relative = |q: &crate::attitude::Quaternion| {
+                crate::attitude::to_axis_angle(&crate::attitude::multiply(
+                    &crate::attitude::conjugate(first),
+                    q,
+                ))
+            };
+            let (axis, _) = relative(last);
+            plan.quaternion
+                .iter()
+                .map(|q| relative(q))
+                .filter(|(_, angle)| *angle > 2f64.to_radians())
+                .map(|(a, _)| {
+                    crate::attitude::dot(&a, &axis)
+                        .abs()
+                        .min(1.0)
+                        .acos()
+                        .to_degrees()
+                })
+                .fold(0.0, f64::max)
+        }
+        _ => f64::NAN,
+    };
     Side {
+        eigenaxis_deviation_deg,
         label: label.into(),
         status: plan.status_name(),
         feasible: plan.feasible,
@@ -304,7 +334,10 @@ fn findings(
                 s.label, s.status
             )),
         }
-        if s.status == "converged" && (s.tf - eigenaxis_tf).abs() <= 1e-3 * eigenaxis_tf {
+        if s.status == "converged"
+            && (s.tf - eigenaxis_tf).abs() <= 1e-3 * eigenaxis_tf
+            && s.eigenaxis_deviation_deg < 1.0
+        {
             out.push(format!(
                 "{} stopped at the eigenaxis extremal (tf {:.4}; the eigenaxis manoeuvre takes {:.4}): a stationary point of the problem, not its optimum.",
                 s.label, s.tf, eigenaxis_tf

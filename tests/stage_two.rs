@@ -306,6 +306,38 @@ fn diff_writes_both_plans_and_says_what_disagrees_with_the_publication() {
 }
 
 #[test]
+fn diff_says_when_no_guess_stops_at_the_eigenaxis_extremal() {
+    // Bilimoria-Wie from no guess: the SQP converges on the eigenaxis slew (3.5449), a
+    // stationary point; the swarm's guess leads to the tilted optimum (3.2438).
+    let dir = scratch("diff-bw");
+    let o = run(&[
+        "diff",
+        &fixture("bw180"),
+        "--seed",
+        "1",
+        "--out-dir",
+        dir.to_str().unwrap(),
+    ]);
+    let (stdout, stderr) = common::text(&o);
+    assert!(o.status.success(), "{stderr}");
+    let d = read_json(&dir.join("diff.json"));
+    let (f, g) = (
+        d["f"]["tf"].as_f64().unwrap(),
+        d["g"]["tf"].as_f64().unwrap(),
+    );
+    assert!(
+        (f - 3.5449).abs() < 1e-3 && (g - 3.2438).abs() < 1e-3,
+        "{f} {g}"
+    );
+    assert!(d["f"]["eigenaxis_deviation_deg"].as_f64().unwrap() < 1.0);
+    assert!(
+        stdout.contains("F (no guess) stopped at the eigenaxis extremal"),
+        "{stdout}"
+    );
+    assert!(!stdout.contains("G (stage-one guess) stopped at the eigenaxis"));
+}
+
+#[test]
 fn a_seed_range_that_does_not_parse_exits_2() {
     for bad in ["x", "5..2", "1..", "..3", "1-20"] {
         let o = run(&["diff", &fixture("case_a"), "--seeds", bad]);
