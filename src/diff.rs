@@ -100,7 +100,7 @@ fn side(label: &str, plan: &Plan, stage_one_s: f64) -> Side {
             let (axis, _) = relative(last);
             plan.quaternion
                 .iter()
-                .map(|q| relative(q))
+                .map(relative)
                 .filter(|(_, angle)| *angle > 2f64.to_radians())
                 .map(|(a, _)| {
                     crate::attitude::dot(&a, &axis)
