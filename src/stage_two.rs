@@ -460,11 +460,24 @@ pub fn refine(scenario: &Scenario, start: &Start, settings: &LglSettings) -> Res
         }
     }
     // The plan kept: feasible before not, converged before not, then the shortest.
+    // Converged candidates first, fastest first: the first of them that is feasible is the
+    // answer, and the rest need not be verified.
+    candidates.sort_by(|a, b| {
+        (a.status != SqpStatus::Converged)
+            .cmp(&(b.status != SqpStatus::Converged))
+            .then(a.tf.total_cmp(&b.tf))
+    });
     let mut plans = Vec::new();
     let mut failure = None;
     for c in candidates {
         match assemble_plan(scenario, &slew, c, settings, guess_label.clone(), clock) {
-            Ok(p) => plans.push(p),
+            Ok(p) => {
+                let done = p.feasible && p.status == SqpStatus::Converged;
+                plans.push(p);
+                if done {
+                    break;
+                }
+            }
             Err(e) => failure = Some(e),
         }
     }
