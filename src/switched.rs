@@ -223,6 +223,35 @@ mod tests {
     use super::*;
 
     #[test]
+    fn shooting_moves_a_wrong_switch_to_the_analytic_one() {
+        // A 90 deg rest-to-rest slew about z with unit inertia and torque: the eigenaxis
+        // bang-bang switches at tf / 2 with tf = 2 sqrt(pi / 2). Started 10 % early, shooting
+        // must find tf / 2 from the integrated end errors alone.
+        let text = r#"{"name": "z90", "inertia": [1, 1, 1], "torque_limit": 1,
+            "initial": {"quaternion": [0, 0, 0, 1]},
+            "target": {"axis": [0, 0, 1], "angle_deg": 90},
+            "sensor_axis": [1, 0, 0], "keep_out": [], "final_time": {"min": 1, "max": 5}}"#;
+        let scenario = crate::scenario::Scenario::parse("z90", text).unwrap();
+        let slew = NormalisedSlew::new(&scenario);
+        let tf = 2.0 * (std::f64::consts::FRAC_PI_2).sqrt();
+        let torque = |p: &[f64], t: f64| [0.0, 0.0, if t < p[0] { 1.0 } else { -1.0 }];
+        let (p, residual) = shoot(
+            &slew,
+            tf,
+            &[0.45 * tf],
+            &torque,
+            &|p| vec![p[0]],
+            1e-12,
+            20,
+            1e-11,
+        )
+        .unwrap();
+        // The residual is integrator-limited; the switch time is then exact to 1e-8.
+        assert!(residual < 1e-8, "{residual}");
+        assert!((p[0] - 0.5 * tf).abs() < 1e-8, "{} vs {}", p[0], 0.5 * tf);
+    }
+
+    #[test]
     fn switches_are_read_at_the_sign_changes_and_joints() {
         // Axis 0 flips between 0.4 and 0.6 (crossing at 0.5); axis 1 flips at a joint (1.0
         // twice); axis 2 never flips.
