@@ -18,7 +18,7 @@ use crate::inverse::InverseDynamics;
 use crate::normalised::{ConeIntrusion, NormalisedSlew, Trajectory, Violations};
 use crate::passage::{passages, Passage};
 use crate::scenario::Scenario;
-use crate::switched::{shoot, SwitchedTorque};
+use crate::switched::{shoot, SwitchedTorque, BANG_SATURATION, SHOOTING_GOAL, SHOOTING_ITERATIONS};
 use crate::verify::{propagate, verify, Verification};
 
 /// A plan whose continuous path enters a cone by more than this is not feasible (degrees).
@@ -459,9 +459,8 @@ pub fn refine(scenario: &Scenario, start: &Start, settings: &LglSettings) -> Res
             break;
         }
     }
-    // The plan kept: feasible before not, converged before not, then the shortest.
-    // Converged candidates first, fastest first: the first of them that is feasible is the
-    // answer, and the rest need not be verified.
+    // The plan kept: feasible before not, converged before not, then the shortest. Converged
+    // candidates are verified first, fastest first, so the first feasible one ends the search.
     candidates.sort_by(|a, b| {
         (a.status != SqpStatus::Converged)
             .cmp(&(b.status != SqpStatus::Converged))
@@ -546,8 +545,11 @@ fn execution(
     let mut best = ExecutedPlan::default();
     let mut verification = check(&best)?;
     let torques: Vec<Vector3> = s.controls.iter().map(|u| [u[0], u[1], u[2]]).collect();
-    if let Some(bang) = SwitchedTorque::from_nodes(&s.times, &torques, slew.torque_limit, 0.9) {
-        let (corrected, _) = bang.corrected(slew, tf, tolerance, 8, 1e-10)?;
+    if let Some(bang) =
+        SwitchedTorque::from_nodes(&s.times, &torques, slew.torque_limit, BANG_SATURATION)
+    {
+        let (corrected, _) =
+            bang.corrected(slew, tf, tolerance, SHOOTING_ITERATIONS, SHOOTING_GOAL)?;
         let candidate = ExecutedPlan::Switches {
             first_sign: corrected.first_sign,
             switch_times: corrected

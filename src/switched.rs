@@ -14,6 +14,18 @@ use crate::error::Result;
 use crate::normalised::NormalisedSlew;
 use crate::verify::propagate;
 
+/// A node counts as saturated at this share of the limit when deciding whether a torque is
+/// bang-bang: collocated joint nodes of a bang arc sit at about 0.97, ramps through a switch
+/// far lower.
+pub const BANG_SATURATION: f64 = 0.9;
+
+/// Gauss-Newton steps the executed plan's shooting may take: a cap on its work (each step
+/// costs one integration per switch time).
+pub const SHOOTING_ITERATIONS: usize = 8;
+
+/// Residual (radians and normalised rate) at which shooting stops: the integrator's level.
+pub const SHOOTING_GOAL: f64 = 1e-10;
+
 /// The torque `sign_j * limit_j`, the sign flipping at each of axis `j`'s switch times.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SwitchedTorque {
