@@ -635,6 +635,10 @@ pub fn seeds_markdown(t: &SeedTable) -> String {
         ("stage one time (s)", &mut one),
         ("stage two time (s)", &mut two),
     ] {
+        if v.is_empty() {
+            s += &format!("| {name} | none | none | none |\n");
+            continue;
+        }
         let (a, m, b) = spread(v);
         s += &format!("| {name} | {a:.4} | {m:.4} | {b:.4} |\n");
     }
