@@ -145,11 +145,15 @@ pub fn run(files: &[String], seed: u64, out_dir: &str) -> Result<Vec<Row>> {
             ],
         );
         crate::diff::write_text_atomic(&format!("{folder}/rates.svg"), &rate_plot)?;
-        let quaternion: Vec<Vec<f64>> = (0..4)
-            .map(|k| plan.quaternion.iter().map(|q| q[k]).collect())
+        let component = |v: &[crate::attitude::Quaternion], k: usize| -> Vec<f64> {
+            v.iter().map(|q| q[k]).collect()
+        };
+        let quaternion: Vec<Vec<f64>> = (0..4).map(|k| component(&plan.quaternion, k)).collect();
+        let guessed: Vec<Vec<f64>> = (0..4)
+            .map(|k| component(&guess.samples.quaternion, k))
             .collect();
         let quaternion_plot = crate::sky::lines(
-            &format!("{}: attitude quaternion of the plan", scenario.name),
+            &format!("{}: attitude quaternion, plan and guess", scenario.name),
             &format!("time ({})", scenario.time_unit),
             "quaternion component",
             &[
@@ -157,6 +161,10 @@ pub fn run(files: &[String], seed: u64, out_dir: &str) -> Result<Vec<Row>> {
                 ("e2", pt, &quaternion[1]),
                 ("e3", pt, &quaternion[2]),
                 ("e4", pt, &quaternion[3]),
+                ("e1 guess", gt, &guessed[0]),
+                ("e2 guess", gt, &guessed[1]),
+                ("e3 guess", gt, &guessed[2]),
+                ("e4 guess", gt, &guessed[3]),
             ],
         );
         crate::diff::write_text_atomic(&format!("{folder}/quaternion.svg"), &quaternion_plot)?;

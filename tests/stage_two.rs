@@ -400,8 +400,11 @@ fn pipeline_plans_a_queue_and_rejects_bad_arguments() {
     assert!(sphere.contains(r#"data-path="refined plan""#), "sphere.svg");
     assert!(sphere.contains(r#"class="limb""#), "sphere.svg");
     for (name, series) in [
-        ("rates.svg", vec!["w1 plan", "w2 plan", "w3 plan"]),
-        ("quaternion.svg", vec!["e1", "e2", "e3", "e4"]),
+        (
+            "rates.svg",
+            vec!["w1 plan", "w3 plan", "w1 guess", "w3 guess"],
+        ),
+        ("quaternion.svg", vec!["e1", "e4", "e1 guess", "e4 guess"]),
         ("hamiltonian.svg", vec!["H, fitted costates"]),
         (
             "costates.svg",
