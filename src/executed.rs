@@ -71,9 +71,15 @@ impl ExecutedTorque {
         self.at_shifted(t, &[0.0; 3])
     }
 
-    /// The torque at time `t` with `shift` added to the interpolated arcs before clipping: the
-    /// handle by which shooting moves their zero crossings and levels (bang arcs stay).
-    pub fn at_shifted(&self, t: f64, shift: &Vector3) -> Vector3 {
+    /// The torque at time `t` with `offset + slope (2 t / tf - 1)` added to the interpolated
+    /// arcs before clipping: the handle by which shooting moves their zero crossings and levels
+    /// (bang arcs stay).
+    pub fn at_ramped(&self, t: f64, offset: &Vector3, slope: &Vector3, tf: f64) -> Vector3 {
+        let ramp = 2.0 * t / tf - 1.0;
+        self.at_shifted(t, &[0, 1, 2].map(|j| offset[j] + slope[j] * ramp))
+    }
+
+    fn at_shifted(&self, t: f64, shift: &Vector3) -> Vector3 {
         let k = self.starts.iter().rposition(|&s| t >= s).unwrap_or(0);
         let tau = (2.0 * (t - self.starts[k]) / self.durations[k] - 1.0).clamp(-1.0, 1.0);
         [0, 1, 2].map(|j| match &self.arcs[k][j] {
@@ -131,10 +137,7 @@ impl ExecutedPlan {
                     offset.map(|v| v / scaling.torque),
                     slope.map(|v| v / scaling.torque),
                 );
-                let torque = move |t: f64| {
-                    let ramp = 2.0 * t / tf - 1.0;
-                    interpolant.at_shifted(t, &[0, 1, 2].map(|j| offset[j] + slope[j] * ramp))
-                };
+                let torque = move |t: f64| interpolant.at_ramped(t, &offset, &slope, tf);
                 (Box::new(torque), interpolant.joints())
             }
             Self::Switches {

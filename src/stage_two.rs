@@ -563,8 +563,7 @@ fn execution(
     }
     if verification.final_attitude_error_deg > 1e-3 {
         let shifted = |p: &[f64], t: f64| {
-            let ramp = 2.0 * t / tf - 1.0;
-            interpolant.at_shifted(t, &[0, 1, 2].map(|j| p[j] + p[3 + j] * ramp))
+            interpolant.at_ramped(t, &[p[0], p[1], p[2]], &[p[3], p[4], p[5]], tf)
         };
         let joints = interpolant.joints();
         let (p, _) = shoot(

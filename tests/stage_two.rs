@@ -57,18 +57,10 @@ fn an_unconverged_refinement_says_so_and_still_verifies() {
             assert!(c.as_f64().unwrap().abs() <= 1.0 + 1e-9);
         }
     }
-    let o = run(&["verify", out.to_str().unwrap()]);
-    let (stdout, stderr) = common::text(&o);
-    assert!(o.status.success(), "{stderr}");
     let recorded = plan["verification"]["final_attitude_error_deg"]
         .as_f64()
         .unwrap();
-    let again: f64 = stdout
-        .split("final attitude error ")
-        .nth(1)
-        .and_then(|s| s.split(' ').next())
-        .and_then(|s| s.parse().ok())
-        .unwrap();
+    let again = verified_attitude_error(&out);
     // Same torques, same integrator and tolerance: the same error to a few digits.
     assert!(
         (again - recorded).abs() <= 1e-6 + 1e-3 * recorded,
@@ -89,6 +81,32 @@ fn bad_stage_two_settings_and_guesses_exit_2() {
     let o = run(&["refine", &fixture("bw180"), "--guess", "no/such/guess.json"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(common::text(&o).1.contains("no/such/guess.json"));
+}
+
+/// `slew verify FILE`'s final attitude error (deg), read from its output.
+fn verified_attitude_error(file: &std::path::Path) -> f64 {
+    let o = run(&["verify", file.to_str().unwrap()]);
+    let (stdout, stderr) = common::text(&o);
+    assert!(o.status.success(), "{stderr}");
+    stdout
+        .split("final attitude error ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no attitude error in {stdout}"))
+}
+
+/// `slew diff` on a fixture with `args` into a fresh folder: the folder and stdout.
+fn diff_of(case: &str, args: &[&str], label: &str) -> (std::path::PathBuf, String) {
+    let dir = scratch(label);
+    let fixture = fixture(case);
+    let mut all = vec!["diff", fixture.as_str()];
+    all.extend_from_slice(args);
+    all.extend(["--out-dir", dir.to_str().unwrap()]);
+    let o = run(&all);
+    let (stdout, stderr) = common::text(&o);
+    assert!(o.status.success(), "{stderr}");
+    (dir, stdout)
 }
 
 fn pso_then_refine(label: &str, case: &str, seed: &str) -> serde_json::Value {
@@ -190,15 +208,7 @@ fn case_b_from_no_guess_goes_below_the_sun_and_flies() {
     assert!(verification["final_attitude_error_deg"].as_f64().unwrap() < 1e-3);
     assert_eq!(plan["executed"]["kind"], "switches", "{}", plan["executed"]);
     // `slew verify` rebuilds the same executed plan from the file and integrates it again.
-    let o = run(&["verify", out.to_str().unwrap()]);
-    let (stdout, stderr) = common::text(&o);
-    assert!(o.status.success(), "{stderr}");
-    let again: f64 = stdout
-        .split("final attitude error ")
-        .nth(1)
-        .and_then(|s| s.split(' ').next())
-        .and_then(|s| s.parse().ok())
-        .unwrap();
+    let again = verified_attitude_error(&out);
     assert!(again < 1e-3, "slew verify: {again} deg");
     for cone in plan["cone_clearance_executed_deg"].as_array().unwrap() {
         assert!(cone["worst_deg"].as_f64().unwrap() <= 0.05, "{cone}");
@@ -214,17 +224,7 @@ fn case_b_from_no_guess_goes_below_the_sun_and_flies() {
 
 #[test]
 fn diff_writes_both_plans_and_says_what_disagrees_with_the_publication() {
-    let dir = scratch("diff-fg");
-    let o = run(&[
-        "diff",
-        &fixture("case_fg"),
-        "--seed",
-        "1",
-        "--out-dir",
-        dir.to_str().unwrap(),
-    ]);
-    let (stdout, stderr) = common::text(&o);
-    assert!(o.status.success(), "{stderr}");
+    let (dir, stdout) = diff_of("case_fg", &["--seed", "1"], "diff-fg");
     for f in [
         "guess.json",
         "plan_f.json",
@@ -309,17 +309,7 @@ fn diff_writes_both_plans_and_says_what_disagrees_with_the_publication() {
 fn diff_says_when_no_guess_stops_at_the_eigenaxis_extremal() {
     // Bilimoria-Wie from no guess: the SQP converges on the eigenaxis slew (3.5449), a
     // stationary point; the swarm's guess leads to the tilted optimum (3.2438).
-    let dir = scratch("diff-bw");
-    let o = run(&[
-        "diff",
-        &fixture("bw180"),
-        "--seed",
-        "1",
-        "--out-dir",
-        dir.to_str().unwrap(),
-    ]);
-    let (stdout, stderr) = common::text(&o);
-    assert!(o.status.success(), "{stderr}");
+    let (dir, stdout) = diff_of("bw180", &["--seed", "1"], "diff-bw");
     let d = read_json(&dir.join("diff.json"));
     let (f, g) = (
         d["f"]["tf"].as_f64().unwrap(),
@@ -348,17 +338,7 @@ fn a_seed_range_that_does_not_parse_exits_2() {
 
 #[test]
 fn diff_across_seeds_counts_the_seeds_that_reach_the_best_basin() {
-    let dir = scratch("diff-seeds");
-    let o = run(&[
-        "diff",
-        &fixture("case_a"),
-        "--seeds",
-        "1..2",
-        "--out-dir",
-        dir.to_str().unwrap(),
-    ]);
-    let (stdout, stderr) = common::text(&o);
-    assert!(o.status.success(), "{stderr}");
+    let (dir, stdout) = diff_of("case_a", &["--seeds", "1..2"], "diff-seeds");
     let t = read_json(&dir.join("seeds.json"));
     assert_eq!(t["seeds"].as_array().unwrap().len(), 2);
     let best = t["best_tf"].as_f64().unwrap();
