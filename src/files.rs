@@ -3,7 +3,6 @@
 
 use crate::error::{Result, SlewError};
 use crate::guess::Guess;
-use crate::inverse::InverseDynamics;
 use crate::normalised::NormalisedSlew;
 use crate::scenario::Scenario;
 use crate::stage_one::Method;
@@ -29,8 +28,8 @@ pub fn verify_file(path: &str, tolerance: f64) -> Result<Verification> {
         |field: &str| SlewError::input(path, format!("control_points.{field}"), "missing");
     match guess.method {
         Method::Inverse => {
-            let (free, particle) = guess.inverse_particle(path, slew.scaling.time)?;
-            let f = InverseDynamics::new(&slew, free, 2, scenario.ipso.penalty_weights());
+            let (f, particle) =
+                guess.inverse_dynamics(path, &slew, scenario.ipso.penalty_weights())?;
             verify_in_u(
                 &slew,
                 tf,

@@ -6,8 +6,8 @@ use serde_json::Value;
 use slew_swarm::Comparison;
 
 use crate::error::{Result, SlewError};
-use crate::inverse::WeightSet;
-use crate::normalised::{Trajectory, Violations};
+use crate::inverse::{InverseDynamics, WeightSet};
+use crate::normalised::{NormalisedSlew, Trajectory, Violations};
 use crate::passage::Passage;
 use crate::stage_one::Method;
 use crate::verify::Verification;
@@ -16,10 +16,14 @@ use crate::verify::Verification;
 /// the torques (direct method), each with its repeated end points.
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
 pub struct ControlPoints {
-    /// Azimuth of the rotation axis, rad.
+    /// The eigenaxis frame in which alpha and beta are measured: its three columns, in the
+    /// initial attitude's body frame, the eigenaxis first (inverse method).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub axis_frame: Option<[[f64; 3]; 3]>,
+    /// Azimuth of the rotation axis in the eigenaxis frame, rad.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub alpha: Option<Vec<f64>>,
-    /// Elevation of the rotation axis, rad.
+    /// Elevation of the rotation axis in the eigenaxis frame, rad.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub beta: Option<Vec<f64>>,
     /// Rotation angle, rad.
@@ -145,6 +149,38 @@ impl Guess {
         }
         particle.push(self.tf / time_scale);
         Ok((free.unwrap_or(0), particle))
+    }
+
+    /// The inverse-dynamics fitness and particle of this file, for `slew` (its scenario). The
+    /// file's `axis_frame` must be the one this program derives from the scenario: alpha and
+    /// beta mean nothing in another frame (files written before the eigenaxis frame have none).
+    pub fn inverse_dynamics(
+        &self,
+        path: &str,
+        slew: &NormalisedSlew,
+        weights: crate::inverse::Weights,
+    ) -> Result<(InverseDynamics, Vec<f64>)> {
+        let (free, particle) = self.inverse_particle(path, slew.scaling.time)?;
+        let fitness = InverseDynamics::new(slew, free, 2, weights);
+        let field = "control_points.axis_frame";
+        let recorded = self.control_points.axis_frame.ok_or_else(|| {
+            SlewError::input(
+                path,
+                field,
+                "missing (expected the eigenaxis frame alpha and beta are measured in; \
+                 re-run stage one)",
+            )
+        })?;
+        let derived = fitness.frame();
+        let matches = (0..3).all(|c| (0..3).all(|k| (recorded[c][k] - derived[c][k]).abs() < 1e-9));
+        if !matches {
+            return Err(SlewError::input(
+                path,
+                field,
+                format!("expected {derived:?}, the eigenaxis frame of the embedded scenario"),
+            ));
+        }
+        Ok((fitness, particle))
     }
 }
 

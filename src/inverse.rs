@@ -4,14 +4,24 @@
 //! A particle is `[alpha P1..Pn, beta P1..Pn, theta P1..Pn, tf]`. Each angle is a clamped
 //! cubic spline with control points `[v0, v0, P1..Pn, vf, vf]`, so its slope is zero at both
 //! ends and the slew is rest-to-rest by construction. The relative rotation
-//! `r = [lambda sin(theta/2), cos(theta/2)]`, `lambda = [cos b cos a, cos b sin a, sin b]`, is
+//! `r = [lambda sin(theta/2), cos(theta/2)]`, `lambda = F [cos b cos a, cos b sin a, sin b]`, is
 //! unit exactly; the attitude is `q = q0 (x) r`, whose body rates equal those of `r`. Rates and
 //! torques follow by differentiation, so the end conditions hold exactly and no integrator runs.
+//!
+//! `F` is the eigenaxis frame (`eigenaxis_frame`): a fixed rotation whose first column is the
+//! eigenaxis of the whole slew, so alpha = beta = 0 is the eigenaxis and every tilt of the
+//! axis, whichever way, is a small change of alpha or beta. Measured in the body frame, an
+//! eigenaxis along z sits at the pole beta = pi/2, on the bound of the search box: tilts that
+//! swing the sensor one way round a cone are then a step of beta away and the mirror tilts a
+//! half-turn of alpha away, and the swarm on case B only ever tried the first (REFERENCE.md
+//! section 3 measures the angles in the body frame).
 
 use serde::{Deserialize, Serialize};
 use slew_swarm::{BasisTable, Bounds, ClampedCubic, Fitness, Objective};
 
-use crate::attitude::{multiply, rotate, to_axis_angle, torque_for, Quaternion, Vector3};
+use crate::attitude::{
+    cross, multiply, rotate, to_axis_angle, torque_for, unit, Quaternion, Vector3,
+};
 use crate::fast_trig::sin_cos_small;
 use crate::normalised::{NormalisedSlew, Trajectory};
 
@@ -88,6 +98,8 @@ pub struct InverseDynamics {
     spline: ClampedCubic,
     samples: BasisTable,
     free: usize,
+    /// Columns of the eigenaxis frame `F`, in the initial attitude's frame.
+    frame: [Vector3; 3],
     start: Vector3,
     end: Vector3,
     initial: Quaternion,
@@ -113,16 +125,18 @@ impl InverseDynamics {
             .expect("parameters in [0, 1]");
         let to_initial = crate::attitude::conjugate(&slew.initial);
         // At theta = 0 the axis has no effect on the attitude or its rates, so the axis
-        // splines may start anywhere: starting them at the target's axis puts the eigenaxis
-        // slew (all axis control points at the end values) inside the search space, where
-        // Basu's alpha(0) = beta(0) = 0 forces an axis swing at the start of every slew.
-        let end = end_angles(&slew.initial, &slew.target);
+        // splines may start anywhere: starting them at the eigenaxis (alpha = beta = 0 in the
+        // eigenaxis frame) puts the eigenaxis slew (every axis control point zero) at the
+        // centre of the search space.
+        let (frame, angle) = eigenaxis_frame(&slew.initial, &slew.target);
+
         Self {
             spline,
             samples,
             free,
-            start: [end[0], end[1], 0.0],
-            end,
+            frame,
+            start: [0.0, 0.0, 0.0],
+            end: [0.0, 0.0, angle],
             initial: slew.initial,
             sensor_axis: slew.sensor_axis,
             inertia: slew.inertia,
@@ -154,9 +168,14 @@ impl InverseDynamics {
         Bounds { lower, upper }
     }
 
-    /// End values of alpha, beta, theta (the start values are zero).
+    /// End values of alpha, beta, theta (the start values are zero): `[0, 0, slew angle]`.
     pub fn end_angles(&self) -> Vector3 {
         self.end
+    }
+
+    /// Columns of the eigenaxis frame in which alpha and beta are measured.
+    pub fn frame(&self) -> [Vector3; 3] {
+        self.frame
     }
 
     /// The final time (normalised) of a particle.
@@ -223,6 +242,7 @@ impl InverseDynamics {
             -cb * sa * sq - sb * sa * ddb - 2.0 * sb * ca * da * db + cb * ca * dda,
             -sb * db * db + cb * ddb,
         ];
+        let [l, dl, ddl] = [l, dl, ddl].map(|v| self.out_of_frame(&v));
         // Euler parameters e = [lambda sin h, cos h], h = theta / 2, and derivatives.
         let e = [l[0] * sh, l[1] * sh, l[2] * sh, ch];
         let k1 = ch * dh;
@@ -278,6 +298,86 @@ impl InverseDynamics {
     }
 }
 
+impl InverseDynamics {
+    /// The smooth eigenaxis slew as a particle: every axis control point zero, theta's free
+    /// points the least-squares fit of the bang-bang profile (constant angular acceleration,
+    /// then the same deceleration), and the shortest final time at which no sample's torque
+    /// exceeds its limit (clamped to the time bounds). On a fixed axis the rates scale as
+    /// 1 / tf and the torques, gyroscopic term included, as 1 / tf^2, so one evaluation at
+    /// tf = 1 gives that time.
+    pub fn eigenaxis_particle(&self) -> Vec<f64> {
+        let n = self.free;
+        let mut particle = vec![0.0; 3 * n + 1];
+        particle[2 * n..3 * n].copy_from_slice(&self.bang_bang_theta_points());
+        particle[3 * n] = 1.0;
+        let worst_ratio = crate::normalised::uniform_parameters(self.samples.rows.len())
+            .into_iter()
+            .map(|u| {
+                let torques = self.torque_at(&particle, u);
+                (0..3)
+                    .map(|k| torques[k].abs() / self.torque_limit[k])
+                    .fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max);
+        let (lo, hi) = self.time_bounds;
+        // A hair above the limit time, so that rounding leaves no torque excess at all.
+        particle[3 * n] = (worst_ratio.sqrt() * (1.0 + 1e-9)).clamp(lo, hi);
+        particle
+    }
+
+    /// Theta's free control points fitted by least squares to `theta_f b(u)`, `b` the
+    /// rest-to-rest bang-bang profile (`2 u^2`, then `1 - 2 (1 - u)^2`), at 101 parameters.
+    fn bang_bang_theta_points(&self) -> Vec<f64> {
+        let n = self.free;
+        let theta_f = self.end[2];
+        let mut points = vec![0.0; n + 4];
+        points[n + 2] = theta_f;
+        points[n + 3] = theta_f;
+        let parameters = crate::normalised::uniform_parameters(101);
+        // The spline is linear in its control points: the fixed ends' share, and one column
+        // per free point from a unit control point.
+        let value = |points: &[f64], u: f64| self.spline.evaluate(points, u)[0];
+        let rows = parameters.len();
+        let ends: Vec<f64> = parameters.iter().map(|&u| value(&points, u)).collect();
+        let mut design = nalgebra::DMatrix::zeros(rows, n);
+        let mut unit = vec![0.0; n + 4];
+        for j in 0..n {
+            unit[2 + j] = 1.0;
+            for (i, &u) in parameters.iter().enumerate() {
+                design[(i, j)] = value(&unit, u);
+            }
+            unit[2 + j] = 0.0;
+        }
+        let residual = nalgebra::DVector::from_iterator(
+            rows,
+            parameters.iter().zip(&ends).map(|(&u, end)| {
+                let b = if u <= 0.5 {
+                    2.0 * u * u
+                } else {
+                    1.0 - 2.0 * (1.0 - u) * (1.0 - u)
+                };
+                theta_f * b - end
+            }),
+        );
+        let normal = design.transpose() * &design;
+        let rhs = design.transpose() * residual;
+        match normal.cholesky() {
+            Some(c) => c.solve(&rhs).iter().copied().collect(),
+            // The basis columns are independent for any n >= 1; keep a linear ramp regardless.
+            None => (1..=n)
+                .map(|i| theta_f * i as f64 / (n + 1) as f64)
+                .collect(),
+        }
+    }
+
+    /// `F v`: a vector given in the eigenaxis frame, in the initial attitude's frame.
+    #[inline(always)]
+    fn out_of_frame(&self, v: &Vector3) -> Vector3 {
+        let [c0, c1, c2] = &self.frame;
+        [0, 1, 2].map(|i| c0[i] * v[0] + c1[i] * v[1] + c2[i] * v[2])
+    }
+}
+
 /// Rows 1-3 of `2 E(e) v` (REFERENCE.md section 1).
 #[inline(always)]
 fn body_rates(e: &Quaternion, v: &Quaternion) -> Vector3 {
@@ -288,19 +388,22 @@ fn body_rates(e: &Quaternion, v: &Quaternion) -> Vector3 {
     ]
 }
 
-/// End values of alpha, beta, theta for the rotation from `initial` to `target` (the shorter
-/// one, angle in [0, pi]). A zero rotation takes axis z; an axis along +-z takes alpha = 0,
-/// where alpha has no effect.
-pub fn end_angles(initial: &Quaternion, target: &Quaternion) -> Vector3 {
+/// The eigenaxis frame of the rotation from `initial` to `target` and its angle (the shorter
+/// rotation, angle in `[0, pi]`): three orthonormal columns, the eigenaxis first, a right-handed
+/// set. A zero rotation takes the eigenaxis z.
+pub fn eigenaxis_frame(initial: &Quaternion, target: &Quaternion) -> ([Vector3; 3], f64) {
     let relative = multiply(&crate::attitude::conjugate(initial), target);
     let (axis, angle) = to_axis_angle(&relative);
-    let beta = axis[2].clamp(-1.0, 1.0).asin();
-    let alpha = if axis[0].hypot(axis[1]) < 1e-12 {
-        0.0
-    } else {
-        axis[1].atan2(axis[0])
-    };
-    [alpha, beta, angle]
+    // Any unit vector normal to the axis will do; crossing with the coordinate axis least
+    // aligned with it keeps the product well away from zero.
+    let least = (0..3)
+        .min_by(|&i, &j| axis[i].abs().total_cmp(&axis[j].abs()))
+        .unwrap_or(0);
+    let mut basis = [0.0; 3];
+    basis[least] = 1.0;
+    let second = unit(&cross(&axis, &basis));
+    let third = cross(&axis, &second);
+    ([axis, second, third], angle)
 }
 
 /// Samples evaluated together, one per SIMD lane (8 doubles fill an AVX-512 register, two AVX2
@@ -408,6 +511,18 @@ impl Objective for InverseDynamics {
 
     fn workspace(&self) {}
 
+    /// The eigenaxis slew, when it is feasible: an answer the swarm must beat. Where it
+    /// crosses a cone it is left out, since as the least-violating particle of a random start
+    /// it would pull the swarm towards the cone it crosses.
+    fn seeds(&self) -> Vec<Vec<f64>> {
+        let eigenaxis = self.eigenaxis_particle();
+        if self.evaluate(&eigenaxis, &mut ()).is_feasible() {
+            vec![eigenaxis]
+        } else {
+            Vec::new()
+        }
+    }
+
     fn evaluate(&self, particle: &[f64], _: &mut ()) -> Fitness {
         let (torque_excess, cone_excess) = self.excess_sums_dispatch(particle);
         Fitness {
@@ -420,9 +535,7 @@ impl Objective for InverseDynamics {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::attitude::{
-        angle_between, from_axis_angle, quaternion_rate, rate_derivative, IDENTITY,
-    };
+    use crate::attitude::{angle_between, from_axis_angle, quaternion_rate, rate_derivative};
     use crate::scenario::Scenario;
 
     fn slew(target: &str, initial: &str) -> NormalisedSlew {
@@ -431,6 +544,14 @@ mod tests {
             "initial": {initial}, "target": {target}, "final_time": {{"min": 1, "max": 9}}}}"#
         );
         NormalisedSlew::new(&Scenario::parse("t.json", &text).unwrap())
+    }
+
+    /// A 150 deg slew about an axis that lines up with no body axis, from a tilted start.
+    fn oblique_slew() -> NormalisedSlew {
+        slew(
+            r#"{"axis": [0.2, -0.4, 0.9], "angle_deg": 150}"#,
+            r#"{"axis": [1, 1, 0], "angle_deg": 40}"#,
+        )
     }
 
     fn particle(free: usize) -> Vec<f64> {
@@ -443,10 +564,7 @@ mod tests {
 
     #[test]
     fn the_end_conditions_hold_exactly() {
-        let s = slew(
-            r#"{"axis": [0.2, -0.4, 0.9], "angle_deg": 150}"#,
-            r#"{"axis": [1, 1, 0], "angle_deg": 40}"#,
-        );
+        let s = oblique_slew();
         let f = InverseDynamics::new(&s, 6, 25, WeightSet::Matlab.weights());
         let t = f.trajectory(&particle(6), &[0.0, 1.0]);
         assert!(angle_between(&t.quaternion[0], &s.initial) < 1e-12);
@@ -511,19 +629,76 @@ mod tests {
     }
 
     #[test]
-    fn end_angles_follow_the_target() {
-        let q0 = IDENTITY;
-        let e = end_angles(&q0, &from_axis_angle(&[0.0, 0.0, 1.0], 135f64.to_radians()));
-        assert!(e[0].abs() < 1e-12 && (e[1] - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
-        assert!((e[2] - 0.75 * std::f64::consts::PI).abs() < 1e-12);
-        // 200 deg about +x is 160 deg about -x.
-        let e = end_angles(&q0, &from_axis_angle(&[1.0, 0.0, 0.0], 200f64.to_radians()));
-        assert!((e[2].to_degrees() - 160.0).abs() < 1e-9);
-        assert!((e[0].abs() - std::f64::consts::PI).abs() < 1e-9 && e[1].abs() < 1e-12);
-        // No rotation at all.
-        assert_eq!(
-            end_angles(&q0, &q0),
-            [0.0, std::f64::consts::FRAC_PI_2, 0.0]
-        );
+    fn the_eigenaxis_frame_is_a_rotation_led_by_the_eigenaxis() {
+        let q0 = from_axis_angle(&unit(&[1.0, 1.0, 0.0]), 0.7);
+        for (axis, degrees, expected_axis, expected_degrees) in [
+            ([0.0, 0.0, 1.0], 135.0, [0.0, 0.0, 1.0], 135.0),
+            // 200 deg about +x is 160 deg about -x.
+            ([1.0, 0.0, 0.0], 200.0, [-1.0, 0.0, 0.0], 160.0),
+            (unit(&[0.2, -0.4, 0.9]), 90.0, unit(&[0.2, -0.4, 0.9]), 90.0),
+        ] {
+            let relative = from_axis_angle(&axis, f64::to_radians(degrees));
+            let (frame, angle) = eigenaxis_frame(&q0, &multiply(&q0, &relative));
+            assert!((angle.to_degrees() - expected_degrees).abs() < 1e-9);
+            for k in 0..3 {
+                assert!((frame[0][k] - expected_axis[k]).abs() < 1e-12, "{frame:?}");
+            }
+            for (i, j) in [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)] {
+                let expected = if i == j { 1.0 } else { 0.0 };
+                assert!((crate::attitude::dot(&frame[i], &frame[j]) - expected).abs() < 1e-12);
+            }
+            // Right-handed: the third column is the first crossed with the second.
+            let c = cross(&frame[0], &frame[1]);
+            assert!((0..3).all(|k| (c[k] - frame[2][k]).abs() < 1e-12));
+        }
+        let (frame, angle) = eigenaxis_frame(&q0, &q0);
+        assert_eq!((frame[0], angle), ([0.0, 0.0, 1.0], 0.0));
+    }
+
+    #[test]
+    fn zero_axis_points_fly_the_eigenaxis_slew() {
+        // Every alpha and beta control point zero: the axis stays on the eigenaxis, so the
+        // attitude at every instant is a rotation about it by theta.
+        let s = oblique_slew();
+        let f = InverseDynamics::new(&s, 6, 25, WeightSet::Matlab.weights());
+        let mut p = particle(6);
+        p[..12].fill(0.0);
+        let axis = f.frame()[0];
+        for u in [0.1, 0.35, 0.6, 0.9] {
+            let theta = f.angles_at(&p, u)[2][0];
+            let t = f.trajectory(&p, &[u]);
+            let expected = multiply(&s.initial, &from_axis_angle(&axis, theta));
+            assert!(angle_between(&t.quaternion[0], &expected) < 1e-12);
+        }
+    }
+
+    #[test]
+    fn the_eigenaxis_seed_sits_on_the_torque_limit() {
+        let s = oblique_slew();
+        let f = InverseDynamics::new(&s, 6, 25, WeightSet::Cpp.weights());
+        let p = f.eigenaxis_particle();
+        assert!(p[..12].iter().all(|&v| v == 0.0));
+        let flown = f.trajectory(&p, &crate::normalised::uniform_parameters(25));
+        let worst = flown
+            .torques
+            .iter()
+            .flat_map(|t| (0..3).map(move |k| t[k].abs() / s.torque_limit[k]))
+            .fold(0.0, f64::max);
+        // Torques scale as 1 / tf^2 on a fixed axis, so the scaled time lands on the limit.
+        assert!((worst - 1.0).abs() < 1e-8 && worst <= 1.0, "{worst}");
+        assert!(f.evaluate(&p, &mut ()).is_feasible());
+        assert_eq!(f.seeds(), vec![p]);
+    }
+
+    #[test]
+    fn an_eigenaxis_slew_through_a_cone_is_not_seeded() {
+        let text = r#"{"name": "t", "inertia": [1, 1, 1], "torque_limit": 1,
+            "initial": {"quaternion": [0, 0, 0, 1]}, "target": {"axis": [0, 0, 1], "angle_deg": 135},
+            "keep_out": [{"name": "sun", "direction": [0.5, 0.8660254037844386, 0], "half_angle_deg": 47}],
+            "final_time": {"min": 1, "max": 5}}"#;
+        let s = NormalisedSlew::new(&Scenario::parse("t.json", text).unwrap());
+        let f = InverseDynamics::new(&s, 6, 25, WeightSet::Cpp.weights());
+        assert!(!f.evaluate(&f.eigenaxis_particle(), &mut ()).is_feasible());
+        assert!(f.seeds().is_empty());
     }
 }

@@ -220,6 +220,7 @@ fn run_inverse(
     )?;
     let [alpha, beta, theta] = fitness.all_control_points(best);
     let control_points = ControlPoints {
+        axis_frame: Some(fitness.frame()),
         alpha: Some(alpha),
         beta: Some(beta),
         theta: Some(theta),

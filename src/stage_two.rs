@@ -14,7 +14,6 @@ use crate::attitude_ocp::AttitudeProblem;
 use crate::error::{Result, SlewError};
 use crate::executed::{ExecutedPlan, ExecutedTorque, SATURATION};
 use crate::guess::Guess;
-use crate::inverse::InverseDynamics;
 use crate::normalised::{ConeIntrusion, NormalisedSlew, Trajectory, Violations};
 use crate::passage::{passages, Passage};
 use crate::scenario::Scenario;
@@ -281,9 +280,8 @@ fn guess_function(
             let tf = g.tf / slew.scaling.time;
             let cp = &g.control_points;
             if cp.alpha.is_some() {
-                let (free, particle) = g.inverse_particle(path, slew.scaling.time)?;
-                let fitness =
-                    InverseDynamics::new(slew, free, 2, crate::inverse::WeightSet::Cpp.weights());
+                let (fitness, particle) =
+                    g.inverse_dynamics(path, slew, crate::inverse::WeightSet::Cpp.weights())?;
                 let end = fitness.trajectory(&particle, &[1.0]).quaternion[0];
                 let limit = slew.torque_limit;
                 let f = move |s: f64| {

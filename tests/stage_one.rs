@@ -290,3 +290,50 @@ fn a_tampered_guess_is_rejected_not_panicked_on() {
         "{stderr}"
     );
 }
+
+#[test]
+fn a_guess_in_another_axis_frame_is_rejected_by_verify_and_refine() {
+    let dir = scratch("axis-frame");
+    let out = dir.join("guess.json");
+    let g = pso(
+        "axis-frame-source",
+        &[&fixture("case_b"), "--particles", "10", "--iterations", "5"],
+    );
+    // The eigenaxis of case B is +z; the file names the frame it measured alpha and beta in.
+    let frame = &g["control_points"]["axis_frame"];
+    for k in 0..3 {
+        let expected = if k == 2 { 1.0 } else { 0.0 };
+        assert!(
+            (frame[0][k].as_f64().unwrap() - expected).abs() < 1e-12,
+            "{frame}"
+        );
+    }
+    for (label, tampered) in [
+        ("missing", serde_json::Value::Null),
+        (
+            "body frame",
+            serde_json::json!([[1, 0, 0], [0, 1, 0], [0, 0, 1]]),
+        ),
+    ] {
+        let mut g = g.clone();
+        g["control_points"]["axis_frame"] = tampered;
+        std::fs::write(&out, g.to_string()).unwrap();
+        for command in [
+            vec!["verify", out.to_str().unwrap()],
+            vec![
+                "refine",
+                &fixture("case_b"),
+                "--guess",
+                out.to_str().unwrap(),
+            ],
+        ] {
+            let o = run(&command);
+            let (_, stderr) = common::text(&o);
+            assert_eq!(o.status.code(), Some(2), "{label} {command:?}: {stderr}");
+            assert!(
+                stderr.contains("control_points.axis_frame") && !stderr.contains("panicked"),
+                "{label} {command:?}: {stderr}"
+            );
+        }
+    }
+}

@@ -183,43 +183,61 @@ fn case_a_refined_is_the_unconstrained_optimum_and_case_fg_cannot_beat_it() {
 }
 
 #[test]
-fn case_b_from_no_guess_goes_below_the_sun_and_flies() {
-    // Case B's cones close the short ways round; from the eigenaxis start the SQP finds the
-    // route between the Sun and the Earth. Its torques are bang-bang with a touch of the Sun
-    // cone, so the executed plan is the switch times corrected by shooting.
-    let dir = scratch("refine-case-b");
-    let out = dir.join("plan.json");
-    let o = run(&[
-        "refine",
-        &fixture("case_b"),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(o.status.success(), "{:?}", common::text(&o));
-    let plan = read_json(&out);
-    assert_eq!(plan["feasible"], true, "{}", plan["passes"]);
-    let tf = plan["tf"].as_f64().unwrap();
-    // Above the unconstrained 2.8845 of the same rotation, below the swarm's best feasible
-    // times the dissertation reports (4.16 to 4.6).
-    assert!(tf > 2.8845 && tf < 4.16, "{tf}");
-    let verification = &plan["verification"];
-    // The executed plan meets the target to the integrator's accuracy, not the mesh's.
-    assert!(verification["final_attitude_error_deg"].as_f64().unwrap() < 1e-3);
-    assert_eq!(plan["executed"]["kind"], "switches", "{}", plan["executed"]);
-    // `slew verify` rebuilds the same executed plan from the file and integrates it again.
-    let again = verified_attitude_error(&out);
-    assert!(again < 1e-3, "slew verify: {again} deg");
-    for cone in plan["cone_clearance_executed_deg"].as_array().unwrap() {
-        assert!(cone["worst_deg"].as_f64().unwrap() <= 0.05, "{cone}");
+fn case_b_goes_below_the_sun_and_flies_from_no_guess_and_from_the_swarm() {
+    // Case B's cones close the short ways round (the Sun and Moon cones overlap by 1 deg);
+    // both starts must find the route between the Sun and the Earth. Its torques are bang-bang
+    // with a touch of the Sun cone, so the executed plan is the switch times corrected by
+    // shooting.
+    let (dir, stdout) = diff_of("case_b", &["--seed", "1"], "diff-case-b");
+    let plan_of = |side: &str| {
+        (
+            dir.join(format!("plan_{side}.json")),
+            read_json(&dir.join(format!("plan_{side}.json"))),
+        )
+    };
+    let (f_path, f) = plan_of("f");
+    let (g_path, g) = plan_of("g");
+    let tf_f = f["tf"].as_f64().unwrap();
+    for (side, path, plan) in [("F", &f_path, &f), ("G", &g_path, &g)] {
+        assert_eq!(
+            plan["feasible"], true,
+            "{side}: {}\n{stdout}",
+            plan["passes"]
+        );
+        assert_eq!(plan["status"], "converged", "{side}: {}", plan["passes"]);
+        let tf = plan["tf"].as_f64().unwrap();
+        // Above the unconstrained 2.8845 of the same rotation, below the swarm's best feasible
+        // times the dissertation reports (4.16 to 4.6); the issue asks G for 1 % of the best.
+        assert!(tf > 2.8845 && tf < 4.16, "{side}: {tf}");
+        assert!(tf <= 1.01 * tf_f, "{side}: {tf} against F's {tf_f}");
+        let verification = &plan["verification"];
+        // The executed plan meets the target to the integrator's accuracy, not the mesh's.
+        assert!(
+            verification["final_attitude_error_deg"].as_f64().unwrap() < 1e-3,
+            "{side}: {verification}"
+        );
+        assert_eq!(
+            plan["executed"]["kind"], "switches",
+            "{side}: {}",
+            plan["executed"]
+        );
+        // `slew verify` rebuilds the same executed plan from the file and integrates it again.
+        let again = verified_attitude_error(path);
+        assert!(again < 1e-3, "{side}: slew verify: {again} deg");
+        for cone in plan["cone_clearance_executed_deg"].as_array().unwrap() {
+            assert!(
+                cone["worst_deg"].as_f64().unwrap() <= 0.05,
+                "{side}: {cone}"
+            );
+        }
+        let sun = plan["passages"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["cone"] == "sun")
+            .expect("sun passage");
+        assert_eq!(sun["side"], "below", "{side}: {sun}");
     }
-    let sun = plan["passages"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|p| p["cone"] == "sun")
-        .expect("sun passage");
-    assert_eq!(sun["side"], "below", "{sun}");
 }
 
 #[test]

@@ -70,6 +70,11 @@ pub trait Objective: Sync {
     fn workspace(&self) -> Self::Workspace;
     /// The fitness of one position.
     fn evaluate(&self, position: &[f64], workspace: &mut Self::Workspace) -> Fitness;
+    /// Positions that some particles start at instead of random ones: known reasonable
+    /// answers, which the swarm then has to beat. None by default.
+    fn seeds(&self) -> Vec<Vec<f64>> {
+        Vec::new()
+    }
 }
 
 /// Box bounds of the search space.
@@ -158,6 +163,13 @@ pub fn minimise<O: Objective>(
         .par_chunks_mut(dim)
         .enumerate()
         .for_each(|(p, x)| redraw(x, bounds, &range, settings.seed, Purpose::Initialise, p, 0));
+    for (x, seed) in positions.chunks_mut(dim).zip(objective.seeds()) {
+        if seed.len() == dim {
+            for (k, value) in x.iter_mut().enumerate() {
+                *value = seed[k].clamp(bounds.lower[k], bounds.upper[k]);
+            }
+        }
+    }
     let mut velocities = vec![0.0; n * dim];
     let mut fitness = vec![Fitness::WORST; n];
     let mut workspaces: Vec<O::Workspace> = (0..n.div_ceil(CHUNK))

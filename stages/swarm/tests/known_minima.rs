@@ -130,3 +130,32 @@ fn bad_settings_and_bounds_are_errors() {
     };
     assert!(minimise(&Sphere(2), &short, &SwarmSettings::default(), &mut |_| {}).is_err());
 }
+
+/// Rastrigin with one particle seeded at its global minimum.
+struct SeededRastrigin(usize);
+
+impl Objective for SeededRastrigin {
+    type Workspace = ();
+    fn dimension(&self) -> usize {
+        self.0
+    }
+    fn workspace(&self) {}
+    fn evaluate(&self, x: &[f64], w: &mut ()) -> slew_swarm::Fitness {
+        Rastrigin(self.0).evaluate(x, w)
+    }
+    fn seeds(&self) -> Vec<Vec<f64>> {
+        vec![vec![0.0; self.0]]
+    }
+}
+
+#[test]
+fn a_seeded_particle_is_kept_until_beaten() {
+    // 8-D Rastrigin with 10 particles and 30 iterations ends far from its minimum unaided
+    // (it has about 10^8 local minima in this box); seeded at the minimum, the swarm starts
+    // there and cannot lose it, since the global best only changes for a better one.
+    let unaided = run(&Rastrigin(8), 5.12, &settings(10, 30, 2));
+    assert!(unaided.best.cost > 1.0, "{}", unaided.best.cost);
+    let seeded = run(&SeededRastrigin(8), 5.12, &settings(10, 30, 2));
+    assert_eq!(seeded.history[0].cost, 0.0);
+    assert_eq!(seeded.best.cost, 0.0);
+}
