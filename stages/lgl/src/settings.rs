@@ -118,6 +118,20 @@ pub struct SqpSettings {
     pub elastic_penalty: f64,
     /// Armijo constant of the l1-merit line search. Default 1e-4.
     pub armijo: f64,
+    /// Nonmonotone line search (Grippo, Lampariello and Lucidi 1986): a step is measured
+    /// against the largest merit of the current and the last `merit_memory` iterates, 0 for
+    /// a monotone search. Default 4: near a bang-bang optimum the full SQP step raises the l1
+    /// merit by second-order constraint errors (the Maratos effect) and a monotone search
+    /// needs a second-order-correction QP nearly every iteration; with memory 4 the full step
+    /// is taken and the QPs per solve fall by 40 %, at unchanged optima (case FG, case A,
+    /// case B, Bilimoria-Wie, stage-one seeds 1-6).
+    pub merit_memory: usize,
+    /// Stop with status `stalled` when this many iterations in a row have not lowered the
+    /// best tf of the near-feasible iterates (violation within 100 times the tolerance) by
+    /// more than 1e-8 of it; 0 never stops. Default 30: on case B's
+    /// switch mesh, where the path touches the Sun cone at one instant, the SQP otherwise
+    /// wanders within 1e-6 of tf until the iteration limit.
+    pub stall_iterations: usize,
     /// Print an iteration log to stderr. Default false.
     pub verbose: bool,
 }
@@ -142,6 +156,8 @@ impl Default for SqpSettings {
             hessian_floor: 1e-6,
             elastic_penalty: 1e4,
             armijo: 1e-4,
+            merit_memory: 4,
+            stall_iterations: 30,
             verbose: false,
         }
     }

@@ -31,6 +31,11 @@ pub enum SqpStatus {
     QpFailed,
     /// The line search found no acceptable step.
     LineSearchFailed,
+    /// Feasible, but the best near-feasible tf stopped improving (see
+    /// [`SqpSettings::stall_iterations`]) with the KKT residual above its tolerance: a
+    /// degenerate point, such as a cone touched at one instant, where the multipliers are not
+    /// unique and the steps wander.
+    Stalled,
 }
 
 /// One line of the iteration log.
@@ -115,6 +120,10 @@ impl std::fmt::Display for SetupError {
 
 impl std::error::Error for SetupError {}
 
+/// An improvement of the best near-feasible tf by less than this share does not count as progress
+/// for the stall test: far below what an executed plan's accuracy can resolve.
+const STALL_RELATIVE_GAIN: f64 = 1e-8;
+
 /// Solves `problem` on `mesh` from `guess`.
 pub fn solve<P: OptimalControlProblem>(
     problem: &P,
@@ -145,6 +154,10 @@ pub fn solve<P: OptimalControlProblem>(
     let mut violation;
     let mut elastic_streak = 0;
     let mut iteration = 0;
+    // (tf, l1 infeasibility) of the last iterates, for the nonmonotone line search; their
+    // merits are recomputed with the penalty of the moment.
+    let mut recent: Vec<(f64, f64)> = Vec::with_capacity(settings.merit_memory);
+    let (mut best_tf, mut best_tf_iteration) = (f64::INFINITY, 0);
     let gradient: Vec<f64> = (0..n)
         .map(|i| if i >= t.t_index(0) { 1.0 } else { 0.0 })
         .collect();
@@ -152,6 +165,14 @@ pub fn solve<P: OptimalControlProblem>(
     while iteration < settings.max_iterations {
         t.assemble(&z, &mut eval, &mut |_| {});
         violation = max_violation(&eval, t.path_rows);
+        // Near-feasible rather than feasible: a slow but real descent (away from a saddle,
+        // say) may hover just above the tolerance and must not count as a stall.
+        if violation <= 100.0 * settings.feasibility_tolerance {
+            let tf = t.final_time(&z);
+            if tf < best_tf - STALL_RELATIVE_GAIN * tf.abs() {
+                (best_tf, best_tf_iteration) = (tf, iteration);
+            }
+        }
         // The KKT conditions at z with the current multipliers, free of the proximal term.
         if iteration > 0 {
             let residual = kkt_residual(&t, &eval, &gradient, &multipliers);
@@ -162,6 +183,13 @@ pub fn solve<P: OptimalControlProblem>(
                 status = SqpStatus::Converged;
                 break;
             }
+        }
+        if settings.stall_iterations > 0
+            && violation <= settings.feasibility_tolerance
+            && iteration - best_tf_iteration >= settings.stall_iterations
+        {
+            status = SqpStatus::Stalled;
+            break;
         }
         let hessian = hessian(&t, &z, &multipliers, settings, proximal);
         let Some(qp) = solve_qp(&t, &eval, &hessian, &gradient, None, &mut qp_solves) else {
@@ -225,6 +253,7 @@ pub fn solve<P: OptimalControlProblem>(
             merit_penalty,
             settings,
             1.0,
+            &recent,
         );
         let mut step = step;
         if alpha < 1.0 && !elastic && settings.hessian == HessianKind::Exact {
@@ -243,6 +272,7 @@ pub fn solve<P: OptimalControlProblem>(
                     merit_penalty,
                     settings,
                     1.0,
+                    &recent,
                 );
                 if ok && a == 1.0 {
                     step = corrected;
@@ -250,6 +280,12 @@ pub fn solve<P: OptimalControlProblem>(
                     accepted = true;
                 }
             }
+        }
+        if settings.merit_memory > 0 {
+            if recent.len() == settings.merit_memory {
+                recent.remove(0);
+            }
+            recent.push((t.final_time(&z), current));
         }
         for i in 0..n {
             z[i] += alpha * step[i];
@@ -597,8 +633,13 @@ fn line_search<P: OptimalControlProblem>(
     rho: f64,
     settings: &SqpSettings,
     first: f64,
+    recent: &[(f64, f64)],
 ) -> (f64, bool) {
     let base = merit(eval, t.path_rows, t.final_time(z), rho);
+    let reference = recent
+        .iter()
+        .map(|&(tf, infeasibility)| tf + rho * infeasibility)
+        .fold(base, f64::max);
     // Directional derivative of the merit along a QP step that satisfies the linearisation.
     let infeasibility = l1_infeasibility(eval, t.path_rows);
     let slope = gradient.iter().zip(step).map(|(g, d)| g * d).sum::<f64>() - rho * infeasibility;
@@ -612,7 +653,7 @@ fn line_search<P: OptimalControlProblem>(
         t.project(&mut trial);
         t.assemble(&trial, &mut trial_eval, &mut |_| {});
         let value = merit(&trial_eval, t.path_rows, t.final_time(&trial), rho);
-        if value.is_finite() && value <= base + settings.armijo * alpha * slope.min(0.0) {
+        if value.is_finite() && value <= reference + settings.armijo * alpha * slope.min(0.0) {
             return (alpha, true);
         }
         alpha *= 0.5;

@@ -82,8 +82,19 @@ fn minimum_time_double_integrator_is_bang_bang_with_tf_2_sqrt_d() {
         tf: 4.0,
         at: &guess,
     };
-    let s = solve(&p, &free(2, 8), &g, &SqpSettings::default()).unwrap();
-    assert_eq!(s.status, SqpStatus::Converged, "{:?}", s.log.last());
+    // The default nonmonotone line search and the monotone one reach the same optimum.
+    for merit_memory in [0, 4] {
+        let settings = SqpSettings {
+            merit_memory,
+            ..SqpSettings::default()
+        };
+        let s = solve(&p, &free(2, 8), &g, &settings).unwrap();
+        assert_eq!(s.status, SqpStatus::Converged, "{:?}", s.log.last());
+        check_bang_bang_double_integrator(&s);
+    }
+}
+
+fn check_bang_bang_double_integrator(s: &slew_lgl::OcpSolution) {
     let exact = 2.0 * 2f64.sqrt();
     // Two free segments put the joint at the switch, where each arc is a polynomial the LGL
     // rule represents exactly: tf to the SQP's tolerance.
