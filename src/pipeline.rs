@@ -20,6 +20,9 @@ pub struct Row {
     pub guess_tf: f64,
     /// See `guess_tf`.
     pub guess_feasible: bool,
+    /// Where stage two's plan started: `"guess"`, or `"none"` when the plan from the guess was
+    /// not feasible and the one from no guess was.
+    pub start: String,
     /// Stage two's status.
     pub status: String,
     /// Stage two's plan is feasible (dense grid, executed, verified).
@@ -91,7 +94,30 @@ pub fn run(files: &[String], seed: u64, out_dir: &str) -> Result<Vec<Row>> {
             "{}: stage two from the guess (tf {:.4})",
             scenario.name, guess.tf
         );
-        let plan = refine(scenario, &Start::Guess(&guess, guess_path), &lgl)?;
+        let mut plan = refine(scenario, &Start::Guess(&guess, guess_path), &lgl)?;
+        let mut refine_s = plan.elapsed_s;
+        // A guess in the wrong basin (case B's corridor above the Sun, say) can leave stage two
+        // without a feasible plan while a start from no guess finds one: an on-board planner
+        // must fly something, so it tries that before giving up.
+        let mut fallback_note = String::new();
+        if !plan.feasible {
+            eprintln!(
+                "{}: the plan from the guess is not feasible ({}); stage two from no guess",
+                scenario.name,
+                plan.status_name()
+            );
+            let from_none = refine(scenario, &Start::None, &lgl)?;
+            refine_s += from_none.elapsed_s;
+            if from_none.feasible {
+                fallback_note = format!(
+                    "Stage two from the guess ended {} and not feasible (tf {:.4}); this plan \
+                     is refined from no guess.\n\n",
+                    plan.status_name(),
+                    plan.tf
+                );
+                plan = from_none;
+            }
+        }
         write_json_atomic(&format!("{folder}/plan.json"), &plan)?;
         let sky = crate::sky::sky_map(
             &format!("{}: sensor path on the sky", scenario.name),
@@ -212,7 +238,7 @@ pub fn run(files: &[String], seed: u64, out_dir: &str) -> Result<Vec<Row>> {
             "# {name}\n\n{description}\n\n| | stage one (guess) | stage two (plan) |\n| --- | --- | --- |\n\
              | status | {gs} | {status} |\n| feasible | {gf} at its samples, {gd} on the dense grid | {pf} |\n\
              | tf ({unit}) | {gtf:.4} | {ptf:.4} |\n| verification: final attitude error (deg) | {gv:.2e} | {pv:.2e} |\n\
-             | wall time (s) | {gt:.2} | {pt:.2} |\n\nmax abs(H + 1) of the plan: {h:.4} (raw covector mapping {hr:.1}).\n\n\
+             | wall time (s) | {gt:.2} | {pt:.2} |\n\n{fallback_note}max abs(H + 1) of the plan: {h:.4} (raw covector mapping {hr:.1}).\n\n\
              ![sensor path on the sky](sky.svg)\n\n![sensor path on the sphere](sphere.svg)\n\n![torques](torques.svg)\n\n\
              ![body rates](rates.svg)\n\n![quaternion](quaternion.svg)\n\n![Hamiltonian](hamiltonian.svg)\n\n\
              ![costates](costates.svg)\n\n![swarm convergence](history.svg)\n",
@@ -228,7 +254,7 @@ pub fn run(files: &[String], seed: u64, out_dir: &str) -> Result<Vec<Row>> {
             gv = guess.verification.final_attitude_error_deg,
             pv = plan.verification.final_attitude_error_deg,
             gt = guess.elapsed_s,
-            pt = plan.elapsed_s,
+            pt = refine_s,
             h = plan.max_hamiltonian_error,
             hr = plan.max_hamiltonian_error_raw,
         );
@@ -238,11 +264,16 @@ pub fn run(files: &[String], seed: u64, out_dir: &str) -> Result<Vec<Row>> {
             folder,
             guess_tf: guess.tf,
             guess_feasible: guess.feasible,
+            start: if fallback_note.is_empty() {
+                "guess".into()
+            } else {
+                "none".into()
+            },
             status,
             feasible: plan.feasible,
             tf: plan.tf,
             attitude_error_deg: plan.verification.final_attitude_error_deg,
-            total_s: guess.elapsed_s + plan.elapsed_s,
+            total_s: guess.elapsed_s + refine_s,
         });
     }
     write_json_atomic(&format!("{out_dir}/summary.json"), &rows)?;
@@ -252,15 +283,20 @@ pub fn run(files: &[String], seed: u64, out_dir: &str) -> Result<Vec<Row>> {
 /// The summary table as Markdown.
 pub fn summary_markdown(rows: &[Row]) -> String {
     let mut s = String::from(
-        "| scenario | guess tf | guess feasible (samples) | plan status | plan feasible | plan tf | attitude error (deg) | time (s) | folder |\n\
-         | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+        "| scenario | guess tf | guess feasible (samples) | plan from | plan status | plan feasible | plan tf | attitude error (deg) | time (s) | folder |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for r in rows {
         s += &format!(
-            "| {} | {:.4} | {} | {} | {} | {:.4} | {:.2e} | {:.2} | {} |\n",
+            "| {} | {:.4} | {} | {} | {} | {} | {:.4} | {:.2e} | {:.2} | {} |\n",
             r.scenario,
             r.guess_tf,
             r.guess_feasible,
+            if r.start == "guess" {
+                "guess"
+            } else {
+                "no guess"
+            },
             r.status,
             r.feasible,
             r.tf,

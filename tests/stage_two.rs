@@ -363,6 +363,56 @@ fn diff_across_seeds_counts_the_seeds_that_reach_the_best_basin() {
 }
 
 #[test]
+fn pipeline_falls_back_to_no_guess_when_the_guess_plan_is_not_feasible() {
+    // Premise: case B's seed-4 swarm passes above the Sun, into the closed Sun-Moon corridor,
+    // where stage two finds no feasible plan; from no guess it goes below the Sun and flies.
+    let queue = scratch("pipeline-fallback-queue");
+    std::fs::copy(fixture("case_b"), queue.join("case_b.json")).unwrap();
+    let out = scratch("pipeline-fallback-out");
+    let o = run(&[
+        "pipeline",
+        queue.to_str().unwrap(),
+        "--seed",
+        "4",
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    let (stdout, stderr) = common::text(&o);
+    assert!(o.status.success(), "{stderr}");
+    let guess = read_json(&out.join("case_b").join("guess.json"));
+    let sun = |passages: &serde_json::Value| {
+        passages
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["cone"] == "sun")
+            .expect("sun passage")["side"]
+            .clone()
+    };
+    assert_eq!(
+        sun(&guess["passages"]),
+        "above",
+        "premise: seed 4's guess goes above the Sun"
+    );
+    assert!(
+        stderr.contains("the plan from the guess is not feasible"),
+        "{stderr}"
+    );
+    let plan = read_json(&out.join("case_b").join("plan.json"));
+    assert_eq!(plan["guess"], "none", "{}", plan["guess"]);
+    assert_eq!(plan["feasible"], true);
+    assert_eq!(sun(&plan["passages"]), "below");
+    let rows = read_json(&out.join("summary.json"));
+    assert_eq!(rows[0]["start"], "none");
+    assert!(stdout.contains("| no guess |"), "{stdout}");
+    let report = std::fs::read_to_string(out.join("case_b").join("report.md")).unwrap();
+    assert!(
+        report.contains("this plan is refined from no guess"),
+        "{report}"
+    );
+}
+
+#[test]
 fn pipeline_plans_a_queue_and_rejects_bad_arguments() {
     let queue = scratch("pipeline-queue");
     std::fs::copy(fixture("case_a"), queue.join("case_a.json")).unwrap();
