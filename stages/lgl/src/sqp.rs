@@ -315,12 +315,14 @@ pub fn solve<P: OptimalControlProblem>(
         };
         if settings.verbose {
             eprintln!(
-                "sqp {:4} tf {:.8} violation {:.2e} kkt {:.2e} step {:.3}{}",
+                "sqp {:4} tf {:.8} violation {:.2e} kkt {:.2e} step {:.3} |d| {:.1e} proximal {:.0e}{}",
                 entry.iteration,
                 entry.tf,
                 entry.violation,
                 entry.kkt,
                 entry.step,
+                step_size,
+                proximal,
                 if elastic { " elastic" } else { "" }
             );
         }
