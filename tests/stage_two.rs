@@ -186,9 +186,9 @@ fn case_a_refined_is_the_unconstrained_optimum_and_case_fg_cannot_beat_it() {
 fn case_b_goes_below_the_sun_and_flies_from_no_guess_and_from_the_swarm() {
     // Case B's cones close the short ways round (the Sun and Moon cones overlap by 1 deg);
     // both starts must find the route between the Sun and the Earth. Its torques are bang-bang
-    // with a touch of the Sun cone; where collocation leaves an unsaturated node at a segment
-    // joint near the touch, the executed plan is the interpolant corrected by shooting rather
-    // than the switch list, and either must meet the target.
+    // with a touch of the Sun cone; where a torque ramps into a switch beside the touch (not
+    // bang-bang there), the executed plan is the interpolant corrected by shooting rather than
+    // the switch list, and either must meet the target.
     let (dir, stdout) = diff_of("case_b", &["--seed", "1"], "diff-case-b");
     let plan_of = |side: &str| {
         (
