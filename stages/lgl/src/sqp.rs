@@ -120,8 +120,8 @@ impl std::fmt::Display for SetupError {
 
 impl std::error::Error for SetupError {}
 
-/// An improvement of the best near-feasible tf by less than this share does not count as progress
-/// for the stall test: far below what an executed plan's accuracy can resolve.
+/// An improvement of the best near-feasible tf by less than this share does not count as
+/// progress for the stall test: far below what an executed plan's accuracy can resolve.
 const STALL_RELATIVE_GAIN: f64 = 1e-8;
 
 /// Solves `problem` on `mesh` from `guess`.
