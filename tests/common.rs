@@ -29,6 +29,16 @@ pub fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
+/// The passage of a guess or plan file past the cone `name` (its `side`, `closest_deg`, ...).
+pub fn passage<'a>(file: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
+    file["passages"]
+        .as_array()
+        .expect("passages")
+        .iter()
+        .find(|p| p["cone"] == name)
+        .unwrap_or_else(|| panic!("no passage past {name}"))
+}
+
 /// A fixture's path.
 pub fn fixture(name: &str) -> String {
     format!("fixtures/cases/{name}.json")

@@ -226,12 +226,7 @@ fn case_b_goes_below_the_sun_and_flies_from_no_guess_and_from_the_swarm() {
                 "{side}: {cone}"
             );
         }
-        let sun = plan["passages"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|p| p["cone"] == "sun")
-            .expect("sun passage");
+        let sun = passage(plan, "sun");
         assert_eq!(sun["side"], "below", "{side}: {sun}");
     }
 }
@@ -380,17 +375,8 @@ fn pipeline_falls_back_to_no_guess_when_the_guess_plan_is_not_feasible() {
     let (stdout, stderr) = common::text(&o);
     assert!(o.status.success(), "{stderr}");
     let guess = read_json(&out.join("case_b").join("guess.json"));
-    let sun = |passages: &serde_json::Value| {
-        passages
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|p| p["cone"] == "sun")
-            .expect("sun passage")["side"]
-            .clone()
-    };
     assert_eq!(
-        sun(&guess["passages"]),
+        passage(&guess, "sun")["side"],
         "above",
         "premise: seed 4's guess goes above the Sun"
     );
@@ -401,7 +387,7 @@ fn pipeline_falls_back_to_no_guess_when_the_guess_plan_is_not_feasible() {
     let plan = read_json(&out.join("case_b").join("plan.json"));
     assert_eq!(plan["guess"], "none", "{}", plan["guess"]);
     assert_eq!(plan["feasible"], true);
-    assert_eq!(sun(&plan["passages"]), "below");
+    assert_eq!(passage(&plan, "sun")["side"], "below");
     let rows = read_json(&out.join("summary.json"));
     assert_eq!(rows[0]["start"], "none");
     assert!(stdout.contains("| no guess |"), "{stdout}");
