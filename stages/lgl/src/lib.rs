@@ -17,5 +17,5 @@ pub mod sqp;
 pub mod transcription;
 
 pub use problem::{OptimalControlProblem, ProblemBounds};
-pub use settings::{HessianKind, Mesh, SegmentLengths, SqpSettings};
+pub use settings::{HessianKind, Mesh, QpRefinement, SegmentLengths, SqpSettings};
 pub use sqp::{solve, InitialGuess, IterationLog, OcpSolution, SetupError, SqpStatus};

@@ -132,8 +132,38 @@ pub struct SqpSettings {
     /// switch mesh, where the path touches the Sun cone at one instant, the SQP otherwise
     /// wanders within 1e-6 of tf until the iteration limit.
     pub stall_iterations: usize,
+    /// When clarabel refines each KKT solve iteratively. Default `auto`: only on meshes with
+    /// free segment lengths. Refinement takes about a third of every QP; on a fixed mesh the
+    /// QP's own residuals decide when it is solved and the SQP checks the NLP's KKT conditions
+    /// itself, so unrefined solves cost nothing in accuracy. On free-length switch meshes they
+    /// did: case A's switch-mesh solves took 3 to 4 times the iterations and 3 of 6 stage-one
+    /// guesses ended on a worse point (2.8864 against 2.8845).
+    pub qp_refinement: QpRefinement,
     /// Print an iteration log to stderr. Default false.
     pub verbose: bool,
+}
+
+/// When the QP solver refines its linear solves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum QpRefinement {
+    /// On meshes with free segment lengths, off on fixed ones.
+    Auto,
+    /// Always.
+    Always,
+    /// Never.
+    Never,
+}
+
+impl QpRefinement {
+    /// Whether to refine on a mesh with (`true`) or without free segment lengths.
+    pub fn enabled(self, free_lengths: bool) -> bool {
+        match self {
+            Self::Auto => free_lengths,
+            Self::Always => true,
+            Self::Never => false,
+        }
+    }
 }
 
 /// The Hessian model.
@@ -158,6 +188,7 @@ impl Default for SqpSettings {
             armijo: 1e-4,
             merit_memory: 4,
             stall_iterations: 30,
+            qp_refinement: QpRefinement::Auto,
             verbose: false,
         }
     }

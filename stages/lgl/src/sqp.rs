@@ -14,7 +14,7 @@ use nalgebra::{DMatrix, SymmetricEigen};
 use serde::{Deserialize, Serialize};
 
 use crate::problem::OptimalControlProblem;
-use crate::settings::{HessianKind, Mesh, SqpSettings};
+use crate::settings::{HessianKind, Mesh, SegmentLengths, SqpSettings};
 use crate::transcription::{Evaluation, Transcription};
 
 /// How a solve ended.
@@ -192,7 +192,15 @@ pub fn solve<P: OptimalControlProblem>(
             break;
         }
         let hessian = hessian(&t, &z, &multipliers, settings, proximal);
-        let Some(qp) = solve_qp(&t, &eval, &hessian, &gradient, None, &mut qp_solves) else {
+        let Some(qp) = solve_qp(
+            &t,
+            &eval,
+            &hessian,
+            &gradient,
+            None,
+            settings,
+            &mut qp_solves,
+        ) else {
             status = SqpStatus::QpFailed;
             break;
         };
@@ -205,6 +213,7 @@ pub fn solve<P: OptimalControlProblem>(
                     &hessian,
                     &gradient,
                     Some(settings.elastic_penalty),
+                    settings,
                     &mut qp_solves,
                 ) {
                     Some(QpOutcome::Solved { step, duals, slack }) => (step, duals, true, slack),
@@ -260,9 +269,16 @@ pub fn solve<P: OptimalControlProblem>(
             // Second-order correction against the Maratos effect: re-solve the QP with the
             // constraint values at the full step, so the corrected step follows the curved
             // constraints; take it if the merit accepts it whole.
-            if let Some(corrected) =
-                second_order_correction(&t, &z, &step, &eval, &hessian, &gradient, &mut qp_solves)
-            {
+            if let Some(corrected) = second_order_correction(
+                &t,
+                &z,
+                &step,
+                &eval,
+                &hessian,
+                &gradient,
+                settings,
+                &mut qp_solves,
+            ) {
                 let (a, ok) = line_search(
                     &t,
                     &z,
@@ -524,6 +540,7 @@ fn solve_qp<P: OptimalControlProblem>(
     hessian: &Triplets,
     gradient: &[f64],
     elastic: Option<f64>,
+    sqp: &SqpSettings,
     qp_solves: &mut usize,
 ) -> Option<QpOutcome> {
     let n = t.variables();
@@ -588,6 +605,9 @@ fn solve_qp<P: OptimalControlProblem>(
     let settings = DefaultSettings {
         verbose: false,
         max_iter: 200,
+        iterative_refinement_enable: sqp
+            .qp_refinement
+            .enabled(matches!(t.mesh.lengths, SegmentLengths::Free { .. })),
         ..DefaultSettings::default()
     };
     let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).ok()?;
@@ -665,6 +685,7 @@ fn line_search<P: OptimalControlProblem>(
 
 /// The second-order correction step: the QP with the nonlinear constraints' values taken at
 /// `z + d` (minus their linear part), the rest unchanged.
+#[allow(clippy::too_many_arguments)]
 fn second_order_correction<P: OptimalControlProblem>(
     t: &Transcription<P>,
     z: &[f64],
@@ -672,6 +693,7 @@ fn second_order_correction<P: OptimalControlProblem>(
     eval: &Evaluation,
     hessian: &Triplets,
     gradient: &[f64],
+    settings: &SqpSettings,
     qp_solves: &mut usize,
 ) -> Option<Vec<f64>> {
     let trial: Vec<f64> = z.iter().zip(step).map(|(a, b)| a + b).collect();
@@ -689,7 +711,7 @@ fn second_order_correction<P: OptimalControlProblem>(
     for r in 0..t.path_rows {
         corrected.inequality[r] = at_trial.inequality[r] - jd[t.equality_rows + r];
     }
-    match solve_qp(t, &corrected, hessian, gradient, None, qp_solves)? {
+    match solve_qp(t, &corrected, hessian, gradient, None, settings, qp_solves)? {
         QpOutcome::Solved { step, .. } => Some(step),
         QpOutcome::Infeasible => None,
     }
