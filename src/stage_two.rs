@@ -35,6 +35,11 @@ pub struct LglSettings {
     pub switch_refinement: bool,
     /// Nodes per segment of the switch mesh. Default 8.
     pub nodes_per_arc: usize,
+    /// Iteration limit of the solves after the first (switch mesh, tightened cones), which
+    /// start from a solution. Default 100: on the fixtures they take 10 to 92; from the
+    /// eigenaxis extremal (Bilimoria-Wie from no guess), whose torques are not bang-bang, the
+    /// switch mesh creeps (3.54491 -> 3.544908 in 300 iterations, 78 s) without converging.
+    pub refinement_max_iterations: usize,
     /// Widening of every cone (degrees) to start with. Default 0.
     pub cone_margin_deg: f64,
     /// Solves allowed for tightening the cones after a dense-grid intrusion. Default 3.
@@ -54,6 +59,7 @@ impl Default for LglSettings {
             segments: 4,
             switch_refinement: true,
             nodes_per_arc: 8,
+            refinement_max_iterations: 100,
             cone_margin_deg: 0.0,
             tightening_passes: 3,
             dense_factor: 10,
@@ -103,6 +109,9 @@ impl LglSettings {
                 "cone_margin_deg",
                 format!("expected 0 to 10, got {}", self.cone_margin_deg),
             );
+        }
+        if self.refinement_max_iterations < 1 {
+            return bad("refinement_max_iterations", "expected at least 1".into());
         }
         if self.dense_factor < 1 {
             return bad("dense_factor", "expected at least 1".into());
@@ -390,7 +399,11 @@ pub fn refine(scenario: &Scenario, start: &Start, settings: &LglSettings) -> Res
                    at: &dyn Fn(f64) -> (Vec<f64>, Vec<f64>)|
      -> Result<OcpSolution> {
         let problem = AttitudeProblem::new(&slew, margin, &end_hint);
-        let s = solve(&problem, mesh, &InitialGuess { tf, at }, &settings.sqp)
+        let mut sqp = settings.sqp.clone();
+        if label != "uniform" {
+            sqp.max_iterations = sqp.max_iterations.min(settings.refinement_max_iterations);
+        }
+        let s = solve(&problem, mesh, &InitialGuess { tf, at }, &sqp)
             .map_err(|e| SlewError::Bug(format!("stage two set-up: {e}")))?;
         iterations += s.iterations;
         qp_solves += s.qp_solves;
@@ -560,8 +573,9 @@ fn execution(
         }
     }
     if verification.final_attitude_error_deg > 1e-3 {
-        let shifted = |p: &[f64], t: f64| {
-            interpolant.at_ramped(t, &[p[0], p[1], p[2]], &[p[3], p[4], p[5]], tf)
+        let shifted = |p: &[f64]| -> Box<dyn Fn(f64) -> Vector3 + '_> {
+            let (offset, slope) = ([p[0], p[1], p[2]], [p[3], p[4], p[5]]);
+            Box::new(move |t| interpolant.at_ramped(t, &offset, &slope, tf))
         };
         let joints = interpolant.joints();
         let (p, _) = shoot(

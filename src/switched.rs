@@ -132,7 +132,10 @@ impl SwitchedTorque {
             slew,
             tf,
             &self.parameters(),
-            &|p, t| self.with_parameters(p, tf).at(t),
+            &|p| {
+                let plan = self.with_parameters(p, tf);
+                Box::new(move |t| plan.at(t))
+            },
             &|p| self.with_parameters(p, tf).breakpoints(),
             tolerance,
             iterations,
@@ -142,8 +145,12 @@ impl SwitchedTorque {
     }
 }
 
+/// A family of torque histories: the history `t -> u` of parameters `p`, built once per `p`
+/// so that the integrator's many evaluations do not rebuild it.
+pub type TorqueFamily<'a> = dyn Fn(&[f64]) -> Box<dyn Fn(f64) -> Vector3 + 'a> + 'a;
+
 /// Shooting onto the target: Gauss-Newton on the final attitude and rate errors of the torque
-/// family `torque(p, t)` integrated over `[0, tf]` (breakpoints `breaks(p)`), from `p0`. At
+/// family `torque(p)` integrated over `[0, tf]` (breakpoints `breaks(p)`), from `p0`. At
 /// most `iterations` minimum-norm steps (SVD; forward differences for the Jacobian), each
 /// halved until the residual falls; stops below `goal` or when it stops falling. Returns the
 /// parameters and the residual norm (normalised units).
@@ -152,13 +159,13 @@ pub fn shoot(
     slew: &NormalisedSlew,
     tf: f64,
     p0: &[f64],
-    torque: &dyn Fn(&[f64], f64) -> Vector3,
+    torque: &TorqueFamily,
     breaks: &dyn Fn(&[f64]) -> Vec<f64>,
     tolerance: f64,
     iterations: usize,
     goal: f64,
 ) -> Result<(Vec<f64>, f64)> {
-    let residual = |p: &[f64]| end_residual(slew, &|t| torque(p, t), &breaks(p), tf, tolerance);
+    let residual = |p: &[f64]| end_residual(slew, &*torque(p), &breaks(p), tf, tolerance);
     let mut p = p0.to_vec();
     let mut r = residual(&p)?;
     let m = p.len();
@@ -246,7 +253,10 @@ mod tests {
         let scenario = crate::scenario::Scenario::parse("z90", text).unwrap();
         let slew = NormalisedSlew::new(&scenario);
         let tf = 2.0 * (std::f64::consts::FRAC_PI_2).sqrt();
-        let torque = |p: &[f64], t: f64| [0.0, 0.0, if t < p[0] { 1.0 } else { -1.0 }];
+        let torque = |p: &[f64]| -> Box<dyn Fn(f64) -> Vector3> {
+            let switch = p[0];
+            Box::new(move |t| [0.0, 0.0, if t < switch { 1.0 } else { -1.0 }])
+        };
         let (p, residual) = shoot(
             &slew,
             tf,
