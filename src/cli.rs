@@ -409,6 +409,7 @@ fn apply_scheme(settings: &mut stage_one::IpsoSettings, scheme: Option<SchemeArg
     swarm.velocity_fraction = reference.0.velocity_fraction;
     swarm.stagnation_tolerance = reference.0.stagnation_tolerance;
     swarm.comparison = reference.0.comparison;
+    swarm.islands = reference.0.islands;
     settings.weights = reference.1;
     settings.custom_weights = None;
 }

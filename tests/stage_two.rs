@@ -359,10 +359,13 @@ fn diff_across_seeds_counts_the_seeds_that_reach_the_best_basin() {
 
 #[test]
 fn pipeline_falls_back_to_no_guess_when_the_guess_plan_is_not_feasible() {
-    // Premise: case B's seed-4 swarm passes above the Sun, into the closed Sun-Moon corridor,
-    // where stage two finds no feasible plan; from no guess it goes below the Sun and flies.
+    // Premise: case B's seed-4 swarm, run as one swarm (no islands), passes above the Sun,
+    // into the closed Sun-Moon corridor, where stage two finds no feasible plan; from no
+    // guess it goes below the Sun and flies.
     let queue = scratch("pipeline-fallback-queue");
-    std::fs::copy(fixture("case_b"), queue.join("case_b.json")).unwrap();
+    let mut scenario = read_json(std::path::Path::new(&fixture("case_b")));
+    scenario["ipso"]["swarm"]["islands"] = serde_json::json!(1);
+    std::fs::write(queue.join("case_b.json"), scenario.to_string()).unwrap();
     let out = scratch("pipeline-fallback-out");
     let o = run(&[
         "pipeline",

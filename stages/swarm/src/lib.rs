@@ -14,5 +14,5 @@ pub mod swarm;
 pub mod test_functions;
 
 pub use bspline::{BasisTable, ClampedCubic, SpanBasis};
-pub use settings::{Comparison, SwarmSettings};
+pub use settings::{Comparison, SwarmSettings, MIN_ISLAND_PARTICLES};
 pub use swarm::{minimise, Bounds, Fitness, Objective, Progress, SwarmError, SwarmOutcome};

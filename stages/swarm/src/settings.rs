@@ -50,6 +50,26 @@ pub struct SwarmSettings {
     pub reset_fraction: f64,
     /// How particles are compared. Default feasibility-first.
     pub comparison: Comparison,
+    /// Independent sub-swarms (the island model): the particles are cut into this many
+    /// contiguous blocks, each particle's social pull is towards the best of its own block,
+    /// and the answer is the best of all blocks; fewer islands are used where there are not
+    /// [`MIN_ISLAND_PARTICLES`] particles for each. Default 8 (Basu: 1). One swarm commits early
+    /// to one way round a cone, by chance: on case B (500 particles, seeds 1-20) one swarm
+    /// went above the Sun, into the closed Sun-Moon corridor, 11 times in 20; 2, 4 and 8
+    /// islands 6, 1 and 0 times, and the median tf fell from 4.41 to 3.79 with 8.
+    pub islands: usize,
+}
+
+/// The smallest island: fewer particles than this do not make a swarm of their own.
+pub const MIN_ISLAND_PARTICLES: usize = 10;
+
+impl SwarmSettings {
+    /// The number of islands a run of these settings uses.
+    pub fn islands_used(&self) -> usize {
+        self.islands
+            .min(self.particles / MIN_ISLAND_PARTICLES)
+            .max(1)
+    }
 }
 
 impl Default for SwarmSettings {
@@ -69,6 +89,7 @@ impl Default for SwarmSettings {
             stagnation_tolerance: 0.001,
             reset_fraction: 0.5,
             comparison: Comparison::FeasibilityFirst,
+            islands: 8,
         }
     }
 }
@@ -81,6 +102,7 @@ impl SwarmSettings {
             velocity_fraction: 1.0,
             stagnation_tolerance: 0.01,
             comparison: Comparison::Penalty,
+            islands: 1,
             ..Self::default()
         }
     }
@@ -99,6 +121,9 @@ impl SwarmSettings {
                 "particles: expected at least 2, got {}",
                 self.particles
             ));
+        }
+        if self.islands < 1 {
+            return Err("islands: expected at least 1, got 0".into());
         }
         if self.iterations < 1 {
             return Err("iterations: expected at least 1, got 0".into());

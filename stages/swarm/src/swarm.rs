@@ -1,5 +1,6 @@
 //! The particle swarm: the update rules, bounds, velocity clamps and stagnation reset of
-//! Basu (2018, section 3.3; REFERENCE.md section 3), with fitness evaluated in parallel.
+//! Basu (2018, section 3.3; REFERENCE.md section 3), with fitness evaluated in parallel, and
+//! optionally cut into islands (independent sub-swarms whose best of all is the answer).
 //!
 //! The loop is pure apart from the reductions, which run in particle order: the swarm's
 //! trajectory depends on the seed alone, never on the number of threads.
@@ -180,6 +181,22 @@ pub fn minimise<O: Objective>(
     let mut evaluations = n as u64;
     let mut best_positions = positions.clone();
     let mut best_fitness = fitness.clone();
+    // Island i holds particles starts[i]..starts[i + 1]; each has its own best.
+    let islands = settings.islands_used();
+    let starts: Vec<usize> = (0..=islands).map(|i| i * n / islands).collect();
+    let island_of: Vec<usize> = (0..n)
+        .map(|p| starts.partition_point(|&s| s <= p) - 1)
+        .collect();
+    let mut island_position = vec![0.0; islands * dim];
+    let mut island_fitness = vec![Fitness::WORST; islands];
+    update_island_bests(
+        &fitness,
+        &positions,
+        &starts,
+        settings.comparison,
+        &mut island_fitness,
+        &mut island_position,
+    );
     let mut global = best_index(&fitness, settings.comparison);
     let mut global_position = positions[global * dim..(global + 1) * dim].to_vec();
     let mut global_fitness = fitness[global];
@@ -205,7 +222,8 @@ pub fn minimise<O: Objective>(
             social: settings.social,
             seed: settings.seed,
             iteration: iteration as u64,
-            global: &global_position,
+            island_best: &island_position,
+            island_of: &island_of,
             velocity_limit: &velocity_limit,
             bounds,
         };
@@ -227,6 +245,14 @@ pub fn minimise<O: Objective>(
                     .copy_from_slice(&positions[p * dim..(p + 1) * dim]);
             }
         }
+        update_island_bests(
+            &best_fitness,
+            &best_positions,
+            &starts,
+            settings.comparison,
+            &mut island_fitness,
+            &mut island_position,
+        );
         let candidate = best_index(&best_fitness, settings.comparison);
         if best_fitness[candidate].is_better_than(&global_fitness, settings.comparison) {
             global = candidate;
@@ -283,23 +309,29 @@ struct Step<'a> {
     social: f64,
     seed: u64,
     iteration: u64,
-    global: &'a [f64],
+    /// The best position of each island, one after another.
+    island_best: &'a [f64],
+    island_of: &'a [usize],
     velocity_limit: &'a [f64],
     bounds: &'a Bounds,
 }
 
 impl Step<'_> {
-    /// `V = cI V + cC r2 (pBest - P) + cS r3 (gBest - P)`, clamp `V`, `P += V`; a position
+    /// `V = cI V + cC r2 (pBest - P) + cS r3 (iBest - P)` with `iBest` the best of the
+    /// particle's island (the global best when there is one island), clamp `V`, `P += V`; a position
     /// pushed out of bounds is set on the bound and that velocity component zeroed.
     fn apply(&self, particle: usize, x: &mut [f64], v: &mut [f64], own_best: &[f64]) {
         let mut rng = stream(self.seed, Purpose::Move, particle as u64, self.iteration);
+        let dim = x.len();
+        let island = self.island_of[particle];
+        let social_best = &self.island_best[island * dim..(island + 1) * dim];
         for d in 0..x.len() {
             let r2: f64 = rng.random();
             let r3: f64 = rng.random();
             let limit = self.velocity_limit[d];
             let velocity = (self.inertia * v[d]
                 + self.cognitive * r2 * (own_best[d] - x[d])
-                + self.social * r3 * (self.global[d] - x[d]))
+                + self.social * r3 * (social_best[d] - x[d]))
                 .clamp(-limit, limit);
             let moved = x[d] + velocity;
             let (lower, upper) = (self.bounds.lower[d], self.bounds.upper[d]);
@@ -354,6 +386,26 @@ fn evaluate_all<O: Objective>(
 }
 
 /// The first particle that no other beats (ties go to the lowest index).
+/// Raises each island's best to the best of its particles' own bests where that is better.
+fn update_island_bests(
+    fitness: &[Fitness],
+    positions: &[f64],
+    starts: &[usize],
+    comparison: Comparison,
+    island_fitness: &mut [Fitness],
+    island_position: &mut [f64],
+) {
+    let dim = island_position.len() / island_fitness.len();
+    for (i, range) in starts.windows(2).enumerate() {
+        let b = range[0] + best_index(&fitness[range[0]..range[1]], comparison);
+        if fitness[b].is_better_than(&island_fitness[i], comparison) {
+            island_fitness[i] = fitness[b];
+            island_position[i * dim..(i + 1) * dim]
+                .copy_from_slice(&positions[b * dim..(b + 1) * dim]);
+        }
+    }
+}
+
 fn best_index(fitness: &[Fitness], comparison: Comparison) -> usize {
     let mut best = 0;
     for (i, f) in fitness.iter().enumerate().skip(1) {

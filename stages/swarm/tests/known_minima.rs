@@ -159,3 +159,58 @@ fn a_seeded_particle_is_kept_until_beaten() {
     assert_eq!(seeded.history[0].cost, 0.0);
     assert_eq!(seeded.best.cost, 0.0);
 }
+
+#[test]
+fn islands_search_apart_and_the_best_of_them_wins() {
+    // Two basins on [-4, 4]: a wide one at x = -2 (value 0.5) and the global one at x = 2.
+    // Each island keeps its own leader, so the answer is the best of several searches; it
+    // must be the global minimum, and the islands must not break determinism or bounds.
+    struct TwoBasins;
+    impl Objective for TwoBasins {
+        type Workspace = ();
+        fn dimension(&self) -> usize {
+            1
+        }
+        fn workspace(&self) {}
+        fn evaluate(&self, x: &[f64], _: &mut ()) -> slew_swarm::Fitness {
+            let left = 0.5 + (x[0] + 2.0).powi(2);
+            let right = 4.0 * (x[0] - 2.0).powi(2);
+            slew_swarm::Fitness {
+                cost: left.min(right),
+                violation: 0.0,
+            }
+        }
+    }
+    for seed in 1..=5 {
+        let mut s = settings(40, 200, seed);
+        s.islands = 4;
+        let islands = run(&TwoBasins, 4.0, &s);
+        assert!(
+            islands.best.cost < 1e-8,
+            "seed {seed}: {}",
+            islands.best.cost
+        );
+        assert!((islands.best_position[0] - 2.0).abs() < 1e-4);
+        assert_eq!(
+            islands.best_position,
+            run(&TwoBasins, 4.0, &s).best_position
+        );
+    }
+    // Islands of fewer than ten particles are not made: 12 particles are one swarm.
+    let mut s = settings(12, 50, 1);
+    s.islands = 12;
+    assert_eq!(s.islands_used(), 1);
+    let mut one = s.clone();
+    one.islands = 1;
+    assert_eq!(
+        run(&TwoBasins, 4.0, &s).best_position,
+        run(&TwoBasins, 4.0, &one).best_position
+    );
+    s.islands = 0;
+    let bounds = Bounds {
+        lower: vec![-4.0],
+        upper: vec![4.0],
+    };
+    let error = minimise(&TwoBasins, &bounds, &s, &mut |_| {}).unwrap_err();
+    assert!(format!("{error:?}").contains("islands"), "{error:?}");
+}
