@@ -55,8 +55,9 @@ pub struct SwarmSettings {
     /// and the answer is the best of all blocks; fewer islands are used where there are not
     /// [`MIN_ISLAND_PARTICLES`] particles for each. Default 8 (Basu: 1). One swarm commits early
     /// to one way round a cone, by chance: on case B (500 particles, seeds 1-20) one swarm
-    /// went above the Sun, into the closed Sun-Moon corridor, 11 times in 20; 2, 4 and 8
-    /// islands 6, 1 and 0 times, and the median tf fell from 4.41 to 3.79 with 8.
+    /// went above the Sun, into the closed Sun-Moon corridor, 11 times in 20, and 8 islands
+    /// never (a prototype with 2 and 4 islands: 6 and 1 times); the median tf fell from 4.41
+    /// to 3.85.
     pub islands: usize,
 }
 
