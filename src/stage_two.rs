@@ -20,6 +20,10 @@ use crate::scenario::Scenario;
 use crate::switched::{shoot, SwitchedTorque, BANG_SATURATION, SHOOTING_GOAL, SHOOTING_ITERATIONS};
 use crate::verify::{propagate, verify, Verification};
 
+/// A torque sign change between nodes whose larger value is below this share of the largest
+/// torque is taken as rounding noise, not a switch.
+const SWITCH_NOISE: f64 = 1e-6;
+
 /// A plan whose continuous path enters a cone by more than this is not feasible (degrees).
 pub const CONE_TOLERANCE_DEG: f64 = 0.05;
 
@@ -350,11 +354,19 @@ fn guess_function(
 /// Switch times of the controls: sign changes of `u_i` between consecutive nodes, by linear
 /// interpolation, merged when closer than 2 % of tf.
 pub fn switch_times(solution: &OcpSolution) -> Vec<f64> {
+    // A sign change between values at rounding level is noise, not a switch: on the eigenaxis
+    // extremal two torques are zero to 1e-15, and their sign flips made 26 arcs of nothing.
+    let largest = solution
+        .controls
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, u| m.max(u.abs()));
+    let noise = SWITCH_NOISE * largest;
     let mut times = Vec::new();
     for j in 0..solution.controls[0].len() {
         for i in 1..solution.times.len() {
             let (a, b) = (solution.controls[i - 1][j], solution.controls[i][j]);
-            if a * b < 0.0 {
+            if a * b < 0.0 && a.abs().max(b.abs()) > noise {
                 let (ta, tb) = (solution.times[i - 1], solution.times[i]);
                 times.push(ta + (tb - ta) * a / (a - b));
             }
