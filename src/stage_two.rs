@@ -40,9 +40,9 @@ pub struct LglSettings {
     /// Nodes per segment of the switch mesh. Default 8.
     pub nodes_per_arc: usize,
     /// Iteration limit of the solves after the first (switch mesh, tightened cones), which
-    /// start from a solution. Default 100: on the fixtures they take 10 to 92; from the
-    /// eigenaxis extremal (Bilimoria-Wie from no guess), whose torques are not bang-bang, the
-    /// switch mesh creeps (3.54491 -> 3.544908 in 300 iterations, 78 s) without converging.
+    /// start from a solution. Default 100: on the fixtures they take 2 to 92, and one that
+    /// needs more is not refining its start (before switch times at rounding level were
+    /// ignored, Bilimoria-Wie from no guess crept 300 iterations, 78 s, on a 26-arc mesh).
     pub refinement_max_iterations: usize,
     /// Widening of every cone (degrees) to start with. Default 0.
     pub cone_margin_deg: f64,
@@ -404,18 +404,23 @@ pub fn refine(scenario: &Scenario, start: &Start, settings: &LglSettings) -> Res
     let mut passes = Vec::new();
     let mut iterations = 0;
     let mut qp_solves = 0;
+    // The solves after the first start from a solution: they get the smaller iteration limit.
+    let refining = SqpSettings {
+        max_iterations: settings
+            .sqp
+            .max_iterations
+            .min(settings.refinement_max_iterations),
+        ..settings.sqp.clone()
+    };
     let mut run = |mesh: &Mesh,
                    label: &str,
+                   sqp: &SqpSettings,
                    margin: f64,
                    tf: f64,
                    at: &dyn Fn(f64) -> (Vec<f64>, Vec<f64>)|
      -> Result<OcpSolution> {
         let problem = AttitudeProblem::new(&slew, margin, &end_hint);
-        let mut sqp = settings.sqp.clone();
-        if label != "uniform" {
-            sqp.max_iterations = sqp.max_iterations.min(settings.refinement_max_iterations);
-        }
-        let s = solve(&problem, mesh, &InitialGuess { tf, at }, &sqp)
+        let s = solve(&problem, mesh, &InitialGuess { tf, at }, sqp)
             .map_err(|e| SlewError::Bug(format!("stage two set-up: {e}")))?;
         iterations += s.iterations;
         qp_solves += s.qp_solves;
@@ -434,6 +439,7 @@ pub fn refine(scenario: &Scenario, start: &Start, settings: &LglSettings) -> Res
     let first = run(
         &Mesh::uniform(settings.segments, settings.nodes),
         "uniform",
+        &settings.sqp,
         settings.cone_margin_deg,
         tf0,
         &*at,
@@ -450,7 +456,14 @@ pub fn refine(scenario: &Scenario, start: &Start, settings: &LglSettings) -> Res
         let switches = switch_times(&previous);
         let mesh = arc_mesh(&switches, previous.tf, settings.nodes_per_arc);
         let sampled = |s: f64| previous.sample(s * previous.tf);
-        let refined = run(&mesh, "switches", best.margin, previous.tf, &sampled)?;
+        let refined = run(
+            &mesh,
+            "switches",
+            &refining,
+            best.margin,
+            previous.tf,
+            &sampled,
+        )?;
         candidates.push(refined.clone());
         if refined.status == SqpStatus::Converged || previous.status != SqpStatus::Converged {
             best.solution = refined;
@@ -468,6 +481,7 @@ pub fn refine(scenario: &Scenario, start: &Start, settings: &LglSettings) -> Res
         let tightened = run(
             &previous.mesh.clone(),
             "tightened",
+            &refining,
             margin,
             previous.tf,
             &sampled,

@@ -135,8 +135,9 @@ pub struct SqpSettings {
     /// When clarabel refines each KKT solve iteratively. Default `auto`: only on meshes with
     /// free segment lengths. Refinement takes about a third of every QP; on a fixed mesh the
     /// QP's own residuals decide when it is solved and the SQP checks the NLP's KKT conditions
-    /// itself, so unrefined solves cost nothing in accuracy. On free-length switch meshes they
-    /// did: case A's switch-mesh solves took 3 to 4 times the iterations and 3 of 6 stage-one
+    /// itself, and unrefined solves reached the same optima in about as many iterations (stage-
+    /// one guesses 1-6 of cases FG, A, B and Bilimoria-Wie). On free-length switch meshes they
+    /// did not: case A's switch-mesh solves took 3 to 4 times the iterations and 3 of 6 stage-one
     /// guesses ended on a worse point (2.8864 against 2.8845).
     pub qp_refinement: QpRefinement,
     /// Print an iteration log to stderr. Default false.
