@@ -10,6 +10,9 @@ use crate::attitude::Vector3;
 /// Share of the limit above which a node counts as saturated.
 pub const SATURATION: f64 = 0.98;
 
+/// Shortest arc a retimed plan keeps, as a share of tf.
+const MIN_ARC: f64 = 1e-6;
+
 /// The executable torque of a plan (normalised units).
 pub struct ExecutedTorque {
     rules: Vec<LglRule>,
@@ -20,6 +23,7 @@ pub struct ExecutedTorque {
     limit: Vector3,
 }
 
+#[derive(Clone)]
 enum Arc {
     Bang(f64),
     Interpolated(Vec<f64>),
@@ -66,6 +70,36 @@ impl ExecutedTorque {
         self.starts.iter().skip(1).copied().collect()
     }
 
+    /// The same arcs between other joints (`segments - 1` times inside `(0, tf)`): on a switch
+    /// mesh the joints are the switch times, so moving them is how shooting corrects a plan
+    /// whose bang arcs are not all bang-bang end to end (an arc that follows a cone). Joints
+    /// are sorted and kept `MIN_ARC` apart so every arc keeps a positive duration.
+    pub fn retimed(&self, joints: &[f64], tf: f64) -> Self {
+        let segments = self.starts.len();
+        let mut edges = vec![0.0];
+        let mut sorted = joints.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        edges.extend(sorted.iter().take(segments - 1));
+        while edges.len() < segments {
+            edges.push(tf);
+        }
+        edges.push(tf);
+        let gap = MIN_ARC * tf;
+        for k in 1..segments {
+            let room = tf - (segments - k) as f64 * gap;
+            edges[k] = edges[k].max(edges[k - 1] + gap).min(room);
+        }
+        let starts = edges[..segments].to_vec();
+        let durations = edges.windows(2).map(|w| w[1] - w[0]).collect();
+        Self {
+            rules: self.rules.clone(),
+            starts,
+            durations,
+            arcs: self.arcs.clone(),
+            limit: self.limit,
+        }
+    }
+
     /// The torque at time `t`.
     pub fn at(&self, t: f64) -> Vector3 {
         self.at_shifted(t, &[0.0; 3])
@@ -102,6 +136,10 @@ pub enum ExecutedPlan {
         offset: Vector3,
         /// Added per axis times `2 t / tf - 1` (scenario torque units).
         slope: Vector3,
+        /// The segment joints the arcs run between, where shooting moved them (scenario time
+        /// units); absent, the plan's own.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        joints: Option<Vec<f64>>,
     },
     /// Bang-bang: axis `j` at `first_sign[j]` times its limit, flipping at each of its times.
     Switches {
@@ -117,6 +155,7 @@ impl Default for ExecutedPlan {
         Self::Interpolant {
             offset: [0.0; 3],
             slope: [0.0; 3],
+            joints: None,
         }
     }
 }
@@ -132,13 +171,28 @@ impl ExecutedPlan {
         tf: f64,
     ) -> (Box<dyn Fn(f64) -> Vector3 + 'a>, Vec<f64>) {
         match self {
-            Self::Interpolant { offset, slope } => {
+            Self::Interpolant {
+                offset,
+                slope,
+                joints,
+            } => {
                 let (offset, slope) = (
                     offset.map(|v| v / scaling.torque),
                     slope.map(|v| v / scaling.torque),
                 );
-                let torque = move |t: f64| interpolant.at_ramped(t, &offset, &slope, tf);
-                (Box::new(torque), interpolant.joints())
+                match joints {
+                    None => {
+                        let torque = move |t: f64| interpolant.at_ramped(t, &offset, &slope, tf);
+                        (Box::new(torque), interpolant.joints())
+                    }
+                    Some(joints) => {
+                        let joints: Vec<f64> = joints.iter().map(|t| t / scaling.time).collect();
+                        let retimed = interpolant.retimed(&joints, tf);
+                        let breaks = retimed.joints();
+                        let torque = move |t: f64| retimed.at_ramped(t, &offset, &slope, tf);
+                        (Box::new(torque), breaks)
+                    }
+                }
             }
             Self::Switches {
                 first_sign,
@@ -154,6 +208,43 @@ impl ExecutedPlan {
                 let breaks = bang.breakpoints();
                 (Box::new(move |t| bang.at(t)), breaks)
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn retimed_arcs_move_with_their_joints_and_stay_within_the_limit() {
+        // Two arcs of three nodes over [0, 2]: axis 0 bang +1 then -1 (a switch at the joint),
+        // axis 1 a ramp through zero on the second arc, axis 2 bang +1 on both.
+        let torques = [
+            [1.0, 1.0, 1.0],
+            [1.0, 1.0, 1.0],
+            [1.0, 1.0, 1.0],
+            [-1.0, 1.0, 1.0],
+            [-1.0, 0.0, 1.0],
+            [-1.0, -1.0, 1.0],
+        ];
+        let plan = ExecutedTorque::new(&[2, 2], &[1.0, 1.0], &torques, [1.0; 3]);
+        let same = plan.retimed(&plan.joints(), 2.0);
+        for i in 0..=40 {
+            let t = 2.0 * i as f64 / 40.0;
+            assert_eq!(plan.at(t), same.at(t), "t {t}");
+        }
+        let moved = plan.retimed(&[1.2], 2.0);
+        assert_eq!(moved.joints(), vec![1.2]);
+        assert_eq!(plan.at(1.1)[0], -1.0);
+        assert_eq!(moved.at(1.1)[0], 1.0);
+        // The ramp now spans [1.2, 2]: zero at its middle, 1.6.
+        assert!(moved.at(1.6)[1].abs() < 1e-12, "{:?}", moved.at(1.6));
+        // Joints outside (0, tf) are pulled inside with arcs of positive length.
+        let squeezed = plan.retimed(&[5.0], 2.0);
+        assert!(squeezed.joints()[0] < 2.0);
+        for t in [0.0, 1.0, 1.999999, 2.0] {
+            assert!(squeezed.at(t).iter().all(|u| u.abs() <= 1.0), "t {t}");
         }
     }
 }

@@ -599,24 +599,53 @@ fn execution(
         }
     }
     if verification.final_attitude_error_deg > 1e-3 {
+        // The interpolated arcs' levels and tilts, and where the arcs meet: an axis that is
+        // bang-bang throughout has no interpolated arc, so on a plan with an arc along a cone
+        // the levels alone leave fewer handles than the six end conditions, and the joints
+        // (the switch times, on a switch mesh) supply the rest.
+        let joints = interpolant.joints();
+        let retimable = matches!(s.mesh.lengths, slew_lgl::SegmentLengths::Free { .. });
+        let mut p0 = vec![0.0; 6];
+        if retimable {
+            p0.extend_from_slice(&joints);
+        }
         let shifted = |p: &[f64]| -> Box<dyn Fn(f64) -> Vector3 + '_> {
             let (offset, slope) = ([p[0], p[1], p[2]], [p[3], p[4], p[5]]);
-            Box::new(move |t| interpolant.at_ramped(t, &offset, &slope, tf))
+            if p.len() > 6 {
+                let retimed = interpolant.retimed(&p[6..], tf);
+                Box::new(move |t| retimed.at_ramped(t, &offset, &slope, tf))
+            } else {
+                Box::new(move |t| interpolant.at_ramped(t, &offset, &slope, tf))
+            }
         };
-        let joints = interpolant.joints();
+        let breaks = |p: &[f64]| {
+            if p.len() > 6 {
+                interpolant.retimed(&p[6..], tf).joints()
+            } else {
+                joints.clone()
+            }
+        };
         let (p, _) = shoot(
             slew,
             tf,
-            &[0.0; 6],
+            &p0,
             &shifted,
-            &|_| joints.clone(),
+            &breaks,
             tolerance,
-            8,
-            1e-10,
+            SHOOTING_ITERATIONS,
+            SHOOTING_GOAL,
         )?;
         let candidate = ExecutedPlan::Interpolant {
             offset: [p[0], p[1], p[2]].map(|v| v * scaling.torque),
             slope: [p[3], p[4], p[5]].map(|v| v * scaling.torque),
+            joints: (p.len() > 6).then(|| {
+                interpolant
+                    .retimed(&p[6..], tf)
+                    .joints()
+                    .iter()
+                    .map(|t| t * scaling.time)
+                    .collect()
+            }),
         };
         let v = check(&candidate)?;
         if v.final_attitude_error_deg < verification.final_attitude_error_deg {

@@ -114,6 +114,15 @@ pub struct SqpSettings {
     pub hessian: HessianKind,
     /// Smallest eigenvalue kept in each Hessian block. Default 1e-6.
     pub hessian_floor: f64,
+    /// Weight on the clipped curvature of the exact Hessian blocks, in (0, 1]. Default 0.03.
+    /// Clipping a node's block keeps the positive half of an indefinite form (the attitude
+    /// kinematics are bilinear in quaternion and rate) and drops the negative half, so at full
+    /// weight the model charges for moves that cost the true Lagrangian nothing and the QP
+    /// takes full but short steps: case FG's guesses crept 30 steps down the slope of tf
+    /// below 2.92. At 0.03 (20 stage-one guesses of cases FG and A, six of case B and
+    /// Bilimoria-Wie) the SQP iterations fell 3- to 10-fold at the same optima; 0.01 ended one
+    /// case A switch mesh on a worse point, 0.1 and 0.3 were slower.
+    pub curvature_weight: f64,
     /// Penalty on elastic slacks when a QP's linearisation is inconsistent. Default 1e4.
     pub elastic_penalty: f64,
     /// Armijo constant of the l1-merit line search. Default 1e-4.
@@ -185,6 +194,7 @@ impl Default for SqpSettings {
             optimality_tolerance: 1e-6,
             hessian: HessianKind::Exact,
             hessian_floor: 1e-6,
+            curvature_weight: 0.03,
             elastic_penalty: 1e4,
             armijo: 1e-4,
             merit_memory: 4,
@@ -214,6 +224,12 @@ impl SqpSettings {
         positive("feasibility_tolerance", self.feasibility_tolerance)?;
         positive("optimality_tolerance", self.optimality_tolerance)?;
         positive("hessian_floor", self.hessian_floor)?;
+        if !(self.curvature_weight > 0.0 && self.curvature_weight <= 1.0) {
+            return Err((
+                "curvature_weight".into(),
+                format!("expected a number in (0, 1], got {}", self.curvature_weight),
+            ));
+        }
         positive("elastic_penalty", self.elastic_penalty)?;
         if !(self.armijo > 0.0 && self.armijo < 0.5) {
             return Err((

@@ -444,8 +444,9 @@ fn symmetric_product(h: &Triplets, v: &[f64], n: usize) -> Vec<f64> {
 }
 
 /// Per-node blocks of the Lagrangian's Hessian in `(x, u)`, by central differences of the
-/// analytic gradient, symmetrised and with eigenvalues raised to `hessian_floor`; the durations
-/// and every variable get the floor on the diagonal.
+/// analytic gradient, symmetrised, negative eigenvalues clipped to zero and the rest scaled by
+/// `curvature_weight`; every variable, the durations included, gets the larger of
+/// `hessian_floor` and the proximal term added on the diagonal.
 fn hessian<P: OptimalControlProblem>(
     t: &Transcription<P>,
     z: &[f64],
@@ -491,7 +492,9 @@ fn hessian<P: OptimalControlProblem>(
                 }
                 let symmetric = 0.5 * (&block + block.transpose());
                 let eigen = SymmetricEigen::new(symmetric);
-                let clipped = eigen.eigenvalues.map(|v| v.max(0.0));
+                let clipped = eigen
+                    .eigenvalues
+                    .map(|v| settings.curvature_weight * v.max(0.0));
                 let psd = &eigen.eigenvectors
                     * DMatrix::from_diagonal(&clipped)
                     * eigen.eigenvectors.transpose();

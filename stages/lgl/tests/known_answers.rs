@@ -213,3 +213,33 @@ fn bad_meshes_are_setup_errors() {
     )
     .is_err());
 }
+
+#[test]
+fn a_curvature_weight_outside_0_1_is_a_setup_error_naming_it() {
+    let p = DoubleIntegrator {
+        distance: 2.0,
+        speed_limit: None,
+        max_time: 10.0,
+    };
+    let guess = linear_guess(2.0);
+    let g = InitialGuess {
+        tf: 4.0,
+        at: &guess,
+    };
+    for weight in [0.0, -0.1, 1.5, f64::NAN] {
+        let settings = SqpSettings {
+            curvature_weight: weight,
+            ..SqpSettings::default()
+        };
+        let e = solve(&p, &free(2, 8), &g, &settings).unwrap_err();
+        assert!(e.to_string().contains("curvature_weight"), "{weight}: {e}");
+    }
+    // Full weight is allowed and still finds the bang-bang optimum.
+    let settings = SqpSettings {
+        curvature_weight: 1.0,
+        ..SqpSettings::default()
+    };
+    let s = solve(&p, &free(2, 8), &g, &settings).unwrap();
+    assert_eq!(s.status, SqpStatus::Converged, "{:?}", s.log.last());
+    check_bang_bang_double_integrator(&s);
+}
