@@ -60,6 +60,15 @@ fn linear_guess(distance: f64) -> impl Fn(f64) -> (Vec<f64>, Vec<f64>) {
     move |s| (vec![distance * s, 0.0], vec![0.0])
 }
 
+/// x'' = u, |u| <= 1, rest to rest over 2: tf = 2 sqrt(2), switching at half time.
+fn rest_to_rest_over_two() -> DoubleIntegrator {
+    DoubleIntegrator {
+        distance: 2.0,
+        speed_limit: None,
+        max_time: 10.0,
+    }
+}
+
 fn free(segments: usize, nodes: usize) -> Mesh {
     Mesh {
         degrees: vec![nodes - 1; segments],
@@ -72,12 +81,7 @@ fn free(segments: usize, nodes: usize) -> Mesh {
 
 #[test]
 fn minimum_time_double_integrator_is_bang_bang_with_tf_2_sqrt_d() {
-    let p = DoubleIntegrator {
-        distance: 2.0,
-        speed_limit: None,
-        max_time: 10.0,
-    };
-    let guess = linear_guess(2.0);
+    let (p, guess) = (rest_to_rest_over_two(), linear_guess(2.0));
     let g = InitialGuess {
         tf: 4.0,
         at: &guess,
@@ -216,12 +220,7 @@ fn bad_meshes_are_setup_errors() {
 
 #[test]
 fn a_curvature_weight_outside_0_1_is_a_setup_error_naming_it() {
-    let p = DoubleIntegrator {
-        distance: 2.0,
-        speed_limit: None,
-        max_time: 10.0,
-    };
-    let guess = linear_guess(2.0);
+    let (p, guess) = (rest_to_rest_over_two(), linear_guess(2.0));
     let g = InitialGuess {
         tf: 4.0,
         at: &guess,
