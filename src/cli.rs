@@ -96,7 +96,7 @@ enum Command {
         /// Nodes per segment of the first mesh (default: the scenario's, else 13).
         #[arg(long)]
         nodes: Option<usize>,
-        /// Segments of the first mesh (default: the scenario's, else 4).
+        /// Segments of the first mesh (default: the scenario's, else 3).
         #[arg(long)]
         segments: Option<usize>,
         /// Write the plan JSON here (whole or not at all).

@@ -33,7 +33,10 @@ pub const CONE_TOLERANCE_DEG: f64 = 0.05;
 pub struct LglSettings {
     /// Nodes per segment of the first, uniform mesh. Default 13.
     pub nodes: usize,
-    /// Segments of the first mesh. Default 4.
+    /// Segments of the first mesh. Default 3: with 13 nodes each, measured against 4 x 13,
+    /// 3 x 11, 3 x 15, 4 x 9, 4 x 10 and 5 x 11 on 20 stage-one guesses of cases FG and B
+    /// (and 6 of A and Bilimoria-Wie), the fastest that reached the best optimum of each for
+    /// every guess (case B's 3.0653; 4 x 13 ends on 3.0667, 3 x 11 on 3.0656).
     pub segments: usize,
     /// Refine onto a mesh with segments between detected switches. Default true.
     pub switch_refinement: bool,
@@ -60,7 +63,7 @@ impl Default for LglSettings {
     fn default() -> Self {
         Self {
             nodes: 13,
-            segments: 4,
+            segments: 3,
             switch_refinement: true,
             nodes_per_arc: 8,
             refinement_max_iterations: 100,

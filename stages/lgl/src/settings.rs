@@ -119,9 +119,11 @@ pub struct SqpSettings {
     /// kinematics are bilinear in quaternion and rate) and drops the negative half, so at full
     /// weight the model charges for moves that cost the true Lagrangian nothing and the QP
     /// takes full but short steps: case FG's guesses crept 30 steps down the slope of tf
-    /// below 2.92. At 0.03 (20 stage-one guesses of cases FG and A, six of case B and
-    /// Bilimoria-Wie) the SQP iterations fell 3- to 10-fold at the same optima; 0.01 ended one
-    /// case A switch mesh on a worse point, 0.1 and 0.3 were slower.
+    /// below 2.92. Measured on 20 stage-one guesses of cases FG, A and B: 0.01, 0.03 and 0.1
+    /// all end every FG and B guess on the best optimum in a third to a tenth of the full-weight
+    /// iterations; 0.03 was fastest in all (27.6 s for the 60 refinements against 30.5 and
+    /// 31.8 s) and left one case A guess on a local optimum (2.928), 0.01 and 0.1 none. On a
+    /// 4 x 13 first mesh 0.01 ended one case A switch mesh on a worse point.
     pub curvature_weight: f64,
     /// Penalty on elastic slacks when a QP's linearisation is inconsistent. Default 1e4.
     pub elastic_penalty: f64,
@@ -141,13 +143,12 @@ pub struct SqpSettings {
     /// switch mesh, where the path touches the Sun cone at one instant, the SQP otherwise
     /// wanders within 1e-6 of tf until the iteration limit.
     pub stall_iterations: usize,
-    /// When clarabel refines each KKT solve iteratively. Default `auto`: only on meshes with
-    /// free segment lengths. Refinement takes about a third of every QP; on a fixed mesh the
-    /// QP's own residuals decide when it is solved and the SQP checks the NLP's KKT conditions
-    /// itself, and unrefined solves reached the same optima in about as many iterations (stage-
-    /// one guesses 1-6 of cases FG, A, B and Bilimoria-Wie). On free-length switch meshes they
-    /// did not: case A's switch-mesh solves took 3 to 4 times the iterations and 3 of 6 stage-one
-    /// guesses ended on a worse point (2.8864 against 2.8845).
+    /// When clarabel refines each KKT solve iteratively. Default `never`: refinement takes
+    /// about a third of every QP, and without it the SQP reached the same optima in as many
+    /// iterations (20 stage-one guesses of cases FG, A and B, 6 of Bilimoria-Wie). With the
+    /// full-weight Hessian (`curvature_weight` 1) the free-length switch meshes did need it:
+    /// case A's took 3 to 4 times the iterations and 3 of 6 guesses ended on a worse point;
+    /// `auto` refines on free-length meshes only.
     pub qp_refinement: QpRefinement,
     /// Print an iteration log to stderr. Default false.
     pub verbose: bool,
@@ -199,7 +200,7 @@ impl Default for SqpSettings {
             armijo: 1e-4,
             merit_memory: 4,
             stall_iterations: 30,
-            qp_refinement: QpRefinement::Auto,
+            qp_refinement: QpRefinement::Never,
             verbose: false,
         }
     }
