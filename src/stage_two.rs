@@ -43,7 +43,8 @@ pub struct LglSettings {
     /// Nodes per segment of the switch mesh. Default 8.
     pub nodes_per_arc: usize,
     /// Iteration limit of the solves after the first (switch mesh, tightened cones), which
-    /// start from a solution. Default 100: on the fixtures they take 2 to 92, and one that
+    /// start from a solution. Default 100: on the fixtures they take 2 to 7 (up to 92 with the
+    /// full-weight Hessian), and one that
     /// needs more is not refining its start (before switch times at rounding level were
     /// ignored, Bilimoria-Wie from no guess crept 300 iterations, 78 s, on a 26-arc mesh).
     pub refinement_max_iterations: usize,
