@@ -6,21 +6,11 @@ use common::*;
 
 #[test]
 fn an_unconverged_refinement_says_so_and_still_verifies() {
-    let dir = scratch("refine-short");
-    let scenario = dir.join("bw.json");
-    let mut v = read_json(std::path::Path::new(&fixture("bw180")));
-    v["lgl"] = serde_json::json!({"sqp": {"max_iterations": 5}, "switch_refinement": false});
-    std::fs::write(&scenario, v.to_string()).unwrap();
-    let out = dir.join("plan.json");
-    let o = run(&[
-        "refine",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(o.status.success(), "{:?}", common::text(&o));
-    let plan = read_json(&out);
+    let (out, plan) = refined_from_no_guess(
+        "refine-short",
+        "bw180",
+        serde_json::json!({"sqp": {"max_iterations": 5}, "switch_refinement": false}),
+    );
     assert_eq!(plan["stage"], "lgl");
     assert_eq!(plan["guess"], "none");
     // Five iterations cannot converge from the eigenaxis start; the plan must not claim it.
@@ -81,6 +71,31 @@ fn bad_stage_two_settings_and_guesses_exit_2() {
     let o = run(&["refine", &fixture("bw180"), "--guess", "no/such/guess.json"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(common::text(&o).1.contains("no/such/guess.json"));
+}
+
+/// `slew refine` of fixture `case` with its `lgl` object replaced by `lgl`, from no guess:
+/// the plan file and its contents.
+fn refined_from_no_guess(
+    label: &str,
+    case: &str,
+    lgl: serde_json::Value,
+) -> (std::path::PathBuf, serde_json::Value) {
+    let dir = scratch(label);
+    let scenario = dir.join(format!("{case}.json"));
+    let mut v = read_json(std::path::Path::new(&fixture(case)));
+    v["lgl"] = lgl;
+    std::fs::write(&scenario, v.to_string()).unwrap();
+    let out = dir.join("plan.json");
+    let o = run(&[
+        "refine",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    let plan = read_json(&out);
+    (out, plan)
 }
 
 /// `slew verify FILE`'s final attitude error (deg), read from its output.
@@ -229,6 +244,39 @@ fn case_b_goes_below_the_sun_and_flies_from_no_guess_and_from_the_swarm() {
         let sun = passage(plan, "sun");
         assert_eq!(sun["side"], "below", "{side}: {sun}");
     }
+}
+
+#[test]
+fn a_plan_along_the_sun_cone_is_shot_onto_the_target_by_moving_its_joints() {
+    // Premise: on a 4 x 13 first mesh case B from no guess ends on 3.0667, where the path
+    // touches the Sun cone and one torque ramps beside the touch, so the executed plan is the
+    // interpolant; one axis is bang-bang throughout, and the offsets and slopes of the other
+    // two alone left the target 0.004-0.05 deg away. With the joints moved too it must meet
+    // the target to the integrator's accuracy, and `slew verify` must rebuild the same plan.
+    let (out, plan) = refined_from_no_guess(
+        "refine-joints",
+        "case_b",
+        serde_json::json!({"segments": 4}),
+    );
+    let executed = &plan["executed"];
+    assert_eq!(executed["kind"], "interpolant", "premise: {executed}");
+    let joints = executed["joints"]
+        .as_array()
+        .expect("joints moved by shooting");
+    assert_eq!(
+        joints.len() + 1,
+        plan["segments"].as_u64().unwrap() as usize
+    );
+    assert_eq!(plan["feasible"], true);
+    let recorded = plan["verification"]["final_attitude_error_deg"]
+        .as_f64()
+        .unwrap();
+    assert!(recorded < 1e-3, "{}", plan["verification"]);
+    let again = verified_attitude_error(&out);
+    assert!(
+        (again - recorded).abs() <= 1e-6 + 1e-3 * recorded,
+        "{again} vs {recorded}"
+    );
 }
 
 #[test]
