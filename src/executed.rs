@@ -72,8 +72,8 @@ impl ExecutedTorque {
 
     /// The same arcs between other joints (`segments - 1` times inside `(0, tf)`): on a switch
     /// mesh the joints are the switch times, so moving them is how shooting corrects a plan
-    /// whose bang arcs are not all bang-bang end to end (an arc that follows a cone). Joints
-    /// are sorted and kept `MIN_ARC` apart so every arc keeps a positive duration.
+    /// that is not bang-bang throughout (one with an arc along a cone). Joints are sorted and
+    /// kept `MIN_ARC` apart so every arc keeps a positive duration.
     pub fn retimed(&self, joints: &[f64], tf: f64) -> Self {
         let segments = self.starts.len();
         let mut edges = vec![0.0];

@@ -128,6 +128,22 @@ fn verify_plan(path: &str, value: serde_json::Value, tolerance: f64) -> Result<V
             ),
         ));
     }
+    if let crate::executed::ExecutedPlan::Interpolant {
+        joints: Some(joints),
+        ..
+    } = &plan.executed
+    {
+        let expected = plan.segment_degrees.len().saturating_sub(1);
+        if joints.len() != expected || joints.iter().any(|t| !t.is_finite()) {
+            return Err(SlewError::input(
+                path,
+                "executed.joints",
+                format!(
+                    "expected {expected} finite times, one per joint of the segments given, got {joints:?}"
+                ),
+            ));
+        }
+    }
     let torques: Vec<[f64; 3]> = plan
         .torques
         .iter()

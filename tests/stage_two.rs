@@ -277,6 +277,18 @@ fn a_plan_along_the_sun_cone_is_shot_onto_the_target_by_moving_its_joints() {
         (again - recorded).abs() <= 1e-6 + 1e-3 * recorded,
         "{again} vs {recorded}"
     );
+    // A plan file whose joints do not match its segments is refused, naming the field.
+    let mut tampered = plan.clone();
+    tampered["executed"]["joints"].as_array_mut().unwrap().pop();
+    let bad = out.with_file_name("tampered.json");
+    std::fs::write(&bad, tampered.to_string()).unwrap();
+    let o = run(&["verify", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{:?}", common::text(&o));
+    assert!(
+        common::text(&o).1.contains("executed.joints"),
+        "{:?}",
+        common::text(&o)
+    );
 }
 
 #[test]
