@@ -42,6 +42,18 @@ pub struct LglSettings {
     pub switch_refinement: bool,
     /// Nodes per segment of the switch mesh. Default 8.
     pub nodes_per_arc: usize,
+    /// Switch-mesh solves at most. Default 2: a solve that has not converged within
+    /// `switch_pass_iterations` is stopped and the switches are read again from where it got
+    /// to, for a new mesh. The first mesh can merge switches of different axes that lie close
+    /// together, and a switch inside an arc leaves the SQP crawling: on five random 60-170 deg
+    /// slews with unequal inertias, two switch meshes stalled or hit 100 iterations (4 to 5 s);
+    /// re-meshed, both converged (2.0 and 4.7 s). On twelve more such slews, drawn after the
+    /// limit was chosen, every switch mesh converged within 38 iterations and none re-meshed.
+    pub switch_passes: usize,
+    /// Iteration limit of a switch-mesh solve that another may follow. Default 40: the
+    /// fixtures' switch meshes converge within 12, the random slews' above within 38 (a limit
+    /// of 30 re-meshed two of those, each slower for it).
+    pub switch_pass_iterations: usize,
     /// Iteration limit of the solves after the first (switch mesh, tightened cones), which
     /// start from a solution. Default 100: on the fixtures they take 2 to 7 (up to 92 with the
     /// full-weight Hessian), and one that
@@ -67,6 +79,8 @@ impl Default for LglSettings {
             segments: 3,
             switch_refinement: true,
             nodes_per_arc: 8,
+            switch_passes: 2,
+            switch_pass_iterations: 40,
             refinement_max_iterations: 100,
             cone_margin_deg: 0.0,
             tightening_passes: 3,
@@ -118,6 +132,15 @@ impl LglSettings {
                 format!("expected 0 to 10, got {}", self.cone_margin_deg),
             );
         }
+        if !(1..=10).contains(&self.switch_passes) {
+            return bad(
+                "switch_passes",
+                format!("expected 1 to 10, got {}", self.switch_passes),
+            );
+        }
+        if self.switch_pass_iterations < 1 {
+            return bad("switch_pass_iterations", "expected at least 1".into());
+        }
         if self.refinement_max_iterations < 1 {
             return bad("refinement_max_iterations", "expected at least 1".into());
         }
@@ -139,7 +162,7 @@ impl LglSettings {
 /// One solve of the refinement.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PassLog {
-    /// "uniform", "switches" or "tightened".
+    /// "uniform", "switches", "switches again" or "tightened".
     pub mesh: String,
     /// Segments and nodes per segment.
     pub segments: usize,
@@ -455,23 +478,42 @@ pub fn refine(scenario: &Scenario, start: &Start, settings: &LglSettings) -> Res
     // Every solve's end point is a candidate plan: a pass that fails may still end on a plan
     // that flies (clear of the cones and verified), and a later pass is not always better.
     let mut candidates = vec![best.solution.clone()];
-    if settings.switch_refinement && best.solution.status != SqpStatus::Infeasible {
-        let previous = best.solution.clone();
-        let switches = switch_times(&previous);
-        let mesh = arc_mesh(&switches, previous.tf, settings.nodes_per_arc);
-        let sampled = |s: f64| previous.sample(s * previous.tf);
+    // A switch mesh that does not converge is re-read from where it got to: a switch that the
+    // first mesh placed inside an arc shows there as a ramp, and the next mesh puts a joint on it.
+    let followed = SqpSettings {
+        max_iterations: refining.max_iterations.min(settings.switch_pass_iterations),
+        ..refining.clone()
+    };
+    let mut from = best.solution.clone();
+    for pass in 1..=settings.switch_passes {
+        if !settings.switch_refinement || from.status == SqpStatus::Infeasible {
+            break;
+        }
+        let switches = switch_times(&from);
+        let mesh = arc_mesh(&switches, from.tf, settings.nodes_per_arc);
+        let sampled = |s: f64| from.sample(s * from.tf);
+        let last = pass == settings.switch_passes;
         let refined = run(
             &mesh,
-            "switches",
-            &refining,
+            if pass == 1 {
+                "switches"
+            } else {
+                "switches again"
+            },
+            if last { &refining } else { &followed },
             best.margin,
-            previous.tf,
+            from.tf,
             &sampled,
         )?;
         candidates.push(refined.clone());
-        if refined.status == SqpStatus::Converged || previous.status != SqpStatus::Converged {
-            best.solution = refined;
+        let converged = refined.status == SqpStatus::Converged;
+        if converged || best.solution.status != SqpStatus::Converged {
+            best.solution = refined.clone();
         }
+        if converged {
+            break;
+        }
+        from = refined;
     }
     // Feasibility between the nodes: tighten the cones by the worst intrusion and re-solve.
     for _ in 0..settings.tightening_passes {

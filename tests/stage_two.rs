@@ -292,6 +292,44 @@ fn a_plan_along_the_sun_cone_is_shot_onto_the_target_by_moving_its_joints() {
 }
 
 #[test]
+fn a_switch_mesh_cut_short_is_read_again_and_the_next_one_converges() {
+    // Case B's switch mesh takes 7 iterations from no guess; stopped after 3, the switches are
+    // read again from where it got to and the second switch mesh must finish the job.
+    let (_, plan) = refined_from_no_guess(
+        "refine-remesh",
+        "case_b",
+        serde_json::json!({"switch_pass_iterations": 3}),
+    );
+    let passes: Vec<(String, String)> = plan["passes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            (
+                p["mesh"].as_str().unwrap().to_string(),
+                p["status"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        passes[1],
+        ("switches".into(), "max_iterations".into()),
+        "{passes:?}"
+    );
+    assert_eq!(
+        passes[2],
+        ("switches again".into(), "converged".into()),
+        "{passes:?}"
+    );
+    assert_eq!(plan["status"], "converged");
+    assert_eq!(plan["feasible"], true);
+    let tf = plan["tf"].as_f64().unwrap();
+    // Within the 1 % of the best case B plan found (3.0653; from this cut-short start
+    // it ends on its neighbour 3.0667), above the unconstrained 2.8845.
+    assert!(tf > 2.8845 && tf <= 1.01 * 3.06533, "{tf}");
+}
+
+#[test]
 fn diff_writes_both_plans_and_says_what_disagrees_with_the_publication() {
     let (dir, stdout) = diff_of("case_fg", &["--seed", "1"], "diff-fg");
     for f in [
