@@ -68,6 +68,30 @@ struct SwarmArgs {
     comparison: Option<ComparisonArg>,
 }
 
+/// Stage one's size, over the scenario's.
+#[derive(clap::Args)]
+struct BudgetArgs {
+    /// Stage one's particles (default: the scenario's, else 500).
+    #[arg(long)]
+    particles: Option<usize>,
+    /// Stage one's iterations (default: the scenario's, else 3000; stage two needs far fewer).
+    #[arg(long)]
+    iterations: Option<usize>,
+}
+
+impl BudgetArgs {
+    fn checked(&self) -> Result<stage_one::Budget> {
+        let budget = stage_one::Budget {
+            particles: self.particles,
+            iterations: self.iterations,
+        };
+        budget
+            .validate()
+            .map_err(|(flag, message)| SlewError::input(flag, "", message))?;
+        Ok(budget)
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Stage one: plan a slew with the particle swarm and write a guess.
@@ -120,6 +144,8 @@ enum Command {
         /// Folder for one sub-folder per scenario and summary.json.
         #[arg(long, default_value = "out")]
         out_dir: String,
+        #[command(flatten)]
+        budget: BudgetArgs,
     },
     /// Case F against case G: refine from no guess and from the stage-one guess, side by side.
     Diff {
@@ -135,6 +161,8 @@ enum Command {
         /// Folder for guess.json, plan_f.json, plan_g.json, diff.json and diff.md.
         #[arg(long, default_value = "out")]
         out_dir: String,
+        #[command(flatten)]
+        budget: BudgetArgs,
     },
     /// Integrate a guess's or plan's torques forward and compare the end with its target.
     Verify {
@@ -274,9 +302,11 @@ pub fn run() -> Result<()> {
             scenarios,
             seed,
             out_dir,
+            budget,
         } => {
+            let budget = budget.checked()?;
             let files = crate::pipeline::scenario_files(&scenarios)?;
-            let rows = crate::pipeline::run(&files, seed, &out_dir)?;
+            let rows = crate::pipeline::run(&files, seed, budget, &out_dir)?;
             print!("{}", crate::pipeline::summary_markdown(&rows));
             Ok(())
         }
@@ -285,16 +315,18 @@ pub fn run() -> Result<()> {
             seed,
             seeds,
             out_dir,
+            budget,
         } => {
+            let budget = budget.checked()?;
             let range = match &seeds {
                 Some(text) => Some(parse_seed_range(text)?),
                 None => None,
             };
             let first = range.as_ref().map_or(seed, |r| *r.start());
-            let d = crate::diff::run(&scenario, first, &out_dir)?;
+            let d = crate::diff::run(&scenario, first, budget, &out_dir)?;
             print!("{}", crate::diff::markdown(&d));
             if let Some(range) = range {
-                let table = crate::diff::across_seeds(&scenario, range, &d, &out_dir)?;
+                let table = crate::diff::across_seeds(&scenario, range, budget, &d, &out_dir)?;
                 print!("{}", crate::diff::seeds_markdown(&table));
             }
             Ok(())

@@ -9,7 +9,7 @@ use crate::attitude::{angle_between, norm, Quaternion};
 use crate::error::{Result, SlewError};
 use crate::guess::write_json_atomic;
 use crate::scenario::Scenario;
-use crate::stage_one::{self, Method};
+use crate::stage_one::{self, Budget, Method};
 use crate::stage_two::{refine, LglSettings, Plan, Start};
 
 /// One side of the comparison.
@@ -174,7 +174,7 @@ fn attitude_at(plan: &Plan, s: f64) -> Quaternion {
 }
 
 /// Runs F and G (and the unconstrained bound) and writes `diff.json` and `diff.md` to `out_dir`.
-pub fn run(scenario_path: &str, seed: u64, out_dir: &str) -> Result<Diff> {
+pub fn run(scenario_path: &str, seed: u64, budget: Budget, out_dir: &str) -> Result<Diff> {
     let scenario = Scenario::load(scenario_path)?;
     let lgl = LglSettings::from_scenario(&scenario)?;
     std::fs::create_dir_all(out_dir).map_err(|e| SlewError::Io {
@@ -182,6 +182,7 @@ pub fn run(scenario_path: &str, seed: u64, out_dir: &str) -> Result<Diff> {
         source: e,
     })?;
     let mut ipso = scenario.ipso.clone();
+    budget.apply(&mut ipso);
     ipso.swarm.seed = seed;
     eprintln!("{}: stage one (seed {seed})", scenario.name);
     let guess = stage_one::run(&scenario, Method::Inverse, &ipso, &mut |_| {})?;
@@ -539,6 +540,7 @@ pub struct SeedTable {
 pub fn across_seeds(
     scenario_path: &str,
     seeds: std::ops::RangeInclusive<u64>,
+    budget: Budget,
     first: &Diff,
     out_dir: &str,
 ) -> Result<SeedTable> {
@@ -548,6 +550,7 @@ pub fn across_seeds(
     for seed in seeds {
         eprintln!("{}: seed {seed}", scenario.name);
         let mut ipso = scenario.ipso.clone();
+        budget.apply(&mut ipso);
         ipso.swarm.seed = seed;
         let guess = stage_one::run(&scenario, Method::Inverse, &ipso, &mut |_| {})?;
         let plan = refine(

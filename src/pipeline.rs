@@ -6,7 +6,7 @@ use serde::Serialize;
 use crate::error::{Result, SlewError};
 use crate::guess::write_json_atomic;
 use crate::scenario::Scenario;
-use crate::stage_one::{self, Method};
+use crate::stage_one::{self, Budget, Method};
 use crate::stage_two::{refine, LglSettings, Start};
 
 /// One line of the summary table.
@@ -66,7 +66,7 @@ pub fn scenario_files(args: &[String]) -> Result<Vec<String>> {
 }
 
 /// Plans every scenario in turn into `out_dir/<name>/` and returns the summary rows.
-pub fn run(files: &[String], seed: u64, out_dir: &str) -> Result<Vec<Row>> {
+pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result<Vec<Row>> {
     // Read and validate every scenario before planning any, so a bad file in the queue is
     // reported at once and nothing is half done.
     let scenarios: Vec<Scenario> = files
@@ -82,6 +82,7 @@ pub fn run(files: &[String], seed: u64, out_dir: &str) -> Result<Vec<Row>> {
             source: e,
         })?;
         let mut ipso = scenario.ipso.clone();
+        budget.apply(&mut ipso);
         ipso.swarm.seed = seed;
         eprintln!(
             "{}: stage one (seed {seed}, {} particles x {} iterations)",

@@ -50,6 +50,37 @@ pub struct IpsoSettings {
     pub verify_tolerance: f64,
 }
 
+/// A stage-one budget given on the command line, over the scenario's: on board, stage two
+/// needs only a rough guess (300 iterations took every case FG and B seed to the best plan).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Budget {
+    /// Particles, if given.
+    pub particles: Option<usize>,
+    /// Iterations, if given.
+    pub iterations: Option<usize>,
+}
+
+impl Budget {
+    /// Checks the values given: `Err((flag, message))`.
+    pub fn validate(&self) -> std::result::Result<(), (&'static str, String)> {
+        match (self.particles, self.iterations) {
+            (Some(n), _) if n < 2 => Err(("--particles", format!("expected at least 2, got {n}"))),
+            (_, Some(0)) => Err(("--iterations", "expected at least 1, got 0".into())),
+            _ => Ok(()),
+        }
+    }
+
+    /// The scenario's settings with this budget in place.
+    pub fn apply(&self, ipso: &mut IpsoSettings) {
+        if let Some(n) = self.particles {
+            ipso.swarm.particles = n;
+        }
+        if let Some(n) = self.iterations {
+            ipso.swarm.iterations = n;
+        }
+    }
+}
+
 impl Default for IpsoSettings {
     fn default() -> Self {
         Self {

@@ -500,6 +500,35 @@ fn pipeline_falls_back_to_no_guess_when_the_guess_plan_is_not_feasible() {
 }
 
 #[test]
+fn a_smaller_stage_one_budget_on_the_command_line_still_plans_case_fg() {
+    // Stage two needs only a rough guess: 300 iterations (a tenth of the default) took every
+    // one of seeds 1-20 to the best plan. The flag overrides the scenario's budget.
+    let out = scratch("pipeline-budget-out");
+    let o = run(&[
+        "pipeline",
+        &fixture("case_fg"),
+        "--iterations",
+        "300",
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    let guess = read_json(&out.join("case_fg").join("guess.json"));
+    assert_eq!(guess["iterations"], 300);
+    let plan = read_json(&out.join("case_fg").join("plan.json"));
+    assert_eq!(plan["status"], "converged");
+    assert_eq!(plan["feasible"], true);
+    let tf = plan["tf"].as_f64().unwrap();
+    // Case FG's optimum is the unconstrained 135 deg one, 2.8845; the SQP's tolerance is 1e-7.
+    assert!((tf - 2.88451).abs() < 1e-4, "{tf}");
+    for (flag, value) in [("--iterations", "0"), ("--particles", "1")] {
+        let o = run(&["diff", &fixture("case_fg"), flag, value]);
+        assert_eq!(o.status.code(), Some(2), "{flag} {value}");
+        assert!(common::text(&o).1.contains(flag), "{:?}", common::text(&o));
+    }
+}
+
+#[test]
 fn pipeline_plans_a_queue_and_rejects_bad_arguments() {
     let queue = scratch("pipeline-queue");
     std::fs::copy(fixture("case_a"), queue.join("case_a.json")).unwrap();
