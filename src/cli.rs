@@ -51,12 +51,8 @@ struct SwarmArgs {
     /// Start from a whole scheme; --weights and --comparison then override parts of it.
     #[arg(long, value_enum)]
     scheme: Option<SchemeArg>,
-    /// Number of particles (default: the scenario's, else 500).
-    #[arg(long)]
-    particles: Option<usize>,
-    /// Number of iterations (default: the scenario's, else 3000).
-    #[arg(long)]
-    iterations: Option<usize>,
+    #[command(flatten)]
+    budget: BudgetArgs,
     /// Stage one's inverse dynamics (iPSO) or the direct baseline.
     #[arg(long, value_enum, default_value = "inverse")]
     method: Method,
@@ -71,20 +67,24 @@ struct SwarmArgs {
 /// Stage one's size, over the scenario's.
 #[derive(clap::Args)]
 struct BudgetArgs {
-    /// Stage one's particles (default: the scenario's, else 500).
+    /// Number of particles (default: the scenario's, else 500).
     #[arg(long)]
     particles: Option<usize>,
-    /// Stage one's iterations (default: the scenario's, else 3000; stage two needs far fewer).
+    /// Number of iterations (default: the scenario's, else 3000; stage two needs far fewer).
     #[arg(long)]
     iterations: Option<usize>,
 }
 
 impl BudgetArgs {
-    fn checked(&self) -> Result<stage_one::Budget> {
-        let budget = stage_one::Budget {
+    fn budget(&self) -> stage_one::Budget {
+        stage_one::Budget {
             particles: self.particles,
             iterations: self.iterations,
-        };
+        }
+    }
+
+    fn checked(&self) -> Result<stage_one::Budget> {
+        let budget = self.budget();
         budget
             .validate()
             .map_err(|(flag, message)| SlewError::input(flag, "", message))?;
@@ -421,12 +421,7 @@ fn parse_seed_range(text: &str) -> Result<std::ops::RangeInclusive<u64>> {
 }
 
 fn apply_swarm_args(settings: &mut stage_one::IpsoSettings, args: &SwarmArgs) {
-    if let Some(n) = args.particles {
-        settings.swarm.particles = n;
-    }
-    if let Some(n) = args.iterations {
-        settings.swarm.iterations = n;
-    }
+    args.budget.budget().apply(settings);
     apply_scheme(settings, args.scheme);
     apply_weights(settings, args.weights, args.comparison);
 }
