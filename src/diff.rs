@@ -181,9 +181,7 @@ pub fn run(scenario_path: &str, seed: u64, budget: Budget, out_dir: &str) -> Res
         file: out_dir.into(),
         source: e,
     })?;
-    let mut ipso = scenario.ipso.clone();
-    budget.apply(&mut ipso);
-    ipso.swarm.seed = seed;
+    let ipso = budget.run_settings(&scenario.ipso, seed);
     eprintln!("{}: stage one (seed {seed})", scenario.name);
     let guess = stage_one::run(&scenario, Method::Inverse, &ipso, &mut |_| {})?;
     let guess_path = format!("{out_dir}/guess.json");
@@ -549,9 +547,7 @@ pub fn across_seeds(
     let mut records = Vec::new();
     for seed in seeds {
         eprintln!("{}: seed {seed}", scenario.name);
-        let mut ipso = scenario.ipso.clone();
-        budget.apply(&mut ipso);
-        ipso.swarm.seed = seed;
+        let ipso = budget.run_settings(&scenario.ipso, seed);
         let guess = stage_one::run(&scenario, Method::Inverse, &ipso, &mut |_| {})?;
         let plan = refine(
             &scenario,

@@ -81,9 +81,7 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
             file: folder.clone(),
             source: e,
         })?;
-        let mut ipso = scenario.ipso.clone();
-        budget.apply(&mut ipso);
-        ipso.swarm.seed = seed;
+        let ipso = budget.run_settings(&scenario.ipso, seed);
         eprintln!(
             "{}: stage one (seed {seed}, {} particles x {} iterations)",
             scenario.name, ipso.swarm.particles, ipso.swarm.iterations

@@ -70,6 +70,14 @@ impl Budget {
         }
     }
 
+    /// A run's settings: the scenario's `base`, this budget and the seed.
+    pub fn run_settings(&self, base: &IpsoSettings, seed: u64) -> IpsoSettings {
+        let mut ipso = base.clone();
+        self.apply(&mut ipso);
+        ipso.swarm.seed = seed;
+        ipso
+    }
+
     /// The scenario's settings with this budget in place.
     pub fn apply(&self, ipso: &mut IpsoSettings) {
         if let Some(n) = self.particles {
