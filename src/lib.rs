@@ -1,39 +1,26 @@
 //! slew: time-optimal spacecraft reorientations that keep a sensor out of bright-body
 //! keep-out cones, planned in two stages after K. Basu's dissertation (Penn State, 2018):
-//! an inverse-dynamics particle swarm (stage one, this crate's [`inverse`] adapter on the
-//! `slew-swarm` engine) whose guess a pseudospectral solver refines (stage two).
+//! an inverse-dynamics particle swarm (stage one, [`stage_one`] on the `slew-swarm` engine)
+//! whose guess a Legendre-Gauss-Lobatto pseudospectral solver refines (stage two,
+//! [`stage_two`] on the `slew-lgl` engine).
 //!
-//! This crate is the spacecraft side: scenario files, attitude kinematics and dynamics,
-//! keep-out cones, the adapters that pose a slew to each stage, the output formats and the
-//! verification of every plan by forward integration.
+//! The library is three rooms, each using only those before it:
+//! - [`domain`]: the spacecraft and the slew: scenario files, attitude kinematics and dynamics,
+//!   keep-out cones, units, forward integration and the verification of every plan;
+//! - [`stage_one`]: the swarm's two fitness functions (inverse dynamics, the direct baseline),
+//!   the run and the guess file;
+//! - [`stage_two`]: the attitude problem posed to the LGL engine, the mesh passes, the executed
+//!   torques and the plan file.
+//!
+//! The command line, its reports and plots live with the binary (`src/commands`,
+//! `src/report`); `docs/architecture.md` draws the rooms and the rule between them.
 #![warn(missing_docs)]
 // Loops over axes and lanes index several arrays at once, as the equations do.
 #![allow(clippy::needless_range_loop)]
 
-pub mod attitude;
-pub mod attitude_ocp;
-pub mod bench;
-pub mod cli;
-pub mod diff;
-pub mod direct;
-pub mod error;
-pub mod executed;
-pub mod fast_trig;
-pub mod files;
-pub mod guess;
-pub mod integrate;
-pub mod inverse;
-pub mod keep_out;
-pub mod normalised;
-pub mod passage;
-pub mod pipeline;
-pub mod scenario;
-pub mod sky;
+pub mod domain;
 pub mod stage_one;
 pub mod stage_two;
-pub mod stats;
-pub mod switched;
-pub mod verify;
 
-pub use error::{Result, SlewError};
-pub use scenario::Scenario;
+pub use domain::error::{Result, SlewError};
+pub use domain::scenario::Scenario;

@@ -4,8 +4,8 @@
 mod common;
 use common::*;
 
-use slew::inverse::InverseDynamics;
-use slew::normalised::{uniform_parameters, NormalisedSlew};
+use slew::domain::units::{uniform_parameters, NormalisedSlew};
+use slew::stage_one::inverse::InverseDynamics;
 use slew::Scenario;
 
 fn pso(label: &str, args: &[&str]) -> serde_json::Value {
@@ -220,7 +220,12 @@ fn inverse_dynamics_torques_reproduce_the_whole_path_when_integrated() {
     )
     .unwrap();
     let slew = NormalisedSlew::new(&scenario);
-    let f = InverseDynamics::new(&slew, 6, 25, slew::inverse::WeightSet::Cpp.weights());
+    let f = InverseDynamics::new(
+        &slew,
+        6,
+        25,
+        slew::stage_one::inverse::WeightSet::Cpp.weights(),
+    );
     let mut particle: Vec<f64> = (0..18).map(|i| (i as f64 * 0.7).sin() * 1.2).collect();
     particle.push(4.5);
     let tf = 4.5;
@@ -230,12 +235,12 @@ fn inverse_dynamics_torques_reproduce_the_whole_path_when_integrated() {
     stops.extend(f.breakpoints().iter().map(|x| x * tf));
     stops.sort_by(f64::total_cmp);
     let torque = |t: f64| f.torque_at(&particle, (t / tf).clamp(0.0, 1.0));
-    let (states, _) = slew::verify::propagate(&slew, &torque, &stops, 1e-11).unwrap();
+    let (states, _) = slew::domain::verify::propagate(&slew, &torque, &stops, 1e-11).unwrap();
     for (t, q) in planned.t.iter().zip(&planned.quaternion) {
         let i = stops.iter().position(|s| s == t).unwrap();
         let x = &states[i];
         let integrated = [x[3], x[4], x[5], x[6]];
-        let error = slew::attitude::angle_between(&integrated, q);
+        let error = slew::domain::attitude::angle_between(&integrated, q);
         assert!(error < 1e-7, "t {t}: {error:e} rad");
     }
 }

@@ -9,9 +9,11 @@
 use serde::Deserialize;
 use serde_json::Value;
 
-use crate::attitude::{angle_between, from_axis_angle, norm, rotate, unit, Quaternion, Vector3};
-use crate::error::{Result, SlewError};
-use crate::keep_out::KeepOut;
+use crate::domain::attitude::{
+    angle_between, from_axis_angle, norm, rotate, unit, Quaternion, Vector3,
+};
+use crate::domain::error::{Result, SlewError};
+use crate::domain::keep_out::KeepOut;
 use crate::stage_one::IpsoSettings;
 
 /// A quaternion whose norm is within this of 1 is accepted and normalised.

@@ -3,9 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::attitude::{Quaternion, Vector3};
-use crate::keep_out::KeepOut;
-use crate::scenario::{Scaling, Scenario};
+use crate::domain::attitude::{Quaternion, Vector3};
+use crate::domain::keep_out::KeepOut;
+use crate::domain::scenario::{Scaling, Scenario};
 
 /// The slew in normalised units.
 #[derive(Debug, Clone)]

@@ -3,10 +3,10 @@
 
 use serde::Serialize;
 
-use crate::error::Result;
-use crate::guess::Guess;
-use crate::scenario::Scenario;
-use crate::stage_one::{self, IpsoSettings, Method};
+use slew::domain::error::Result;
+use slew::domain::scenario::Scenario;
+use slew::stage_one::guess::Guess;
+use slew::stage_one::{self, IpsoSettings, Method};
 
 /// A run is a "minor" violation when, at the samples, no torque exceeds its limit by more than
 /// this fraction of the limit...

@@ -19,11 +19,11 @@
 use serde::{Deserialize, Serialize};
 use slew_swarm::{BasisTable, Bounds, ClampedCubic, Fitness, Objective};
 
-use crate::attitude::{
+use crate::domain::attitude::{
     cross, multiply, rotate, to_axis_angle, torque_for, unit, Quaternion, Vector3,
 };
-use crate::fast_trig::sin_cos_small;
-use crate::normalised::{NormalisedSlew, Trajectory};
+use crate::domain::units::{NormalisedSlew, Trajectory};
+use crate::stage_one::fast_trig::sin_cos_small;
 
 /// The largest number of free control points per angle a particle may have.
 pub const MAX_FREE_CONTROL_POINTS: usize = 28;
@@ -121,9 +121,9 @@ impl InverseDynamics {
     pub fn new(slew: &NormalisedSlew, free: usize, sample_count: usize, weights: Weights) -> Self {
         let spline = ClampedCubic::uniform(free + 4).expect("at least 5 control points");
         let samples = spline
-            .tabulate(&crate::normalised::uniform_parameters(sample_count))
+            .tabulate(&crate::domain::units::uniform_parameters(sample_count))
             .expect("parameters in [0, 1]");
-        let to_initial = crate::attitude::conjugate(&slew.initial);
+        let to_initial = crate::domain::attitude::conjugate(&slew.initial);
         // At theta = 0 the axis has no effect on the attitude or its rates, so the axis
         // splines may start anywhere: starting them at the eigenaxis (alpha = beta = 0 in the
         // eigenaxis frame) puts the eigenaxis slew (every axis control point zero) at the
@@ -310,7 +310,7 @@ impl InverseDynamics {
         let mut particle = vec![0.0; 3 * n + 1];
         particle[2 * n..3 * n].copy_from_slice(&self.bang_bang_theta_points());
         particle[3 * n] = 1.0;
-        let worst_ratio = crate::normalised::uniform_parameters(self.samples.rows.len())
+        let worst_ratio = crate::domain::units::uniform_parameters(self.samples.rows.len())
             .into_iter()
             .map(|u| {
                 let torques = self.torque_at(&particle, u);
@@ -333,7 +333,7 @@ impl InverseDynamics {
         let mut points = vec![0.0; n + 4];
         points[n + 2] = theta_f;
         points[n + 3] = theta_f;
-        let parameters = crate::normalised::uniform_parameters(101);
+        let parameters = crate::domain::units::uniform_parameters(101);
         // The spline is linear in its control points: the fixed ends' share, and one column
         // per free point from a unit control point.
         let value = |points: &[f64], u: f64| self.spline.evaluate(points, u)[0];
@@ -392,7 +392,7 @@ fn body_rates(e: &Quaternion, v: &Quaternion) -> Vector3 {
 /// rotation, angle in `[0, pi]`): three orthonormal columns, the eigenaxis first, a right-handed
 /// set. A zero rotation takes the eigenaxis z.
 pub fn eigenaxis_frame(initial: &Quaternion, target: &Quaternion) -> ([Vector3; 3], f64) {
-    let relative = multiply(&crate::attitude::conjugate(initial), target);
+    let relative = multiply(&crate::domain::attitude::conjugate(initial), target);
     let (axis, angle) = to_axis_angle(&relative);
     // Any unit vector normal to the axis will do; crossing with the coordinate axis least
     // aligned with it keeps the product well away from zero.
@@ -535,8 +535,10 @@ impl Objective for InverseDynamics {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::attitude::{angle_between, from_axis_angle, quaternion_rate, rate_derivative};
-    use crate::scenario::Scenario;
+    use crate::domain::attitude::{
+        angle_between, from_axis_angle, quaternion_rate, rate_derivative,
+    };
+    use crate::domain::scenario::Scenario;
 
     fn slew(target: &str, initial: &str) -> NormalisedSlew {
         let text = format!(
@@ -570,7 +572,7 @@ mod tests {
         assert!(angle_between(&t.quaternion[0], &s.initial) < 1e-12);
         assert!(angle_between(&t.quaternion[1], &s.target) < 1e-12);
         for w in &t.rates {
-            assert!(crate::attitude::norm(w) < 1e-12, "{w:?}");
+            assert!(crate::domain::attitude::norm(w) < 1e-12, "{w:?}");
         }
     }
 
@@ -621,8 +623,8 @@ mod tests {
         let f = InverseDynamics::new(&s, 6, 25, weights);
         let p = particle(6);
         let fitness = f.evaluate(&p, &mut ());
-        let t = f.trajectory(&p, &crate::normalised::uniform_parameters(25));
-        let v = crate::normalised::Violations::measure(&t, &s);
+        let t = f.trajectory(&p, &crate::domain::units::uniform_parameters(25));
+        let v = crate::domain::units::Violations::measure(&t, &s);
         assert!((fitness.cost - weights.time * f.final_time(&p)).abs() < 1e-12);
         let expected = weights.torque * v.torque_penalty + weights.cone * v.cone_penalty;
         assert!((fitness.violation - expected).abs() < 1e-9 * (1.0 + expected));
@@ -645,7 +647,9 @@ mod tests {
             }
             for (i, j) in [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)] {
                 let expected = if i == j { 1.0 } else { 0.0 };
-                assert!((crate::attitude::dot(&frame[i], &frame[j]) - expected).abs() < 1e-12);
+                assert!(
+                    (crate::domain::attitude::dot(&frame[i], &frame[j]) - expected).abs() < 1e-12
+                );
             }
             // Right-handed: the third column is the first crossed with the second.
             let c = cross(&frame[0], &frame[1]);
@@ -678,7 +682,7 @@ mod tests {
         let f = InverseDynamics::new(&s, 6, 25, WeightSet::Cpp.weights());
         let p = f.eigenaxis_particle();
         assert!(p[..12].iter().all(|&v| v == 0.0));
-        let flown = f.trajectory(&p, &crate::normalised::uniform_parameters(25));
+        let flown = f.trajectory(&p, &crate::domain::units::uniform_parameters(25));
         let worst = flown
             .torques
             .iter()

@@ -5,12 +5,12 @@
 
 use serde::Serialize;
 
-use crate::attitude::{angle_between, norm, Quaternion};
-use crate::error::{Result, SlewError};
-use crate::guess::write_json_atomic;
-use crate::scenario::Scenario;
-use crate::stage_one::{self, Budget, Method};
-use crate::stage_two::{refine, LglSettings, Plan, Start};
+use slew::domain::attitude::{angle_between, norm, Quaternion};
+use slew::domain::error::{Result, SlewError};
+use slew::domain::scenario::Scenario;
+use slew::stage_one::guess::write_json_atomic;
+use slew::stage_one::{self, Budget, Method};
+use slew::stage_two::{refine, LglSettings, Plan, Start};
 
 /// One side of the comparison.
 #[derive(Debug, Clone, Serialize)]
@@ -91,9 +91,9 @@ fn side(label: &str, plan: &Plan, stage_one_s: f64) -> Side {
     // prove (case B's route below the Sun takes within 0.1 % of it).
     let eigenaxis_deviation_deg = match (plan.quaternion.first(), plan.quaternion.last()) {
         (Some(first), Some(last)) => {
-            let relative = |q: &crate::attitude::Quaternion| {
-                crate::attitude::to_axis_angle(&crate::attitude::multiply(
-                    &crate::attitude::conjugate(first),
+            let relative = |q: &slew::domain::attitude::Quaternion| {
+                slew::domain::attitude::to_axis_angle(&slew::domain::attitude::multiply(
+                    &slew::domain::attitude::conjugate(first),
                     q,
                 ))
             };
@@ -103,7 +103,7 @@ fn side(label: &str, plan: &Plan, stage_one_s: f64) -> Side {
                 .map(relative)
                 .filter(|(_, angle)| *angle > 2f64.to_radians())
                 .map(|(a, _)| {
-                    crate::attitude::dot(&a, &axis)
+                    slew::domain::attitude::dot(&a, &axis)
                         .abs()
                         .min(1.0)
                         .acos()
@@ -221,8 +221,8 @@ pub fn run(scenario_path: &str, seed: u64, budget: Budget, out_dir: &str) -> Res
         .unwrap_or(serde_json::Value::Null);
     let f = side("F (no guess)", &f_plan, 0.0);
     let g = side("G (stage-one guess)", &g_plan, guess.elapsed_s);
-    let slew = crate::normalised::NormalisedSlew::new(&scenario);
-    let eigenaxis_tf = crate::stage_two::eigenaxis_time(&slew) * slew.scaling.time;
+    let slew = slew::domain::units::NormalisedSlew::new(&scenario);
+    let eigenaxis_tf = slew::stage_two::eigenaxis_time(&slew) * slew.scaling.time;
     let findings = findings(
         &f,
         &g,
@@ -245,12 +245,12 @@ pub fn run(scenario_path: &str, seed: u64, budget: Budget, out_dir: &str) -> Res
         findings,
     };
     write_json_atomic(&format!("{out_dir}/diff.json"), &diff)?;
-    let paths: [(&str, &[crate::attitude::Vector3]); 3] = [
+    let paths: [(&str, &[slew::domain::attitude::Vector3]); 3] = [
         ("F: refined from no guess", &f_plan.sensor),
         ("G: refined from the stage-one guess", &g_plan.sensor),
         ("stage-one guess", &guess.samples.sensor),
     ];
-    let sky = crate::sky::sky_map(
+    let sky = crate::report::plots::sky_map(
         &format!(
             "{}: sensor path on the sky, F (no guess) and G (stage-one guess)",
             scenario.name
@@ -259,14 +259,14 @@ pub fn run(scenario_path: &str, seed: u64, budget: Budget, out_dir: &str) -> Res
         &paths,
     );
     write_text_atomic(&format!("{out_dir}/sky.svg"), &sky)?;
-    let sphere = crate::sky::sphere_view(
+    let sphere = crate::report::plots::sphere_view(
         &format!("{}: F and G on the celestial sphere", scenario.name),
         &scenario.keep_out,
         &paths,
     );
     write_text_atomic(&format!("{out_dir}/sphere.svg"), &sphere)?;
     let limit = scenario.torque_limit.iter().cloned().fold(0.0, f64::max);
-    let torque_plot = crate::sky::torques(
+    let torque_plot = crate::report::plots::torques(
         &format!(
             "{}: torques of the executed plans and the guess",
             scenario.name
@@ -310,7 +310,7 @@ fn findings(
 ) -> Vec<String> {
     let mut out = Vec::new();
     for s in [f, g] {
-        let why = if s.worst_intrusion_deg > crate::stage_two::CONE_TOLERANCE_DEG {
+        let why = if s.worst_intrusion_deg > slew::stage_two::CONE_TOLERANCE_DEG {
             format!(
                 "its path enters a cone by {:.3} deg between the nodes or in execution",
                 s.worst_intrusion_deg

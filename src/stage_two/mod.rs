@@ -4,21 +4,27 @@
 //! the nodes with the constraint tightened where needed, and the executable plan verified by
 //! forward integration.
 
+pub mod executed;
+pub mod problem;
+pub mod switched;
+
 use serde::{Deserialize, Serialize};
 use slew_lgl::{solve, InitialGuess, Mesh, OcpSolution, SegmentLengths, SqpSettings, SqpStatus};
 
-use crate::attitude::{
+use crate::domain::attitude::{
     from_axis_angle, multiply, norm, rotate, to_axis_angle, Quaternion, Vector3,
 };
-use crate::attitude_ocp::AttitudeProblem;
-use crate::error::{Result, SlewError};
-use crate::executed::{ExecutedPlan, ExecutedTorque, SATURATION};
-use crate::guess::Guess;
-use crate::normalised::{ConeIntrusion, NormalisedSlew, Trajectory, Violations};
-use crate::passage::{passages, Passage};
-use crate::scenario::Scenario;
-use crate::switched::{shoot, SwitchedTorque, BANG_SATURATION, SHOOTING_GOAL, SHOOTING_ITERATIONS};
-use crate::verify::{propagate, verify, Verification};
+use crate::domain::error::{Result, SlewError};
+use crate::domain::passage::{passages, Passage};
+use crate::domain::scenario::Scenario;
+use crate::domain::units::{ConeIntrusion, NormalisedSlew, Trajectory, Violations};
+use crate::domain::verify::{propagate, verify, Verification};
+use crate::stage_one::guess::Guess;
+use crate::stage_two::executed::{ExecutedPlan, ExecutedTorque, SATURATION};
+use crate::stage_two::problem::AttitudeProblem;
+use crate::stage_two::switched::{
+    shoot, SwitchedTorque, BANG_SATURATION, SHOOTING_GOAL, SHOOTING_ITERATIONS,
+};
 
 /// A torque sign change between nodes whose larger value is below this share of the largest
 /// torque is taken as rounding noise, not a switch.
@@ -288,7 +294,10 @@ pub enum Start<'a> {
 /// The eigenaxis rest-to-rest bang-bang time for `slew`: angle `phi` about unit axis `a` with
 /// the largest acceleration along `a` the box allows, `min_i M_i / (I_i |a_i|)`.
 pub fn eigenaxis_time(slew: &NormalisedSlew) -> f64 {
-    let relative = multiply(&crate::attitude::conjugate(&slew.initial), &slew.target);
+    let relative = multiply(
+        &crate::domain::attitude::conjugate(&slew.initial),
+        &slew.target,
+    );
     let (axis, angle) = to_axis_angle(&relative);
     let accel = (0..3)
         .filter(|&i| axis[i].abs() > 1e-12)
@@ -306,7 +315,10 @@ fn guess_function(
 ) -> Result<(f64, GuessFn, Quaternion)> {
     match start {
         Start::None => {
-            let relative = multiply(&crate::attitude::conjugate(&slew.initial), &slew.target);
+            let relative = multiply(
+                &crate::domain::attitude::conjugate(&slew.initial),
+                &slew.target,
+            );
             let (axis, angle) = to_axis_angle(&relative);
             let q0 = slew.initial;
             let f = move |s: f64| {
@@ -320,8 +332,11 @@ fn guess_function(
             let tf = g.tf / slew.scaling.time;
             let cp = &g.control_points;
             if cp.alpha.is_some() {
-                let (fitness, particle) =
-                    g.inverse_dynamics(path, slew, crate::inverse::WeightSet::Cpp.weights())?;
+                let (fitness, particle) = g.inverse_dynamics(
+                    path,
+                    slew,
+                    crate::stage_one::inverse::WeightSet::Cpp.weights(),
+                )?;
                 let end = fitness.trajectory(&particle, &[1.0]).quaternion[0];
                 let limit = slew.torque_limit;
                 let f = move |s: f64| {

@@ -5,7 +5,7 @@
 
 use slew_lgl::LglRule;
 
-use crate::attitude::Vector3;
+use crate::domain::attitude::Vector3;
 
 /// Share of the limit above which a node counts as saturated.
 pub const SATURATION: f64 = 0.98;
@@ -167,7 +167,7 @@ impl ExecutedPlan {
         &'a self,
         interpolant: &'a ExecutedTorque,
         limit: Vector3,
-        scaling: crate::scenario::Scaling,
+        scaling: crate::domain::scenario::Scaling,
         tf: f64,
     ) -> (Box<dyn Fn(f64) -> Vector3 + 'a>, Vec<f64>) {
         match self {
@@ -198,7 +198,7 @@ impl ExecutedPlan {
                 first_sign,
                 switch_times,
             } => {
-                let bang = crate::switched::SwitchedTorque {
+                let bang = crate::stage_two::switched::SwitchedTorque {
                     first_sign: *first_sign,
                     switches: switch_times
                         .clone()

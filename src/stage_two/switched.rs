@@ -9,10 +9,10 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::attitude::{conjugate, multiply, Vector3};
-use crate::error::Result;
-use crate::normalised::NormalisedSlew;
-use crate::verify::propagate;
+use crate::domain::attitude::{conjugate, multiply, Vector3};
+use crate::domain::error::Result;
+use crate::domain::units::NormalisedSlew;
+use crate::domain::verify::propagate;
 
 /// A node counts as saturated at this share of the limit when deciding whether a torque is
 /// bang-bang: collocated joint nodes of a bang arc sit at about 0.97, ramps through a switch
@@ -250,7 +250,7 @@ mod tests {
             "initial": {"quaternion": [0, 0, 0, 1]},
             "target": {"axis": [0, 0, 1], "angle_deg": 90},
             "sensor_axis": [1, 0, 0], "keep_out": [], "final_time": {"min": 1, "max": 5}}"#;
-        let scenario = crate::scenario::Scenario::parse("z90", text).unwrap();
+        let scenario = crate::domain::scenario::Scenario::parse("z90", text).unwrap();
         let slew = NormalisedSlew::new(&scenario);
         let tf = 2.0 * (std::f64::consts::FRAC_PI_2).sqrt();
         let torque = |p: &[f64]| -> Box<dyn Fn(f64) -> Vector3> {

@@ -5,8 +5,8 @@
 
 use slew_lgl::{OptimalControlProblem, ProblemBounds};
 
-use crate::attitude::{cross, dot, quaternion_rate, rate_derivative, Quaternion, Vector3};
-use crate::normalised::NormalisedSlew;
+use crate::domain::attitude::{cross, dot, quaternion_rate, rate_derivative, Quaternion, Vector3};
+use crate::domain::units::NormalisedSlew;
 
 /// The slew as an optimal-control problem.
 pub struct AttitudeProblem {
@@ -63,7 +63,7 @@ impl AttitudeProblem {
             final_time: slew.final_time,
             // No rate can exceed the largest acceleration times the longest slew (plus the
             // initial rate); the bound only keeps QP steps finite.
-            rate_bound: peak * slew.final_time.1 + crate::attitude::norm(&w0) + 1.0,
+            rate_bound: peak * slew.final_time.1 + crate::domain::attitude::norm(&w0) + 1.0,
             bound_states: false,
         }
     }
@@ -211,7 +211,7 @@ impl OptimalControlProblem for AttitudeProblem {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::Scenario;
+    use crate::domain::scenario::Scenario;
 
     fn problem() -> AttitudeProblem {
         let s = Scenario::parse(
@@ -233,7 +233,7 @@ mod tests {
             .map(|k| {
                 let r = |i: usize| ((k * 7 + i) as f64 * 1.618_033_988_75).fract() * 2.0 - 1.0;
                 let mut e = [r(3), r(4), r(5), r(6)];
-                let n = crate::attitude::norm(&e);
+                let n = crate::domain::attitude::norm(&e);
                 e.iter_mut().for_each(|v| *v /= n);
                 (
                     [r(0), r(1), r(2), e[0], e[1], e[2], e[3]],
@@ -285,7 +285,7 @@ mod tests {
             let mut g = [0.0; 2];
             p.path(&x, &u, &mut g);
             let q = [x[3], x[4], x[5], x[6]];
-            let s = crate::attitude::rotate(&q, &p.sensor_axis);
+            let s = crate::domain::attitude::rotate(&q, &p.sensor_axis);
             assert!((g[0] + p.cone_bound[0] - dot(&s, &p.cone_axes[0])).abs() < 1e-12);
             let mut gx = [0.0; 14];
             let mut gu = [0.0; 6];

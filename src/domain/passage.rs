@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::attitude::{cross, dot, norm, unit, Vector3};
-use crate::keep_out::KeepOut;
+use crate::domain::attitude::{cross, dot, norm, unit, Vector3};
+use crate::domain::keep_out::KeepOut;
 
 /// How a path passed one cone.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]

@@ -1,12 +1,12 @@
 //! Re-verification of written files: a guess or a plan is read back, its torque history rebuilt
 //! from its own numbers and embedded scenario, and integrated forward again.
 
-use crate::error::{Result, SlewError};
-use crate::guess::Guess;
-use crate::normalised::NormalisedSlew;
-use crate::scenario::Scenario;
-use crate::stage_one::Method;
-use crate::verify::{verify, verify_in_u, Verification};
+use slew::domain::error::{Result, SlewError};
+use slew::domain::scenario::Scenario;
+use slew::domain::units::NormalisedSlew;
+use slew::domain::verify::{verify, verify_in_u, Verification};
+use slew::stage_one::guess::Guess;
+use slew::stage_one::Method;
 
 /// Re-verifies a guess file by forward integration of its torque history, rebuilt from its
 /// control points and its embedded scenario.
@@ -64,7 +64,7 @@ pub fn verify_file(path: &str, tolerance: f64) -> Result<Verification> {
             }
             let n = n.unwrap_or(4);
             particle.push(tf);
-            let f = crate::direct::DirectShooting::new(
+            let f = slew::stage_one::direct::DirectShooting::new(
                 &slew,
                 n,
                 2,
@@ -104,7 +104,7 @@ pub fn load_guess(path: &str) -> Result<Guess> {
 
 /// Re-verifies a plan: its executable torque rebuilt from its nodes, integrated forward.
 fn verify_plan(path: &str, value: serde_json::Value, tolerance: f64) -> Result<Verification> {
-    let plan: crate::stage_two::Plan = serde_path_to_error::deserialize(&value).map_err(|e| {
+    let plan: slew::stage_two::Plan = serde_path_to_error::deserialize(&value).map_err(|e| {
         SlewError::input(
             path,
             e.path().to_string(),
@@ -128,7 +128,7 @@ fn verify_plan(path: &str, value: serde_json::Value, tolerance: f64) -> Result<V
             ),
         ));
     }
-    if let crate::executed::ExecutedPlan::Interpolant {
+    if let slew::stage_two::executed::ExecutedPlan::Interpolant {
         joints: Some(joints),
         ..
     } = &plan.executed
@@ -150,7 +150,7 @@ fn verify_plan(path: &str, value: serde_json::Value, tolerance: f64) -> Result<V
         .map(|u| [u[0] / s.torque, u[1] / s.torque, u[2] / s.torque])
         .collect();
     let durations: Vec<f64> = plan.segment_durations.iter().map(|d| d / s.time).collect();
-    let executed = crate::executed::ExecutedTorque::new(
+    let executed = slew::stage_two::executed::ExecutedTorque::new(
         &plan.segment_degrees,
         &durations,
         &torques,

@@ -4,8 +4,8 @@
 
 use std::fmt::Write;
 
-use crate::attitude::{cross, dot, unit, Vector3};
-use crate::keep_out::KeepOut;
+use slew::domain::attitude::{cross, dot, unit, Vector3};
+use slew::domain::keep_out::KeepOut;
 
 const WIDTH: f64 = 900.0;
 const HEIGHT: f64 = 480.0;

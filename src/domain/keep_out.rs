@@ -1,7 +1,7 @@
 //! Keep-out cones around bright bodies: the sensor axis `s` must satisfy `s . d <= cos a`
 //! for every cone of unit direction `d` and half-angle `a` (REFERENCE.md section 1).
 
-use crate::attitude::{dot, Vector3};
+use crate::domain::attitude::{dot, Vector3};
 
 /// One keep-out cone, in inertial coordinates.
 #[derive(Debug, Clone, PartialEq)]

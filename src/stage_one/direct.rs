@@ -6,9 +6,11 @@
 
 use slew_swarm::{BasisTable, Bounds, ClampedCubic, Fitness, Objective};
 
-use crate::attitude::{angle_between, dot, norm, rotate, state_derivative, Quaternion, Vector3};
-use crate::inverse::Weights;
-use crate::normalised::NormalisedSlew;
+use crate::domain::attitude::{
+    angle_between, dot, norm, rotate, state_derivative, Quaternion, Vector3,
+};
+use crate::domain::units::NormalisedSlew;
+use crate::stage_one::inverse::Weights;
 
 /// The direct-shooting fitness of one slew.
 pub struct DirectShooting {

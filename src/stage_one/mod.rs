@@ -1,17 +1,22 @@
 //! Stage one as the pipeline runs it: settings, the swarm run through either adapter
 //! (inverse dynamics or the direct baseline), and the measured, verified guess it produces.
 
+pub mod direct;
+pub mod fast_trig;
+pub mod guess;
+pub mod inverse;
+
 use serde::{Deserialize, Serialize};
 use slew_swarm::{minimise, Comparison, Objective, Progress, SwarmSettings};
 
-use crate::direct::DirectShooting;
-use crate::error::{Result, SlewError};
-use crate::guess::{ControlPoints, Guess, ViolationPair};
-use crate::inverse::{InverseDynamics, WeightSet, MAX_FREE_CONTROL_POINTS};
-use crate::normalised::{uniform_parameters, NormalisedSlew, Trajectory, Violations};
-use crate::passage::passages;
-use crate::scenario::Scenario;
-use crate::verify::{verify_in_u, DEFAULT_TOLERANCE};
+use crate::domain::error::{Result, SlewError};
+use crate::domain::passage::passages;
+use crate::domain::scenario::Scenario;
+use crate::domain::units::{uniform_parameters, NormalisedSlew, Trajectory, Violations};
+use crate::domain::verify::{verify_in_u, DEFAULT_TOLERANCE};
+use crate::stage_one::direct::DirectShooting;
+use crate::stage_one::guess::{ControlPoints, Guess, ViolationPair};
+use crate::stage_one::inverse::{InverseDynamics, WeightSet, MAX_FREE_CONTROL_POINTS};
 
 /// Which stage-one method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
@@ -33,7 +38,7 @@ pub struct IpsoSettings {
     /// Penalty weights: "cpp" (default) or "matlab".
     pub weights: WeightSet,
     /// Explicit weights `{"time", "torque", "cone"}` that replace the named set.
-    pub custom_weights: Option<crate::inverse::Weights>,
+    pub custom_weights: Option<crate::stage_one::inverse::Weights>,
     /// Equally spaced sample times of the fitness, both ends included. Default 25.
     pub samples: usize,
     /// Free control points per angle (inverse method). Default 6.
@@ -176,7 +181,7 @@ impl IpsoSettings {
     }
 
     /// The penalty weights in force.
-    pub fn penalty_weights(&self) -> crate::inverse::Weights {
+    pub fn penalty_weights(&self) -> crate::stage_one::inverse::Weights {
         self.custom_weights
             .unwrap_or_else(|| self.weights.weights())
     }
@@ -304,7 +309,7 @@ fn run_direct(
         stops.sort_by(f64::total_cmp);
         stops.dedup();
         let (states, _) =
-            crate::verify::propagate(slew, &torque, &stops, settings.verify_tolerance)?;
+            crate::domain::verify::propagate(slew, &torque, &stops, settings.verify_tolerance)?;
         let mut out = Trajectory::default();
         for (t, x) in stops.iter().zip(&states) {
             if knots.contains(t) {
@@ -316,7 +321,7 @@ fn run_direct(
             out.rates.push([x[0], x[1], x[2]]);
             out.torques.push(torque(*t));
             out.sensor
-                .push(crate::attitude::rotate(&e, &slew.sensor_axis));
+                .push(crate::domain::attitude::rotate(&e, &slew.sensor_axis));
         }
         Ok(out)
     };
@@ -362,7 +367,7 @@ fn assemble(
     control_points: ControlPoints,
     samples: Trajectory,
     dense: Trajectory,
-    verification: crate::verify::Verification,
+    verification: crate::domain::verify::Verification,
 ) -> Guess {
     let sample_violations = Violations::measure(&samples, slew);
     let dense_violations = Violations::measure(&dense, slew);

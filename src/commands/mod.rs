@@ -1,15 +1,21 @@
 //! The command line: `slew pso`, `slew verify`, `slew stats`, `slew bench`.
 
+pub mod bench;
+pub mod diff;
+pub mod files;
+pub mod pipeline;
+pub mod stats;
+
 use std::io::IsTerminal;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use slew_swarm::{Comparison, Progress};
 
-use crate::error::{Result, SlewError};
-use crate::guess::{write_json_atomic, Guess};
-use crate::inverse::WeightSet;
-use crate::scenario::Scenario;
-use crate::stage_one::{self, Method};
+use slew::domain::error::{Result, SlewError};
+use slew::domain::scenario::Scenario;
+use slew::stage_one::guess::{write_json_atomic, Guess};
+use slew::stage_one::inverse::WeightSet;
+use slew::stage_one::{self, Method};
 
 /// Time-optimal spacecraft slews that keep a sensor out of the Sun, Earth and Moon.
 #[derive(Parser)]
@@ -169,7 +175,7 @@ enum Command {
         /// A guess file written by `slew pso`.
         file: String,
         /// Integrator relative and absolute tolerance.
-        #[arg(long, default_value_t = crate::verify::DEFAULT_TOLERANCE)]
+        #[arg(long, default_value_t = slew::domain::verify::DEFAULT_TOLERANCE)]
         tolerance: f64,
     },
     /// Run statistics of stage one over swarm sizes and seeds (the dissertation's table).
@@ -269,7 +275,7 @@ pub fn run() -> Result<()> {
             quiet,
         } => {
             let scenario = Scenario::load(&scenario)?;
-            let mut settings = crate::stage_two::LglSettings::from_scenario(&scenario)?;
+            let mut settings = slew::stage_two::LglSettings::from_scenario(&scenario)?;
             if let Some(n) = nodes {
                 settings.nodes = n;
             }
@@ -279,14 +285,14 @@ pub fn run() -> Result<()> {
             settings.sqp.verbose |= verbose;
             settings.validate("command line")?;
             let loaded = match &guess {
-                Some(path) => Some(crate::files::load_guess(path)?),
+                Some(path) => Some(crate::commands::files::load_guess(path)?),
                 None => None,
             };
             let start = match (&loaded, &guess) {
-                (Some(g), Some(path)) => crate::stage_two::Start::Guess(g, path.clone()),
-                _ => crate::stage_two::Start::None,
+                (Some(g), Some(path)) => slew::stage_two::Start::Guess(g, path.clone()),
+                _ => slew::stage_two::Start::None,
             };
-            let plan = crate::stage_two::refine(&scenario, &start, &settings)?;
+            let plan = slew::stage_two::refine(&scenario, &start, &settings)?;
             if let Some(path) = &out {
                 write_json_atomic(path, &plan)?;
             }
@@ -305,9 +311,9 @@ pub fn run() -> Result<()> {
             budget,
         } => {
             let budget = budget.checked()?;
-            let files = crate::pipeline::scenario_files(&scenarios)?;
-            let rows = crate::pipeline::run(&files, seed, budget, &out_dir)?;
-            print!("{}", crate::pipeline::summary_markdown(&rows));
+            let files = crate::commands::pipeline::scenario_files(&scenarios)?;
+            let rows = crate::commands::pipeline::run(&files, seed, budget, &out_dir)?;
+            print!("{}", crate::commands::pipeline::summary_markdown(&rows));
             Ok(())
         }
         Command::Diff {
@@ -323,11 +329,12 @@ pub fn run() -> Result<()> {
                 None => None,
             };
             let first = range.as_ref().map_or(seed, |r| *r.start());
-            let d = crate::diff::run(&scenario, first, budget, &out_dir)?;
-            print!("{}", crate::diff::markdown(&d));
+            let d = crate::commands::diff::run(&scenario, first, budget, &out_dir)?;
+            print!("{}", crate::commands::diff::markdown(&d));
             if let Some(range) = range {
-                let table = crate::diff::across_seeds(&scenario, range, budget, &d, &out_dir)?;
-                print!("{}", crate::diff::seeds_markdown(&table));
+                let table =
+                    crate::commands::diff::across_seeds(&scenario, range, budget, &d, &out_dir)?;
+                print!("{}", crate::commands::diff::seeds_markdown(&table));
             }
             Ok(())
         }
@@ -339,7 +346,7 @@ pub fn run() -> Result<()> {
                     format!("expected a number in (0, 1e-3), got {tolerance}"),
                 ));
             }
-            let v = crate::files::verify_file(&file, tolerance)?;
+            let v = crate::commands::files::verify_file(&file, tolerance)?;
             println!(
                 "{file}: final attitude error {:.3e} deg, final rate error {:.3e} (tolerance {tolerance:e}, {} steps)",
                 v.final_attitude_error_deg, v.final_rate_error, v.steps
@@ -370,7 +377,7 @@ pub fn run() -> Result<()> {
                     "expected swarm sizes of at least 2 and at least one run",
                 ));
             }
-            let table = crate::stats::run_statistics(
+            let table = crate::commands::stats::run_statistics(
                 &scenario,
                 method,
                 &settings,
@@ -390,10 +397,10 @@ pub fn run() -> Result<()> {
             seconds,
             kernel_only,
         } => {
-            crate::bench::run(&scenario, seconds, !kernel_only)?;
+            crate::commands::bench::run(&scenario, seconds, !kernel_only)?;
             if !kernel_only {
                 println!();
-                crate::bench::stage_two()?;
+                crate::commands::bench::stage_two()?;
             }
             Ok(())
         }
@@ -536,7 +543,7 @@ pub fn summary(g: &Guess) -> String {
 }
 
 /// A short human summary of a plan.
-pub fn plan_summary(p: &crate::stage_two::Plan) -> String {
+pub fn plan_summary(p: &slew::stage_two::Plan) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let _ = writeln!(

@@ -4,16 +4,16 @@
 use rand::RngExt;
 use slew_swarm::rng::{stream, Purpose};
 
-use crate::error::{Result, SlewError};
-use crate::inverse::InverseDynamics;
-use crate::normalised::NormalisedSlew;
-use crate::scenario::Scenario;
-use crate::stage_one::{self, evaluation_rate, Method};
+use slew::domain::error::{Result, SlewError};
+use slew::domain::scenario::Scenario;
+use slew::domain::units::NormalisedSlew;
+use slew::stage_one::inverse::InverseDynamics;
+use slew::stage_one::{self, evaluation_rate, Method};
 
 /// Stage two's wall time on case FG and case B, from stage one's guess and from none, at 50
 /// nodes in one segment (without switch refinement) and at the default settings.
 pub fn stage_two() -> Result<()> {
-    use crate::stage_two::{refine, LglSettings, Start};
+    use slew::stage_two::{refine, LglSettings, Start};
     println!("| stage two (seed 1 guess) | mesh | status | tf | SQP iterations | wall time |");
     println!("| --- | --- | --- | --- | --- | --- |");
     for case in ["case_fg", "case_b"] {

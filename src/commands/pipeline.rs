@@ -3,11 +3,11 @@
 
 use serde::Serialize;
 
-use crate::error::{Result, SlewError};
-use crate::guess::write_json_atomic;
-use crate::scenario::Scenario;
-use crate::stage_one::{self, Budget, Method};
-use crate::stage_two::{refine, LglSettings, Start};
+use slew::domain::error::{Result, SlewError};
+use slew::domain::scenario::Scenario;
+use slew::stage_one::guess::write_json_atomic;
+use slew::stage_one::{self, Budget, Method};
+use slew::stage_two::{refine, LglSettings, Start};
 
 /// One line of the summary table.
 #[derive(Debug, Clone, Serialize)]
@@ -118,7 +118,7 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
             }
         }
         write_json_atomic(&format!("{folder}/plan.json"), &plan)?;
-        let sky = crate::sky::sky_map(
+        let sky = crate::report::plots::sky_map(
             &format!("{}: sensor path on the sky", scenario.name),
             &scenario.keep_out,
             &[
@@ -126,8 +126,8 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
                 ("stage-one guess", &guess.samples.sensor),
             ],
         );
-        crate::diff::write_text_atomic(&format!("{folder}/sky.svg"), &sky)?;
-        let sphere = crate::sky::sphere_view(
+        crate::commands::diff::write_text_atomic(&format!("{folder}/sky.svg"), &sky)?;
+        let sphere = crate::report::plots::sphere_view(
             &format!("{}: sensor path on the celestial sphere", scenario.name),
             &scenario.keep_out,
             &[
@@ -135,9 +135,9 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
                 ("stage-one guess", &guess.samples.sensor),
             ],
         );
-        crate::diff::write_text_atomic(&format!("{folder}/sphere.svg"), &sphere)?;
+        crate::commands::diff::write_text_atomic(&format!("{folder}/sphere.svg"), &sphere)?;
         let limit = scenario.torque_limit.iter().cloned().fold(0.0, f64::max);
-        let torques = crate::sky::torques(
+        let torques = crate::report::plots::torques(
             &format!("{}: torques", scenario.name),
             &scenario.time_unit,
             limit,
@@ -146,7 +146,7 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
                 ("stage-one guess", &guess.samples.t, &guess.samples.torques),
             ],
         );
-        crate::diff::write_text_atomic(&format!("{folder}/torques.svg"), &torques)?;
+        crate::commands::diff::write_text_atomic(&format!("{folder}/torques.svg"), &torques)?;
         let rates: Vec<[f64; 3]> = plan.rates.clone();
         let axis = |v: &[[f64; 3]], i: usize| -> Vec<f64> { v.iter().map(|w| w[i]).collect() };
         let (w1, w2, w3) = (axis(&rates, 0), axis(&rates, 1), axis(&rates, 2));
@@ -156,7 +156,7 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
             axis(&guess.samples.rates, 2),
         );
         let (gt, pt) = (&guess.samples.t, &plan.t);
-        let rate_plot = crate::sky::lines(
+        let rate_plot = crate::report::plots::lines(
             &format!("{}: body rates, plan and guess", scenario.name),
             &format!("time ({})", scenario.time_unit),
             &format!("rate (rad per {})", scenario.time_unit),
@@ -169,15 +169,15 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
                 ("w3 guess", gt, &g3),
             ],
         );
-        crate::diff::write_text_atomic(&format!("{folder}/rates.svg"), &rate_plot)?;
-        let component = |v: &[crate::attitude::Quaternion], k: usize| -> Vec<f64> {
+        crate::commands::diff::write_text_atomic(&format!("{folder}/rates.svg"), &rate_plot)?;
+        let component = |v: &[slew::domain::attitude::Quaternion], k: usize| -> Vec<f64> {
             v.iter().map(|q| q[k]).collect()
         };
         let quaternion: Vec<Vec<f64>> = (0..4).map(|k| component(&plan.quaternion, k)).collect();
         let guessed: Vec<Vec<f64>> = (0..4)
             .map(|k| component(&guess.samples.quaternion, k))
             .collect();
-        let quaternion_plot = crate::sky::lines(
+        let quaternion_plot = crate::report::plots::lines(
             &format!("{}: attitude quaternion, plan and guess", scenario.name),
             &format!("time ({})", scenario.time_unit),
             "quaternion component",
@@ -192,8 +192,11 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
                 ("e4 guess", gt, &guessed[3]),
             ],
         );
-        crate::diff::write_text_atomic(&format!("{folder}/quaternion.svg"), &quaternion_plot)?;
-        let hamiltonian_plot = crate::sky::lines(
+        crate::commands::diff::write_text_atomic(
+            &format!("{folder}/quaternion.svg"),
+            &quaternion_plot,
+        )?;
+        let hamiltonian_plot = crate::report::plots::lines(
             &format!(
                 "{}: Hamiltonian at the nodes (optimum: flat at -1)",
                 scenario.name
@@ -202,11 +205,14 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
             "H",
             &[("H, fitted costates", pt, &plan.hamiltonian)],
         );
-        crate::diff::write_text_atomic(&format!("{folder}/hamiltonian.svg"), &hamiltonian_plot)?;
+        crate::commands::diff::write_text_atomic(
+            &format!("{folder}/hamiltonian.svg"),
+            &hamiltonian_plot,
+        )?;
         let costate: Vec<Vec<f64>> = (0..7)
             .map(|k| plan.costates.iter().map(|l| l[k]).collect())
             .collect();
-        let costate_plot = crate::sky::lines(
+        let costate_plot = crate::report::plots::lines(
             &format!(
                 "{}: costates at the nodes (a torque switches where its rate costate crosses 0)",
                 scenario.name
@@ -223,15 +229,15 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
                 ("lambda_q4", pt, &costate[6]),
             ],
         );
-        crate::diff::write_text_atomic(&format!("{folder}/costates.svg"), &costate_plot)?;
+        crate::commands::diff::write_text_atomic(&format!("{folder}/costates.svg"), &costate_plot)?;
         let iterations: Vec<f64> = (0..guess.history.len()).map(|i| i as f64).collect();
-        let history_plot = crate::sky::lines(
+        let history_plot = crate::report::plots::lines(
             &format!("{}: the swarm's best cost per iteration", scenario.name),
             "iteration",
             "best cost J",
             &[("global best", &iterations, &guess.history)],
         );
-        crate::diff::write_text_atomic(&format!("{folder}/history.svg"), &history_plot)?;
+        crate::commands::diff::write_text_atomic(&format!("{folder}/history.svg"), &history_plot)?;
         let status = plan.status_name();
         let report = format!(
             "# {name}\n\n{description}\n\n| | stage one (guess) | stage two (plan) |\n| --- | --- | --- |\n\
@@ -257,7 +263,7 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
             h = plan.max_hamiltonian_error,
             hr = plan.max_hamiltonian_error_raw,
         );
-        crate::diff::write_text_atomic(&format!("{folder}/report.md"), &report)?;
+        crate::commands::diff::write_text_atomic(&format!("{folder}/report.md"), &report)?;
         rows.push(Row {
             scenario: scenario.name.clone(),
             folder,

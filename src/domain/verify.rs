@@ -4,10 +4,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::attitude::{angle_between, norm, state_derivative, Quaternion, Vector3};
-use crate::error::{Result, SlewError};
-use crate::integrate::{integrate, IntegrationStats, Tolerance};
-use crate::normalised::NormalisedSlew;
+use crate::domain::attitude::{angle_between, norm, state_derivative, Quaternion, Vector3};
+use crate::domain::error::{Result, SlewError};
+use crate::domain::integrate::{integrate, IntegrationStats, Tolerance};
+use crate::domain::units::NormalisedSlew;
 
 /// Default relative and absolute tolerance of a verification.
 pub const DEFAULT_TOLERANCE: f64 = 1e-10;

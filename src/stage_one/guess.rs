@@ -5,12 +5,12 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use slew_swarm::Comparison;
 
-use crate::error::{Result, SlewError};
-use crate::inverse::{InverseDynamics, WeightSet};
-use crate::normalised::{NormalisedSlew, Trajectory, Violations};
-use crate::passage::Passage;
+use crate::domain::error::{Result, SlewError};
+use crate::domain::passage::Passage;
+use crate::domain::units::{NormalisedSlew, Trajectory, Violations};
+use crate::domain::verify::Verification;
+use crate::stage_one::inverse::{InverseDynamics, WeightSet};
 use crate::stage_one::Method;
-use crate::verify::Verification;
 
 /// The B-spline control points of the best particle: the attitude angles (inverse method) or
 /// the torques (direct method), each with its repeated end points.
@@ -124,7 +124,7 @@ impl Guess {
             let points = points
                 .as_ref()
                 .ok_or_else(|| SlewError::input(path, &field, "missing"))?;
-            let max = crate::inverse::MAX_FREE_CONTROL_POINTS + 4;
+            let max = crate::stage_one::inverse::MAX_FREE_CONTROL_POINTS + 4;
             if points.len() < 5 || points.len() > max || free.is_some_and(|f| f + 4 != points.len())
             {
                 return Err(SlewError::input(
@@ -158,7 +158,7 @@ impl Guess {
         &self,
         path: &str,
         slew: &NormalisedSlew,
-        weights: crate::inverse::Weights,
+        weights: crate::stage_one::inverse::Weights,
     ) -> Result<(InverseDynamics, Vec<f64>)> {
         let (free, particle) = self.inverse_particle(path, slew.scaling.time)?;
         let fitness = InverseDynamics::new(slew, free, 2, weights);

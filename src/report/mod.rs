@@ -1,0 +1,3 @@
+//! What the commands write: SVG plots and the atomic JSON writer every output goes through.
+
+pub mod plots;
