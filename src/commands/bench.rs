@@ -5,7 +5,6 @@ use rand::RngExt;
 use slew_swarm::rng::{stream, Purpose};
 
 use slew::domain::error::{Result, SlewError};
-use slew::domain::scenario::Scenario;
 use slew::domain::units::NormalisedSlew;
 use slew::stage_one::inverse::InverseDynamics;
 use slew::stage_one::{self, evaluation_rate, Method};
@@ -13,14 +12,14 @@ use slew::stage_one::{self, evaluation_rate, Method};
 /// Stage two's wall time on case FG and case B, from stage one's guess and from none, at 50
 /// nodes in one segment (without switch refinement) and at the default settings.
 pub fn stage_two() -> Result<()> {
-    use slew::stage_two::{refine, LglSettings, Start};
+    use slew::stage_two::{refine, LglSettings};
     println!("| stage two (seed 1 guess) | mesh | status | tf | SQP iterations | wall time |");
     println!("| --- | --- | --- | --- | --- | --- |");
     for case in ["case_fg", "case_b"] {
         let path = format!("fixtures/cases/{case}.json");
-        let scenario = Scenario::load(&path)?;
-        let guess = stage_one::run(&scenario, Method::Inverse, &scenario.ipso, &mut |_| {})?;
-        let defaults = LglSettings::from_scenario(&scenario)?;
+        let loaded = crate::commands::load::load(&path)?;
+        let (scenario, defaults) = (&loaded.scenario, loaded.lgl.clone());
+        let guess = stage_one::run(scenario, Method::Inverse, &loaded.ipso, &mut |_| {})?;
         let single = LglSettings {
             nodes: 50,
             segments: 1,
@@ -28,11 +27,10 @@ pub fn stage_two() -> Result<()> {
             ..defaults.clone()
         };
         for (mesh, settings) in [("50 nodes, 1 segment", &single), ("default", &defaults)] {
-            for (label, start) in [
-                ("guess", Start::Guess(&guess, "stage one".into())),
-                ("no guess", Start::None),
-            ] {
-                let plan = refine(&scenario, &start, settings)?;
+            let slew = slew::domain::units::NormalisedSlew::new(scenario);
+            let from_guess = guess.start(&slew, "stage one")?;
+            for (label, start) in [("guess", Some(&from_guess)), ("no guess", None)] {
+                let plan = refine(scenario, start, settings)?;
                 println!(
                     "| {case} from {label} | {mesh} | {:?} | {:.4} | {} | {:.2} s |",
                     plan.status, plan.tf, plan.iterations, plan.elapsed_s
@@ -45,8 +43,8 @@ pub fn stage_two() -> Result<()> {
 
 /// Runs the benchmark and prints its figures as Markdown.
 pub fn run(scenario_path: &str, seconds: f64, full_run: bool) -> Result<()> {
-    let scenario = Scenario::load(scenario_path)?;
-    let settings = scenario.ipso.clone();
+    let loaded = crate::commands::load::load(scenario_path)?;
+    let (scenario, settings) = (loaded.scenario, loaded.ipso);
     let slew = NormalisedSlew::new(&scenario);
     let fitness = InverseDynamics::new(
         &slew,

@@ -7,10 +7,10 @@ use serde::Serialize;
 
 use slew::domain::attitude::{angle_between, norm, Quaternion};
 use slew::domain::error::{Result, SlewError};
-use slew::domain::scenario::Scenario;
+use slew::domain::units::NormalisedSlew;
 use slew::stage_one::guess::write_json_atomic;
 use slew::stage_one::{self, Budget, Method};
-use slew::stage_two::{refine, LglSettings, Plan, Start};
+use slew::stage_two::{refine, Plan};
 
 /// One side of the comparison.
 #[derive(Debug, Clone, Serialize)]
@@ -175,22 +175,26 @@ fn attitude_at(plan: &Plan, s: f64) -> Quaternion {
 
 /// Runs F and G (and the unconstrained bound) and writes `diff.json` and `diff.md` to `out_dir`.
 pub fn run(scenario_path: &str, seed: u64, budget: Budget, out_dir: &str) -> Result<Diff> {
-    let scenario = Scenario::load(scenario_path)?;
-    let lgl = LglSettings::from_scenario(&scenario)?;
+    let crate::commands::load::Loaded {
+        scenario,
+        ipso: base,
+        lgl,
+    } = crate::commands::load::load(scenario_path)?;
     std::fs::create_dir_all(out_dir).map_err(|e| SlewError::Io {
         file: out_dir.into(),
         source: e,
     })?;
-    let ipso = budget.run_settings(&scenario.ipso, seed);
+    let ipso = budget.run_settings(&base, seed);
     eprintln!("{}: stage one (seed {seed})", scenario.name);
     let guess = stage_one::run(&scenario, Method::Inverse, &ipso, &mut |_| {})?;
     let guess_path = format!("{out_dir}/guess.json");
     write_json_atomic(&guess_path, &guess)?;
     eprintln!("{}: stage two from the guess (G)", scenario.name);
-    let g_plan = refine(&scenario, &Start::Guess(&guess, guess_path.clone()), &lgl)?;
+    let slew = NormalisedSlew::new(&scenario);
+    let g_plan = refine(&scenario, Some(&guess.start(&slew, &guess_path)?), &lgl)?;
     write_json_atomic(&format!("{out_dir}/plan_g.json"), &g_plan)?;
     eprintln!("{}: stage two from no guess (F)", scenario.name);
-    let f_plan = refine(&scenario, &Start::None, &lgl)?;
+    let f_plan = refine(&scenario, None, &lgl)?;
     write_json_atomic(&format!("{out_dir}/plan_f.json"), &f_plan)?;
     let unconstrained_tf = if scenario.keep_out.is_empty() {
         None
@@ -204,7 +208,7 @@ pub fn run(scenario_path: &str, seed: u64, budget: Budget, out_dir: &str) -> Res
         let free_guess = stage_one::run(&free, Method::Inverse, &ipso, &mut |_| {})?;
         let plan = refine(
             &free,
-            &Start::Guess(&free_guess, "unconstrained".into()),
+            Some(&free_guess.start(&NormalisedSlew::new(&free), "unconstrained")?),
             &lgl,
         )?;
         (plan.status == slew_lgl::SqpStatus::Converged).then_some(plan.tf)
@@ -542,16 +546,19 @@ pub fn across_seeds(
     first: &Diff,
     out_dir: &str,
 ) -> Result<SeedTable> {
-    let scenario = Scenario::load(scenario_path)?;
-    let lgl = LglSettings::from_scenario(&scenario)?;
+    let crate::commands::load::Loaded {
+        scenario,
+        ipso: base,
+        lgl,
+    } = crate::commands::load::load(scenario_path)?;
     let mut records = Vec::new();
     for seed in seeds {
         eprintln!("{}: seed {seed}", scenario.name);
-        let ipso = budget.run_settings(&scenario.ipso, seed);
+        let ipso = budget.run_settings(&base, seed);
         let guess = stage_one::run(&scenario, Method::Inverse, &ipso, &mut |_| {})?;
         let plan = refine(
             &scenario,
-            &Start::Guess(&guess, format!("seed {seed}")),
+            Some(&guess.start(&NormalisedSlew::new(&scenario), &format!("seed {seed}"))?),
             &lgl,
         )?;
         let s = side("G", &plan, guess.elapsed_s);

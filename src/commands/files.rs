@@ -2,7 +2,6 @@
 //! from its own numbers and embedded scenario, and integrated forward again.
 
 use slew::domain::error::{Result, SlewError};
-use slew::domain::scenario::Scenario;
 use slew::domain::units::NormalisedSlew;
 use slew::domain::verify::{verify, verify_in_u, Verification};
 use slew::stage_one::guess::Guess;
@@ -20,8 +19,10 @@ pub fn verify_file(path: &str, tolerance: f64) -> Result<Verification> {
     }
     let guess = guess_from_value(path, value)?;
     let scenario_text = guess.scenario.to_string();
-    let scenario = Scenario::parse(&format!("{path} (embedded scenario)"), &scenario_text)?;
-    let slew = NormalisedSlew::new(&scenario);
+    let loaded =
+        crate::commands::load::parse(&format!("{path} (embedded scenario)"), &scenario_text)?;
+    let scenario = &loaded.scenario;
+    let slew = NormalisedSlew::new(scenario);
     let tf = guess.tf / slew.scaling.time;
     let cp = &guess.control_points;
     let missing =
@@ -29,7 +30,7 @@ pub fn verify_file(path: &str, tolerance: f64) -> Result<Verification> {
     match guess.method {
         Method::Inverse => {
             let (f, particle) =
-                guess.inverse_dynamics(path, &slew, scenario.ipso.penalty_weights())?;
+                guess.inverse_dynamics(path, &slew, loaded.ipso.penalty_weights())?;
             verify_in_u(
                 &slew,
                 tf,
@@ -69,7 +70,7 @@ pub fn verify_file(path: &str, tolerance: f64) -> Result<Verification> {
                 n,
                 2,
                 1,
-                scenario.ipso.penalty_weights(),
+                loaded.ipso.penalty_weights(),
                 1.0,
             );
             verify_in_u(
@@ -111,10 +112,11 @@ fn verify_plan(path: &str, value: serde_json::Value, tolerance: f64) -> Result<V
             format!("{} (expected a plan written by `slew refine`)", e.inner()),
         )
     })?;
-    let scenario = Scenario::parse(
+    let scenario = crate::commands::load::parse(
         &format!("{path} (embedded scenario)"),
         &plan.scenario.to_string(),
-    )?;
+    )?
+    .scenario;
     let slew = NormalisedSlew::new(&scenario);
     let s = slew.scaling;
     let nodes: usize = plan.segment_degrees.iter().map(|d| d + 1).sum();

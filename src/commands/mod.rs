@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod diff;
 pub mod files;
+pub mod load;
 pub mod pipeline;
 pub mod stats;
 
@@ -12,7 +13,6 @@ use clap::{Parser, Subcommand, ValueEnum};
 use slew_swarm::{Comparison, Progress};
 
 use slew::domain::error::{Result, SlewError};
-use slew::domain::scenario::Scenario;
 use slew::stage_one::guess::{write_json_atomic, Guess};
 use slew::stage_one::inverse::WeightSet;
 use slew::stage_one::{self, Method};
@@ -235,8 +235,8 @@ pub fn run() -> Result<()> {
             out,
             quiet,
         } => {
-            let scenario = Scenario::load(&scenario)?;
-            let mut settings = scenario.ipso.clone();
+            let loaded = load::load(&scenario)?;
+            let (scenario, mut settings) = (loaded.scenario, loaded.ipso);
             apply_swarm_args(&mut settings, &swarm);
             if let Some(seed) = seed {
                 settings.swarm.seed = seed;
@@ -274,8 +274,8 @@ pub fn run() -> Result<()> {
             verbose,
             quiet,
         } => {
-            let scenario = Scenario::load(&scenario)?;
-            let mut settings = slew::stage_two::LglSettings::from_scenario(&scenario)?;
+            let loaded = load::load(&scenario)?;
+            let (scenario, mut settings) = (loaded.scenario, loaded.lgl);
             if let Some(n) = nodes {
                 settings.nodes = n;
             }
@@ -289,10 +289,12 @@ pub fn run() -> Result<()> {
                 None => None,
             };
             let start = match (&loaded, &guess) {
-                (Some(g), Some(path)) => slew::stage_two::Start::Guess(g, path.clone()),
-                _ => slew::stage_two::Start::None,
+                (Some(g), Some(path)) => {
+                    Some(g.start(&slew::domain::units::NormalisedSlew::new(&scenario), path)?)
+                }
+                _ => None,
             };
-            let plan = slew::stage_two::refine(&scenario, &start, &settings)?;
+            let plan = slew::stage_two::refine(&scenario, start.as_ref(), &settings)?;
             if let Some(path) = &out {
                 write_json_atomic(path, &plan)?;
             }
@@ -365,8 +367,8 @@ pub fn run() -> Result<()> {
             comparison,
             out,
         } => {
-            let scenario = Scenario::load(&scenario)?;
-            let mut settings = scenario.ipso.clone();
+            let loaded = load::load(&scenario)?;
+            let (scenario, mut settings) = (loaded.scenario, loaded.ipso);
             settings.swarm.iterations = iterations;
             apply_scheme(&mut settings, scheme);
             apply_weights(&mut settings, weights, comparison);

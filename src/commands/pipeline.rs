@@ -4,10 +4,10 @@
 use serde::Serialize;
 
 use slew::domain::error::{Result, SlewError};
-use slew::domain::scenario::Scenario;
+use slew::domain::units::NormalisedSlew;
 use slew::stage_one::guess::write_json_atomic;
 use slew::stage_one::{self, Budget, Method};
-use slew::stage_two::{refine, LglSettings, Start};
+use slew::stage_two::refine;
 
 /// One line of the summary table.
 #[derive(Debug, Clone, Serialize)]
@@ -69,19 +69,19 @@ pub fn scenario_files(args: &[String]) -> Result<Vec<String>> {
 pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result<Vec<Row>> {
     // Read and validate every scenario before planning any, so a bad file in the queue is
     // reported at once and nothing is half done.
-    let scenarios: Vec<Scenario> = files
+    let scenarios: Vec<crate::commands::load::Loaded> = files
         .iter()
-        .map(|f| Scenario::load(f))
+        .map(|f| crate::commands::load::load(f))
         .collect::<Result<_>>()?;
     let mut rows = Vec::new();
-    for scenario in &scenarios {
-        let lgl = LglSettings::from_scenario(scenario)?;
+    for loaded in &scenarios {
+        let (scenario, lgl) = (&loaded.scenario, loaded.lgl.clone());
         let folder = format!("{out_dir}/{}", scenario.name);
         std::fs::create_dir_all(&folder).map_err(|e| SlewError::Io {
             file: folder.clone(),
             source: e,
         })?;
-        let ipso = budget.run_settings(&scenario.ipso, seed);
+        let ipso = budget.run_settings(&loaded.ipso, seed);
         eprintln!(
             "{}: stage one (seed {seed}, {} particles x {} iterations)",
             scenario.name, ipso.swarm.particles, ipso.swarm.iterations
@@ -93,7 +93,8 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
             "{}: stage two from the guess (tf {:.4})",
             scenario.name, guess.tf
         );
-        let mut plan = refine(scenario, &Start::Guess(&guess, guess_path), &lgl)?;
+        let start = guess.start(&NormalisedSlew::new(scenario), &guess_path)?;
+        let mut plan = refine(scenario, Some(&start), &lgl)?;
         let mut refine_s = plan.elapsed_s;
         // A guess in the wrong basin (case B's corridor above the Sun, say) can leave stage two
         // without a feasible plan while a start from no guess finds one: an on-board planner
@@ -105,7 +106,7 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
                 scenario.name,
                 plan.status_name()
             );
-            let from_none = refine(scenario, &Start::None, &lgl)?;
+            let from_none = refine(scenario, None, &lgl)?;
             refine_s += from_none.elapsed_s;
             if from_none.feasible {
                 fallback_note = format!(

@@ -131,13 +131,49 @@ pub fn torque_for(inertia: &Vector3, w: &Vector3, w_dot: &Vector3) -> Vector3 {
     ]
 }
 
+/// The state of a rigid body: body rates and attitude. The integrators and the solvers hold
+/// it as the 7-vector `[w1, w2, w3, e1, e2, e3, e4]` (rates first); this type is the one place
+/// that packs and unpacks that layout.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct State {
+    /// Body rates.
+    pub rates: Vector3,
+    /// Attitude (unit, scalar last).
+    pub q: Quaternion,
+}
+
+impl State {
+    /// At rest in attitude `q`.
+    pub fn at_rest(q: Quaternion) -> Self {
+        Self { rates: [0.0; 3], q }
+    }
+
+    /// From the 7-vector layout (at least 7 entries; the first 7 are read).
+    pub fn from_slice(x: &[f64]) -> Self {
+        Self {
+            rates: [x[0], x[1], x[2]],
+            q: [x[3], x[4], x[5], x[6]],
+        }
+    }
+
+    /// The 7-vector layout.
+    pub fn to_array(&self) -> [f64; 7] {
+        let (w, q) = (self.rates, self.q);
+        [w[0], w[1], w[2], q[0], q[1], q[2], q[3]]
+    }
+
+    /// The 7-vector layout as a `Vec`, as the LGL engine's guesses take it.
+    pub fn to_vec(&self) -> Vec<f64> {
+        self.to_array().to_vec()
+    }
+}
+
 /// Derivative of the state `[w1, w2, w3, e1, e2, e3, e4]` under torque `u`.
 pub fn state_derivative(inertia: &Vector3, x: &[f64; 7], u: &Vector3) -> [f64; 7] {
-    let w = [x[0], x[1], x[2]];
-    let e = [x[3], x[4], x[5], x[6]];
+    let State { rates: w, q: e } = State::from_slice(x);
     let wd = rate_derivative(inertia, &w, u);
     let ed = quaternion_rate(&e, &w);
-    [wd[0], wd[1], wd[2], ed[0], ed[1], ed[2], ed[3]]
+    State { rates: wd, q: ed }.to_array()
 }
 
 #[cfg(test)]

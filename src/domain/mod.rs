@@ -8,5 +8,6 @@ pub mod integrate;
 pub mod keep_out;
 pub mod passage;
 pub mod scenario;
+pub mod start;
 pub mod units;
 pub mod verify;

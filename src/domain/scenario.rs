@@ -3,7 +3,7 @@
 //! A file is parsed strictly (unknown fields are errors, every error names its field path),
 //! then validated into a [`Scenario`]. The solvers work in normalised units (REFERENCE.md
 //! section 1): time in `sqrt(I_ref / M_ref)`, torque in `M_ref`, inertia in `I_ref`, with
-//! `I_ref` the largest principal inertia and `M_ref` the largest torque limit; [`Scaling`]
+//! `I_ref` the largest principal inertia and `M_ref` the largest torque limit; `units::Scaling`
 //! converts back, so every time a user sees is in the scenario's own units.
 
 use serde::Deserialize;
@@ -14,7 +14,6 @@ use crate::domain::attitude::{
 };
 use crate::domain::error::{Result, SlewError};
 use crate::domain::keep_out::KeepOut;
-use crate::stage_one::IpsoSettings;
 
 /// A quaternion whose norm is within this of 1 is accepted and normalised.
 pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
@@ -37,7 +36,7 @@ struct ScenarioFile {
     keep_out: Vec<ConeFile>,
     final_time: FinalTimeFile,
     #[serde(default)]
-    ipso: IpsoSettings,
+    ipso: Option<Value>,
     #[serde(default)]
     lgl: Option<Value>,
     #[serde(default)]
@@ -101,32 +100,14 @@ pub struct Scenario {
     pub keep_out: Vec<KeepOut>,
     /// Bounds on the final time.
     pub final_time: (f64, f64),
-    /// Stage-one settings.
-    pub ipso: IpsoSettings,
-    /// Stage-two settings, kept as given for stage two to read.
+    /// Stage-one settings, kept as given for stage one to read (`stage_one::IpsoSettings`).
+    pub ipso: Option<Value>,
+    /// Stage-two settings, kept as given for stage two to read (`stage_two::LglSettings`).
     pub lgl: Option<Value>,
     /// Published reference numbers, kept as given.
     pub reference: Option<Value>,
     /// The whole file as parsed, embedded in outputs so they can be re-verified alone.
     pub raw: Value,
-}
-
-/// Conversion between the scenario's units and the solvers' normalised ones.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Scaling {
-    /// One normalised time unit in scenario time units: `sqrt(I_ref / M_ref)`.
-    pub time: f64,
-    /// One normalised torque unit: `M_ref`.
-    pub torque: f64,
-    /// One normalised inertia unit: `I_ref`.
-    pub inertia: f64,
-}
-
-impl Scaling {
-    /// Scenario rates from normalised ones.
-    pub fn rate(&self, normalised: f64) -> f64 {
-        normalised / self.time
-    }
 }
 
 impl Scenario {
@@ -145,17 +126,6 @@ impl Scenario {
             SlewError::input(file, field, e.into_inner().to_string())
         })?;
         validate(file, parsed, raw)
-    }
-
-    /// The normalisation of this scenario.
-    pub fn scaling(&self) -> Scaling {
-        let inertia = self.inertia.iter().cloned().fold(0.0, f64::max);
-        let torque = self.torque_limit.iter().cloned().fold(0.0, f64::max);
-        Scaling {
-            time: (inertia / torque).sqrt(),
-            torque,
-            inertia,
-        }
     }
 
     /// Sensor direction (inertial) at attitude `q`.
@@ -235,9 +205,6 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
             format!("expected min < max, got min {lo} and max {hi}"),
         ));
     }
-    f.ipso
-        .validate()
-        .map_err(|(field, message)| err(&format!("ipso.{field}"), message))?;
 
     let scenario = Scenario {
         file: file.to_string(),
@@ -423,7 +390,7 @@ mod tests {
         assert_eq!(s.sensor_axis, [1.0, 0.0, 0.0]);
         assert_eq!(s.torque_limit, [1.0; 3]);
         assert!((s.slew_angle_deg() - 135.0).abs() < 1e-9);
-        assert_eq!(s.scaling().time, 1.0);
+        assert_eq!(crate::domain::units::Scaling::of(&s).time, 1.0);
     }
 
     #[test]
@@ -432,7 +399,9 @@ mod tests {
             .replace("[1, 1, 1]", "[400, 300, 250]")
             .replace("\"torque_limit\": 1", "\"torque_limit\": [0.25, 0.2, 0.1]");
         let s = Scenario::parse("b.json", &text).unwrap();
-        assert!((s.scaling().time - (400.0f64 / 0.25).sqrt()).abs() < 1e-12);
+        assert!(
+            (crate::domain::units::Scaling::of(&s).time - (400.0f64 / 0.25).sqrt()).abs() < 1e-12
+        );
     }
 
     #[test]

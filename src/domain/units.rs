@@ -5,7 +5,37 @@ use serde::{Deserialize, Serialize};
 
 use crate::domain::attitude::{Quaternion, Vector3};
 use crate::domain::keep_out::KeepOut;
-use crate::domain::scenario::{Scaling, Scenario};
+use crate::domain::scenario::Scenario;
+
+/// Conversion between the scenario's units and the solvers' normalised ones.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scaling {
+    /// One normalised time unit in scenario time units: `sqrt(I_ref / M_ref)`.
+    pub time: f64,
+    /// One normalised torque unit: `M_ref`.
+    pub torque: f64,
+    /// One normalised inertia unit: `I_ref`.
+    pub inertia: f64,
+}
+
+impl Scaling {
+    /// The normalisation of `scenario`: `I_ref` its largest principal inertia, `M_ref` its
+    /// largest torque limit (docs/method.md, section 1).
+    pub fn of(scenario: &Scenario) -> Self {
+        let inertia = scenario.inertia.iter().cloned().fold(0.0, f64::max);
+        let torque = scenario.torque_limit.iter().cloned().fold(0.0, f64::max);
+        Self {
+            time: (inertia / torque).sqrt(),
+            torque,
+            inertia,
+        }
+    }
+
+    /// Scenario rates from normalised ones.
+    pub fn rate(&self, normalised: f64) -> f64 {
+        normalised / self.time
+    }
+}
 
 /// The slew in normalised units.
 #[derive(Debug, Clone)]
@@ -35,7 +65,7 @@ pub struct NormalisedSlew {
 impl NormalisedSlew {
     /// Normalises a scenario.
     pub fn new(scenario: &Scenario) -> Self {
-        let scaling = scenario.scaling();
+        let scaling = Scaling::of(scenario);
         let per = |v: &Vector3, s: f64| [v[0] / s, v[1] / s, v[2] / s];
         Self {
             inertia: per(&scenario.inertia, scaling.inertia),

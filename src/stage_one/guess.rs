@@ -10,7 +10,7 @@ use crate::domain::passage::Passage;
 use crate::domain::units::{NormalisedSlew, Trajectory, Violations};
 use crate::domain::verify::Verification;
 use crate::stage_one::inverse::{InverseDynamics, WeightSet};
-use crate::stage_one::Method;
+use crate::stage_one::settings::Method;
 
 /// The B-spline control points of the best particle: the attitude angles (inverse method) or
 /// the torques (direct method), each with its repeated end points.

@@ -167,7 +167,7 @@ impl ExecutedPlan {
         &'a self,
         interpolant: &'a ExecutedTorque,
         limit: Vector3,
-        scaling: crate::domain::scenario::Scaling,
+        scaling: crate::domain::units::Scaling,
         tf: f64,
     ) -> (Box<dyn Fn(f64) -> Vector3 + 'a>, Vec<f64>) {
         match self {

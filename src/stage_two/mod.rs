@@ -12,14 +12,14 @@ use serde::{Deserialize, Serialize};
 use slew_lgl::{solve, InitialGuess, Mesh, OcpSolution, SegmentLengths, SqpSettings, SqpStatus};
 
 use crate::domain::attitude::{
-    from_axis_angle, multiply, norm, rotate, to_axis_angle, Quaternion, Vector3,
+    from_axis_angle, multiply, norm, rotate, to_axis_angle, Quaternion, State, Vector3,
 };
 use crate::domain::error::{Result, SlewError};
 use crate::domain::passage::{passages, Passage};
 use crate::domain::scenario::Scenario;
+use crate::domain::start::Start;
 use crate::domain::units::{ConeIntrusion, NormalisedSlew, Trajectory, Violations};
 use crate::domain::verify::{propagate, verify, Verification};
-use crate::stage_one::guess::Guess;
 use crate::stage_two::executed::{ExecutedPlan, ExecutedTorque, SATURATION};
 use crate::stage_two::problem::AttitudeProblem;
 use crate::stage_two::switched::{
@@ -283,14 +283,6 @@ impl Plan {
     }
 }
 
-/// Where a refinement starts.
-pub enum Start<'a> {
-    /// Stage one's guess (and the file it came from).
-    Guess(&'a Guess, String),
-    /// No guess: the eigenaxis rotation at rest, the eigenaxis manoeuvre's tf.
-    None,
-}
-
 /// The eigenaxis rest-to-rest bang-bang time for `slew`: angle `phi` about unit axis `a` with
 /// the largest acceleration along `a` the box allows, `min_i M_i / (I_i |a_i|)`.
 pub fn eigenaxis_time(slew: &NormalisedSlew) -> f64 {
@@ -306,90 +298,25 @@ pub fn eigenaxis_time(slew: &NormalisedSlew) -> f64 {
     2.0 * (angle / accel).sqrt()
 }
 
-type GuessFn = Box<dyn Fn(f64) -> (Vec<f64>, Vec<f64>)>;
-
-fn guess_function(
-    slew: &NormalisedSlew,
-    start: &Start,
-    path: &str,
-) -> Result<(f64, GuessFn, Quaternion)> {
-    match start {
-        Start::None => {
-            let relative = multiply(
-                &crate::domain::attitude::conjugate(&slew.initial),
-                &slew.target,
-            );
-            let (axis, angle) = to_axis_angle(&relative);
-            let q0 = slew.initial;
-            let f = move |s: f64| {
-                let q = multiply(&q0, &from_axis_angle(&axis, angle * s));
-                (vec![0.0, 0.0, 0.0, q[0], q[1], q[2], q[3]], vec![0.0; 3])
-            };
-            let end = multiply(&q0, &from_axis_angle(&axis, angle));
-            Ok((eigenaxis_time(slew), Box::new(f), end))
-        }
-        Start::Guess(g, _) => {
-            let tf = g.tf / slew.scaling.time;
-            let cp = &g.control_points;
-            if cp.alpha.is_some() {
-                let (fitness, particle) = g.inverse_dynamics(
-                    path,
-                    slew,
-                    crate::stage_one::inverse::WeightSet::Cpp.weights(),
-                )?;
-                let end = fitness.trajectory(&particle, &[1.0]).quaternion[0];
-                let limit = slew.torque_limit;
-                let f = move |s: f64| {
-                    let t = fitness.trajectory(&particle, &[s]);
-                    let (w, q, u) = (t.rates[0], t.quaternion[0], t.torques[0]);
-                    (
-                        vec![w[0], w[1], w[2], q[0], q[1], q[2], q[3]],
-                        (0..3).map(|i| u[i].clamp(-limit[i], limit[i])).collect(),
-                    )
-                };
-                Ok((tf, Box::new(f), end))
-            } else {
-                // A direct-PSO guess: interpolate its samples linearly.
-                let s = g.samples.clone();
-                let scaling = slew.scaling;
-                let limit = slew.torque_limit;
-                if s.t.len() < 2 {
-                    return Err(SlewError::input(
-                        path,
-                        "samples",
-                        "expected at least two samples",
-                    ));
-                }
-                let end = *s.quaternion.last().unwrap_or(&slew.target);
-                let total = *s.t.last().unwrap_or(&1.0);
-                let f = move |frac: f64| {
-                    let t = frac * total;
-                    let i =
-                        s.t.iter()
-                            .rposition(|&x| x <= t)
-                            .unwrap_or(0)
-                            .min(s.t.len() - 2);
-                    let a = ((t - s.t[i]) / (s.t[i + 1] - s.t[i])).clamp(0.0, 1.0);
-                    let lerp = |x: &[f64], y: &[f64]| -> Vec<f64> {
-                        x.iter().zip(y).map(|(p, q)| p + a * (q - p)).collect()
-                    };
-                    let w: Vec<f64> = lerp(&s.rates[i], &s.rates[i + 1])
-                        .iter()
-                        .map(|v| v * scaling.time)
-                        .collect();
-                    let mut q = lerp(&s.quaternion[i], &s.quaternion[i + 1]);
-                    let n = norm(&q);
-                    q.iter_mut().for_each(|v| *v /= n);
-                    let u: Vec<f64> = lerp(&s.torques[i], &s.torques[i + 1])
-                        .iter()
-                        .enumerate()
-                        .map(|(j, v)| (v / scaling.torque).clamp(-limit[j], limit[j]))
-                        .collect();
-                    (vec![w[0], w[1], w[2], q[0], q[1], q[2], q[3]], u)
-                };
-                Ok((tf, Box::new(f), end))
-            }
-        }
+/// The start without a guess: the eigenaxis rotation at rest over the eigenaxis manoeuvre's
+/// time ([`eigenaxis_time`]), with zero torque.
+pub fn eigenaxis_start(slew: &NormalisedSlew) -> Start {
+    let relative = multiply(
+        &crate::domain::attitude::conjugate(&slew.initial),
+        &slew.target,
+    );
+    let (axis, angle) = to_axis_angle(&relative);
+    let q0 = slew.initial;
+    let f = move |s: f64| {
+        let q = multiply(&q0, &from_axis_angle(&axis, angle * s));
+        (State::at_rest(q).to_vec(), vec![0.0; 3])
+    };
+    let end = multiply(&q0, &from_axis_angle(&axis, angle));
+    Start {
+        label: "none".to_string(),
+        tf: eigenaxis_time(slew),
+        at: Box::new(f),
+        end,
     }
 }
 
@@ -434,15 +361,19 @@ struct Attempt {
     margin: f64,
 }
 
-/// Refines a slew from `start`.
-pub fn refine(scenario: &Scenario, start: &Start, settings: &LglSettings) -> Result<Plan> {
+/// Refines a slew from `start` (stage one's guess, say), or from [`eigenaxis_start`] without.
+pub fn refine(scenario: &Scenario, start: Option<&Start>, settings: &LglSettings) -> Result<Plan> {
     let clock = std::time::Instant::now();
     let slew = NormalisedSlew::new(scenario);
-    let guess_label = match start {
-        Start::Guess(_, path) => path.clone(),
-        Start::None => "none".to_string(),
+    let eigenaxis;
+    let start = match start {
+        Some(s) => s,
+        None => {
+            eigenaxis = eigenaxis_start(&slew);
+            &eigenaxis
+        }
     };
-    let (tf0, at, end_hint) = guess_function(&slew, start, &guess_label)?;
+    let (tf0, at, end_hint, guess_label) = (start.tf, &start.at, start.end, start.label.clone());
     let mut passes = Vec::new();
     let mut iterations = 0;
     let mut qp_solves = 0;

@@ -1,0 +1,37 @@
+//! Every command reads a scenario the same way: the file, then both stages' settings from
+//! it, so a malformed `ipso` or `lgl` section is refused by every subcommand alike.
+
+use slew::domain::error::Result;
+use slew::domain::scenario::Scenario;
+use slew::stage_one::IpsoSettings;
+use slew::stage_two::LglSettings;
+
+/// A scenario with its stages' settings, all validated.
+pub struct Loaded {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Its `ipso` section.
+    pub ipso: IpsoSettings,
+    /// Its `lgl` section.
+    pub lgl: LglSettings,
+}
+
+/// Reads and validates the scenario file at `path` and both its settings sections.
+pub fn load(path: &str) -> Result<Loaded> {
+    with_settings(Scenario::load(path)?)
+}
+
+/// Parses scenario text (`file` names it in errors) and both its settings sections.
+pub fn parse(file: &str, text: &str) -> Result<Loaded> {
+    with_settings(Scenario::parse(file, text)?)
+}
+
+fn with_settings(scenario: Scenario) -> Result<Loaded> {
+    let ipso = IpsoSettings::from_scenario(&scenario)?;
+    let lgl = LglSettings::from_scenario(&scenario)?;
+    Ok(Loaded {
+        scenario,
+        ipso,
+        lgl,
+    })
+}

@@ -1,0 +1,203 @@
+//! Stage-one settings: the scenario's `ipso` object, the method, and a budget given on the
+//! command line over the scenario's.
+
+use serde::{Deserialize, Serialize};
+use slew_swarm::SwarmSettings;
+
+use crate::domain::error::{Result, SlewError};
+use crate::domain::scenario::Scenario;
+use crate::domain::verify::DEFAULT_TOLERANCE;
+use crate::stage_one::inverse::{WeightSet, Weights, MAX_FREE_CONTROL_POINTS};
+
+/// Which stage-one method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Inverse dynamics of B-spline attitudes: end conditions exact (iPSO).
+    #[default]
+    Inverse,
+    /// B-spline torques integrated forward: end conditions as penalties.
+    Direct,
+}
+
+/// Stage-one settings: the scenario's `ipso` object; every field has the default shown.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IpsoSettings {
+    /// The swarm's constants (particles 500, iterations 3000, seed 1, ...).
+    pub swarm: SwarmSettings,
+    /// Penalty weights: "cpp" (default) or "matlab".
+    pub weights: WeightSet,
+    /// Explicit weights `{"time", "torque", "cone"}` that replace the named set.
+    pub custom_weights: Option<Weights>,
+    /// Equally spaced sample times of the fitness, both ends included. Default 25.
+    pub samples: usize,
+    /// Free control points per angle (inverse method). Default 6.
+    pub free_control_points: usize,
+    /// The dense check grid is this many times finer than the samples. Default 10.
+    pub dense_factor: usize,
+    /// Control points per torque axis (direct method). Default 10.
+    pub direct_control_points: usize,
+    /// RK4 steps per sample interval inside the direct fitness. Default 4.
+    pub direct_steps_per_sample: usize,
+    /// Weight on the end-condition error (rad + rad per time unit), direct method. Default 1000.
+    pub direct_end_weight: f64,
+    /// Tolerance of the verification integration. Default 1e-10.
+    pub verify_tolerance: f64,
+}
+
+/// A stage-one budget given on the command line, over the scenario's: on board, stage two
+/// needs only a rough guess (300 iterations took every case FG and B seed to the best plan).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Budget {
+    /// Particles, if given.
+    pub particles: Option<usize>,
+    /// Iterations, if given.
+    pub iterations: Option<usize>,
+}
+
+impl Budget {
+    /// Checks the values given: `Err((flag, message))`.
+    pub fn validate(&self) -> std::result::Result<(), (&'static str, String)> {
+        match (self.particles, self.iterations) {
+            (Some(n), _) if n < 2 => Err(("--particles", format!("expected at least 2, got {n}"))),
+            (_, Some(0)) => Err(("--iterations", "expected at least 1, got 0".into())),
+            _ => Ok(()),
+        }
+    }
+
+    /// A run's settings: the scenario's `base`, this budget and the seed.
+    pub fn run_settings(&self, base: &IpsoSettings, seed: u64) -> IpsoSettings {
+        let mut ipso = base.clone();
+        self.apply(&mut ipso);
+        ipso.swarm.seed = seed;
+        ipso
+    }
+
+    /// The scenario's settings with this budget in place.
+    pub fn apply(&self, ipso: &mut IpsoSettings) {
+        if let Some(n) = self.particles {
+            ipso.swarm.particles = n;
+        }
+        if let Some(n) = self.iterations {
+            ipso.swarm.iterations = n;
+        }
+    }
+}
+
+impl Default for IpsoSettings {
+    fn default() -> Self {
+        Self {
+            swarm: SwarmSettings::default(),
+            weights: WeightSet::Cpp,
+            custom_weights: None,
+            samples: 25,
+            free_control_points: 6,
+            dense_factor: 10,
+            direct_control_points: 10,
+            direct_steps_per_sample: 4,
+            direct_end_weight: 1000.0,
+            verify_tolerance: DEFAULT_TOLERANCE,
+        }
+    }
+}
+
+impl IpsoSettings {
+    /// Reads the scenario's `ipso` object (absent: defaults) and validates it; errors name
+    /// `ipso.<field>`.
+    pub fn from_scenario(scenario: &Scenario) -> Result<Self> {
+        let settings: Self = match &scenario.ipso {
+            None => Self::default(),
+            Some(v) => serde_path_to_error::deserialize(v).map_err(|e| {
+                SlewError::input(
+                    &scenario.file,
+                    format!("ipso.{}", e.path()),
+                    e.inner().to_string(),
+                )
+            })?,
+        };
+        settings.validate().map_err(|(field, message)| {
+            SlewError::input(&scenario.file, format!("ipso.{field}"), message)
+        })?;
+        Ok(settings)
+    }
+
+    /// Checks every field: `Err((field, message))`.
+    pub fn validate(&self) -> std::result::Result<(), (String, String)> {
+        let bad = |field: &str, message: String| Err((field.to_string(), message));
+        if let Err(m) = self.swarm.validate() {
+            let field = m.split(':').next().unwrap_or("").to_string();
+            return Err((format!("swarm.{field}"), m));
+        }
+        if let Some(w) = &self.custom_weights {
+            for (field, v) in [("time", w.time), ("torque", w.torque), ("cone", w.cone)] {
+                if !(v.is_finite() && v > 0.0) {
+                    return bad(
+                        &format!("custom_weights.{field}"),
+                        format!("expected a finite number > 0, got {v}"),
+                    );
+                }
+            }
+        }
+        if self.samples < 2 {
+            return bad(
+                "samples",
+                format!("expected at least 2, got {}", self.samples),
+            );
+        }
+        if !(1..=MAX_FREE_CONTROL_POINTS).contains(&self.free_control_points) {
+            return bad(
+                "free_control_points",
+                format!(
+                    "expected 1 to {MAX_FREE_CONTROL_POINTS}, got {}",
+                    self.free_control_points
+                ),
+            );
+        }
+        if self.dense_factor < 1 {
+            return bad("dense_factor", "expected at least 1, got 0".into());
+        }
+        if self.direct_control_points < 4 {
+            return bad(
+                "direct_control_points",
+                format!("expected at least 4, got {}", self.direct_control_points),
+            );
+        }
+        if self.direct_steps_per_sample < 1 {
+            return bad(
+                "direct_steps_per_sample",
+                "expected at least 1, got 0".into(),
+            );
+        }
+        if !(self.direct_end_weight.is_finite() && self.direct_end_weight > 0.0) {
+            return bad(
+                "direct_end_weight",
+                format!(
+                    "expected a finite number > 0, got {}",
+                    self.direct_end_weight
+                ),
+            );
+        }
+        if !(self.verify_tolerance > 0.0 && self.verify_tolerance < 1e-3) {
+            return bad(
+                "verify_tolerance",
+                format!(
+                    "expected a number in (0, 1e-3), got {}",
+                    self.verify_tolerance
+                ),
+            );
+        }
+        Ok(())
+    }
+
+    /// The penalty weights in force.
+    pub fn penalty_weights(&self) -> Weights {
+        self.custom_weights
+            .unwrap_or_else(|| self.weights.weights())
+    }
+
+    /// Number of dense check times.
+    pub fn dense_samples(&self) -> usize {
+        (self.samples - 1) * self.dense_factor + 1
+    }
+}
