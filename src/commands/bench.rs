@@ -30,7 +30,7 @@ pub fn stage_two() -> Result<()> {
             let slew = slew::domain::units::NormalisedSlew::new(scenario);
             let from_guess = guess.start(&slew, "stage one")?;
             for (label, start) in [("guess", Some(&from_guess)), ("no guess", None)] {
-                let plan = refine(scenario, start, settings)?;
+                let plan = refine(scenario, start, settings, &mut ())?;
                 println!(
                     "| {case} from {label} | {mesh} | {:?} | {:.4} | {} | {:.2} s |",
                     plan.status, plan.tf, plan.iterations, plan.elapsed_s

@@ -191,10 +191,15 @@ pub fn run(scenario_path: &str, seed: u64, budget: Budget, out_dir: &str) -> Res
     write_json_atomic(&guess_path, &guess)?;
     eprintln!("{}: stage two from the guess (G)", scenario.name);
     let slew = NormalisedSlew::new(&scenario);
-    let g_plan = refine(&scenario, Some(&guess.start(&slew, &guess_path)?), &lgl)?;
+    let g_plan = refine(
+        &scenario,
+        Some(&guess.start(&slew, &guess_path)?),
+        &lgl,
+        &mut (),
+    )?;
     write_json_atomic(&format!("{out_dir}/plan_g.json"), &g_plan)?;
     eprintln!("{}: stage two from no guess (F)", scenario.name);
-    let f_plan = refine(&scenario, None, &lgl)?;
+    let f_plan = refine(&scenario, None, &lgl, &mut ())?;
     write_json_atomic(&format!("{out_dir}/plan_f.json"), &f_plan)?;
     let unconstrained_tf = if scenario.keep_out.is_empty() {
         None
@@ -210,6 +215,7 @@ pub fn run(scenario_path: &str, seed: u64, budget: Budget, out_dir: &str) -> Res
             &free,
             Some(&free_guess.start(&NormalisedSlew::new(&free), "unconstrained")?),
             &lgl,
+            &mut (),
         )?;
         (plan.status == slew_lgl::SqpStatus::Converged).then_some(plan.tf)
     };
@@ -560,6 +566,7 @@ pub fn across_seeds(
             &scenario,
             Some(&guess.start(&NormalisedSlew::new(&scenario), &format!("seed {seed}"))?),
             &lgl,
+            &mut (),
         )?;
         let s = side("G", &plan, guess.elapsed_s);
         records.push(SeedRecord {

@@ -282,7 +282,6 @@ pub fn run() -> Result<()> {
             if let Some(k) = segments {
                 settings.segments = k;
             }
-            settings.sqp.verbose |= verbose;
             settings.validate("command line")?;
             let loaded = match &guess {
                 Some(path) => Some(crate::commands::files::load_guess(path)?),
@@ -294,7 +293,12 @@ pub fn run() -> Result<()> {
                 }
                 _ => None,
             };
-            let plan = slew::stage_two::refine(&scenario, start.as_ref(), &settings)?;
+            let plan = if verbose {
+                let mut log = crate::report::progress::SqpLog;
+                slew::stage_two::refine(&scenario, start.as_ref(), &settings, &mut log)?
+            } else {
+                slew::stage_two::refine(&scenario, start.as_ref(), &settings, &mut ())?
+            };
             if let Some(path) = &out {
                 write_json_atomic(path, &plan)?;
             }

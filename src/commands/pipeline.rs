@@ -94,7 +94,7 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
             scenario.name, guess.tf
         );
         let start = guess.start(&NormalisedSlew::new(scenario), &guess_path)?;
-        let mut plan = refine(scenario, Some(&start), &lgl)?;
+        let mut plan = refine(scenario, Some(&start), &lgl, &mut ())?;
         let mut refine_s = plan.elapsed_s;
         // A guess in the wrong basin (case B's corridor above the Sun, say) can leave stage two
         // without a feasible plan while a start from no guess finds one: an on-board planner
@@ -106,7 +106,7 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
                 scenario.name,
                 plan.status_name()
             );
-            let from_none = refine(scenario, None, &lgl)?;
+            let from_none = refine(scenario, None, &lgl, &mut ())?;
             refine_s += from_none.elapsed_s;
             if from_none.feasible {
                 fallback_note = format!(

@@ -35,6 +35,26 @@ impl Scaling {
     pub fn rate(&self, normalised: f64) -> f64 {
         normalised / self.time
     }
+
+    /// A time (or duration) in scenario units from a normalised one.
+    pub fn to_time(&self, normalised: f64) -> f64 {
+        normalised * self.time
+    }
+
+    /// A normalised time from one in scenario units.
+    pub fn from_time(&self, scenario: f64) -> f64 {
+        scenario / self.time
+    }
+
+    /// Body rates in scenario units (rad per time unit) from normalised ones.
+    pub fn to_rates(&self, normalised: &Vector3) -> Vector3 {
+        normalised.map(|w| w / self.time)
+    }
+
+    /// A torque in scenario units from a normalised one.
+    pub fn to_torque(&self, normalised: &Vector3) -> Vector3 {
+        normalised.map(|u| u * self.torque)
+    }
 }
 
 /// The slew in normalised units.

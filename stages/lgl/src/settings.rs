@@ -2,6 +2,13 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::SettingsError;
+
+/// The largest polynomial degree of a segment: the LGL nodes and weights are computed by
+/// Newton's method on the Legendre polynomials, accurate to rounding far beyond this, but the
+/// dense differentiation matrix and the KKT system grow as the square.
+pub const MAX_DEGREE: usize = 300;
+
 /// How segment lengths are set.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -49,27 +56,34 @@ impl Mesh {
         self.degrees.len()
     }
 
-    /// Checks the mesh: `Err(message)`.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks the mesh; errors name `mesh.degrees` or `mesh.lengths`.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let degrees = |m: String| Err(SettingsError::new("mesh.degrees", m));
+        let lengths = |m: String| Err(SettingsError::new("mesh.lengths", m));
         if self.degrees.is_empty() {
-            return Err("a mesh needs at least one segment".into());
+            return degrees("a mesh needs at least one segment".into());
         }
-        if let Some(d) = self.degrees.iter().find(|&&d| !(1..=300).contains(&d)) {
-            return Err(format!("segment degrees must be 1 to 300, got {d}"));
+        if let Some(d) = self
+            .degrees
+            .iter()
+            .find(|&&d| !(1..=MAX_DEGREE).contains(&d))
+        {
+            return degrees(format!(
+                "segment degrees must be 1 to {MAX_DEGREE}, got {d}"
+            ));
         }
+        let sums_to_one = |f: &[f64]| (f.iter().sum::<f64>() - 1.0).abs() <= 1e-9;
         match &self.lengths {
             SegmentLengths::Fixed(f) => {
                 if f.len() != self.degrees.len() {
-                    return Err(format!(
+                    return lengths(format!(
                         "{} fractions for {} segments",
                         f.len(),
                         self.degrees.len()
                     ));
                 }
-                if f.iter().any(|&x| !(x > 0.0 && x.is_finite()))
-                    || (f.iter().sum::<f64>() - 1.0).abs() > 1e-9
-                {
-                    return Err(format!(
+                if f.iter().any(|&x| !(x > 0.0 && x.is_finite())) || !sums_to_one(f) {
+                    return lengths(format!(
                         "fractions must be positive and sum to 1, got {f:?}"
                     ));
                 }
@@ -79,15 +93,17 @@ impl Mesh {
                 initial,
             } => {
                 if !(*min_fraction > 0.0 && *min_fraction < 1.0) {
-                    return Err(format!(
+                    return lengths(format!(
                         "min_fraction must be in (0, 1), got {min_fraction}"
                     ));
                 }
                 if initial.len() != self.degrees.len()
-                    || (initial.iter().sum::<f64>() - 1.0).abs() > 1e-9
+                    || initial.iter().any(|&x| !(x > 0.0 && x.is_finite()))
+                    || !sums_to_one(initial)
                 {
-                    return Err(format!(
-                        "initial fractions must be one per segment and sum to 1, got {initial:?}"
+                    return lengths(format!(
+                        "initial fractions must be one per segment, positive and sum to 1, \
+                         got {initial:?}"
                     ));
                 }
             }
@@ -150,8 +166,6 @@ pub struct SqpSettings {
     /// case A's took 3 to 4 times the iterations and 3 of 6 guesses ended on a worse point;
     /// `auto` refines on free-length meshes only.
     pub qp_refinement: QpRefinement,
-    /// Print an iteration log to stderr. Default false.
-    pub verbose: bool,
 }
 
 /// When the QP solver refines its linear solves.
@@ -201,40 +215,39 @@ impl Default for SqpSettings {
             merit_memory: 4,
             stall_iterations: 30,
             qp_refinement: QpRefinement::Never,
-            verbose: false,
         }
     }
 }
 
 impl SqpSettings {
-    /// Checks every field: `Err((field, message))`.
-    pub fn validate(&self) -> Result<(), (String, String)> {
+    /// Checks every field; the error names it.
+    pub fn validate(&self) -> Result<(), SettingsError> {
         let positive = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err((
-                    name.to_string(),
+                Err(SettingsError::new(
+                    name,
                     format!("expected a finite number > 0, got {v}"),
                 ))
             }
         };
         if self.max_iterations == 0 {
-            return Err(("max_iterations".into(), "expected at least 1".into()));
+            return Err(SettingsError::new("max_iterations", "expected at least 1"));
         }
         positive("feasibility_tolerance", self.feasibility_tolerance)?;
         positive("optimality_tolerance", self.optimality_tolerance)?;
         positive("hessian_floor", self.hessian_floor)?;
         if !(self.curvature_weight > 0.0 && self.curvature_weight <= 1.0) {
-            return Err((
-                "curvature_weight".into(),
+            return Err(SettingsError::new(
+                "curvature_weight",
                 format!("expected a number in (0, 1], got {}", self.curvature_weight),
             ));
         }
         positive("elastic_penalty", self.elastic_penalty)?;
         if !(self.armijo > 0.0 && self.armijo < 0.5) {
-            return Err((
-                "armijo".into(),
+            return Err(SettingsError::new(
+                "armijo",
                 format!("expected a number in (0, 0.5), got {}", self.armijo),
             ));
         }

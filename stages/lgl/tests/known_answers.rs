@@ -1,63 +1,24 @@
 //! The SQP on problems whose answers are known in closed form.
 
+use slew_lgl::test_problems::DoubleIntegrator;
 use slew_lgl::{
-    solve, InitialGuess, Mesh, OptimalControlProblem, ProblemBounds, SegmentLengths, SqpSettings,
-    SqpStatus,
+    solve, Control, Every, InitialGuess, IterationLog, Mesh, OcpSolution, SegmentLengths,
+    SolveInfo, SqpSettings, SqpStatus,
 };
-
-/// `x'' = u`, `|u| <= 1`, rest to rest over `distance`, optionally `|x'| <= speed_limit` as a
-/// path constraint. Minimum time: `2 sqrt(d)` without the limit (one switch at half time),
-/// `d / v + v` with it when `d > v^2` (accelerate, cruise, brake).
-struct DoubleIntegrator {
-    distance: f64,
-    speed_limit: Option<f64>,
-    max_time: f64,
-}
-
-impl OptimalControlProblem for DoubleIntegrator {
-    fn state_dim(&self) -> usize {
-        2
-    }
-    fn control_dim(&self) -> usize {
-        1
-    }
-    fn dynamics(&self, x: &[f64], u: &[f64], f: &mut [f64]) {
-        f[0] = x[1];
-        f[1] = u[0];
-    }
-    fn dynamics_jacobian(&self, _x: &[f64], _u: &[f64], fx: &mut [f64], fu: &mut [f64]) {
-        fx.copy_from_slice(&[0.0, 1.0, 0.0, 0.0]);
-        fu.copy_from_slice(&[0.0, 1.0]);
-    }
-    fn path_count(&self) -> usize {
-        usize::from(self.speed_limit.is_some())
-    }
-    fn path(&self, x: &[f64], _u: &[f64], g: &mut [f64]) {
-        if let Some(v) = self.speed_limit {
-            g[0] = x[1] - v;
-        }
-    }
-    fn path_jacobian(&self, _x: &[f64], _u: &[f64], gx: &mut [f64], gu: &mut [f64]) {
-        if self.speed_limit.is_some() {
-            gx.copy_from_slice(&[0.0, 1.0]);
-            gu[0] = 0.0;
-        }
-    }
-    fn bounds(&self) -> ProblemBounds {
-        ProblemBounds {
-            state_lower: vec![-10.0, -10.0],
-            state_upper: vec![10.0, 10.0],
-            control_lower: vec![-1.0],
-            control_upper: vec![1.0],
-            initial_state: vec![Some(0.0), Some(0.0)],
-            final_state: vec![Some(self.distance), Some(0.0)],
-            final_time: (0.1, self.max_time),
-        }
-    }
-}
 
 fn linear_guess(distance: f64) -> impl Fn(f64) -> (Vec<f64>, Vec<f64>) {
     move |s| (vec![distance * s, 0.0], vec![0.0])
+}
+
+/// A solve without an observer; the settings, mesh and guess are valid.
+fn run(
+    p: &DoubleIntegrator,
+    mesh: &Mesh,
+    g: &InitialGuess,
+    settings: &SqpSettings,
+) -> (OcpSolution, SolveInfo) {
+    let out = solve(p, mesh, g, settings, &mut ()).expect("valid input");
+    (out.solution, out.info)
 }
 
 /// x'' = u, |u| <= 1, rest to rest over 2: tf = 2 sqrt(2), switching at half time.
@@ -92,8 +53,8 @@ fn minimum_time_double_integrator_is_bang_bang_with_tf_2_sqrt_d() {
             merit_memory,
             ..SqpSettings::default()
         };
-        let s = solve(&p, &free(2, 8), &g, &settings).unwrap();
-        assert_eq!(s.status, SqpStatus::Converged, "{:?}", s.log.last());
+        let (s, info) = run(&p, &free(2, 8), &g, &settings);
+        assert_eq!(s.status, SqpStatus::Converged, "{:?}", info.log.last());
         check_bang_bang_double_integrator(&s);
     }
 }
@@ -131,7 +92,7 @@ fn one_fixed_segment_approaches_the_optimum_from_above() {
         tf: 3.0,
         at: &guess,
     };
-    let s = solve(&p, &Mesh::uniform(1, 30), &g, &SqpSettings::default()).unwrap();
+    let (s, _) = run(&p, &Mesh::uniform(1, 30), &g, &SqpSettings::default());
     assert_eq!(s.status, SqpStatus::Converged);
     // A polynomial control cannot switch: the collocated optimum is close to, not at, 2.
     assert!(s.tf > 2.0 - 1e-3 && s.tf < 2.02, "tf {}", s.tf);
@@ -150,8 +111,8 @@ fn a_speed_limit_path_constraint_gives_d_over_v_plus_v() {
         tf: 5.0,
         at: &guess,
     };
-    let s = solve(&p, &free(3, 8), &g, &SqpSettings::default()).unwrap();
-    assert_eq!(s.status, SqpStatus::Converged, "{:?}", s.log.last());
+    let (s, info) = run(&p, &free(3, 8), &g, &SqpSettings::default());
+    assert_eq!(s.status, SqpStatus::Converged, "{:?}", info.log.last());
     let exact = d / v + v;
     assert!(s.states.iter().all(|x| x[1] <= v + 1e-8));
     // The limit holds at the nodes only: between them the speed polynomial may bulge above
@@ -184,9 +145,9 @@ fn too_little_time_is_reported_infeasible() {
         tf: 1.0,
         at: &guess,
     };
-    let s = solve(&p, &Mesh::uniform(1, 12), &g, &SqpSettings::default()).unwrap();
-    assert_eq!(s.status, SqpStatus::Infeasible, "{:?}", s.log.last());
-    assert!(s.max_violation > 1e-3);
+    let (s, info) = run(&p, &Mesh::uniform(1, 12), &g, &SqpSettings::default());
+    assert_eq!(s.status, SqpStatus::Infeasible, "{:?}", info.log.last());
+    assert!(info.max_violation > 1e-3);
 }
 
 #[test]
@@ -205,7 +166,7 @@ fn bad_meshes_are_setup_errors() {
         degrees: vec![5, 5],
         lengths: SegmentLengths::Fixed(vec![0.5, 0.6]),
     };
-    assert!(solve(&p, &bad, &g, &SqpSettings::default()).is_err());
+    assert!(solve(&p, &bad, &g, &SqpSettings::default(), &mut ()).is_err());
     assert!(solve(
         &p,
         &Mesh {
@@ -213,7 +174,8 @@ fn bad_meshes_are_setup_errors() {
             lengths: SegmentLengths::Fixed(vec![])
         },
         &g,
-        &SqpSettings::default()
+        &SqpSettings::default(),
+        &mut ()
     )
     .is_err());
 }
@@ -230,7 +192,8 @@ fn a_curvature_weight_outside_0_1_is_a_setup_error_naming_it() {
             curvature_weight: weight,
             ..SqpSettings::default()
         };
-        let e = solve(&p, &free(2, 8), &g, &settings).unwrap_err();
+        let e = solve(&p, &free(2, 8), &g, &settings, &mut ()).unwrap_err();
+        assert_eq!(e.field, "curvature_weight");
         assert!(e.to_string().contains("curvature_weight"), "{weight}: {e}");
     }
     // Full weight is allowed and still finds the bang-bang optimum.
@@ -238,7 +201,79 @@ fn a_curvature_weight_outside_0_1_is_a_setup_error_naming_it() {
         curvature_weight: 1.0,
         ..SqpSettings::default()
     };
-    let s = solve(&p, &free(2, 8), &g, &settings).unwrap();
-    assert_eq!(s.status, SqpStatus::Converged, "{:?}", s.log.last());
+    let (s, info) = run(&p, &free(2, 8), &g, &settings);
+    assert_eq!(s.status, SqpStatus::Converged, "{:?}", info.log.last());
     check_bang_bang_double_integrator(&s);
+}
+
+#[test]
+fn a_bad_mesh_names_its_field() {
+    let p = rest_to_rest_over_two();
+    let guess = linear_guess(2.0);
+    let g = InitialGuess {
+        tf: 4.0,
+        at: &guess,
+    };
+    let bad = Mesh {
+        degrees: vec![5, 5],
+        lengths: SegmentLengths::Fixed(vec![0.5, 0.6]),
+    };
+    let e = solve(&p, &bad, &g, &SqpSettings::default(), &mut ()).unwrap_err();
+    assert_eq!(e.field, "mesh.lengths", "{e}");
+    let e = solve(
+        &p,
+        &Mesh::uniform(1, 400),
+        &g,
+        &SqpSettings::default(),
+        &mut (),
+    )
+    .unwrap_err();
+    assert_eq!(e.field, "mesh.degrees", "{e}");
+    let nan = InitialGuess {
+        tf: f64::NAN,
+        at: &guess,
+    };
+    let e = solve(&p, &free(2, 8), &nan, &SqpSettings::default(), &mut ()).unwrap_err();
+    assert_eq!(e.field, "guess.tf", "{e}");
+}
+
+#[test]
+fn the_observer_sees_every_iteration_and_can_stop_the_solve() {
+    let (p, guess) = (rest_to_rest_over_two(), linear_guess(2.0));
+    let g = InitialGuess {
+        tf: 4.0,
+        at: &guess,
+    };
+    let mut seen = Vec::new();
+    let mut record = |e: &IterationLog| {
+        seen.push(e.iteration);
+        Control::Continue
+    };
+    let out = solve(&p, &free(2, 8), &g, &SqpSettings::default(), &mut record).unwrap();
+    assert_eq!(out.solution.status, SqpStatus::Converged);
+    let expected: Vec<usize> = (1..=out.info.iterations).collect();
+    assert_eq!(seen, expected);
+    // Every 2nd iteration (and the first) only.
+    let mut thinned = Vec::new();
+    let mut every = Every {
+        n: 2,
+        inner: |e: &IterationLog| {
+            thinned.push(e.iteration);
+            Control::Continue
+        },
+    };
+    solve(&p, &free(2, 8), &g, &SqpSettings::default(), &mut every).unwrap();
+    assert!(thinned.iter().all(|&i| i == 1 || i % 2 == 0), "{thinned:?}");
+    // Stopped after the second iteration: the status says so and the iterate is returned.
+    let mut stop = |e: &IterationLog| {
+        if e.iteration == 2 {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
+    };
+    let out = solve(&p, &free(2, 8), &g, &SqpSettings::default(), &mut stop).unwrap();
+    assert_eq!(out.solution.status, SqpStatus::Stopped);
+    assert_eq!(out.info.iterations, 2);
+    assert_eq!(out.info.log.len(), 2);
 }

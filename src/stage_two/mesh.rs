@@ -1,0 +1,91 @@
+//! Reading a solution for the next mesh: the switch times of its controls (where a bang-bang
+//! arc ends, a segment should), the mesh of free arcs between them, and the worst cone
+//! intrusion between the nodes.
+
+use slew_lgl::{Mesh, OcpSolution, SegmentLengths};
+
+use crate::domain::attitude::{norm, rotate, State};
+use crate::domain::units::NormalisedSlew;
+
+/// A torque sign change between nodes whose larger value is below this share of the largest
+/// torque is taken as rounding noise, not a switch.
+const SWITCH_NOISE: f64 = 1e-6;
+
+/// Switches closer together than this share of tf are merged into one (their mean), and
+/// switches within it of either end are dropped: a segment shorter than 2 % of tf with 8
+/// nodes resolves nothing the neighbouring arcs cannot, and makes the KKT system stiff.
+const SWITCH_MERGE_FRACTION: f64 = 0.02;
+
+/// The shortest arc of a switch mesh, as a share of the final-time lower bound: an arc may
+/// shrink to nearly nothing when two switches move together, but not to a zero-length
+/// segment, whose collocation equations are singular.
+const ARC_MIN_FRACTION: f64 = 0.002;
+
+/// Switch times of the controls: sign changes of `u_i` between consecutive nodes, by linear
+/// interpolation, merged when closer than 2 % of tf.
+pub fn switch_times(solution: &OcpSolution) -> Vec<f64> {
+    // A sign change between values at rounding level is noise, not a switch: on the eigenaxis
+    // extremal two torques are zero to 1e-15, and their sign flips made 26 arcs of nothing.
+    let largest = solution
+        .controls
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, u| m.max(u.abs()));
+    let noise = SWITCH_NOISE * largest;
+    let mut times = Vec::new();
+    for j in 0..solution.controls[0].len() {
+        for i in 1..solution.times.len() {
+            let (a, b) = (solution.controls[i - 1][j], solution.controls[i][j]);
+            if a * b < 0.0 && a.abs().max(b.abs()) > noise {
+                let (ta, tb) = (solution.times[i - 1], solution.times[i]);
+                times.push(ta + (tb - ta) * a / (a - b));
+            }
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    let tf = solution.tf;
+    let mut merged: Vec<f64> = Vec::new();
+    for t in times {
+        if t < SWITCH_MERGE_FRACTION * tf || t > (1.0 - SWITCH_MERGE_FRACTION) * tf {
+            continue;
+        }
+        match merged.last_mut() {
+            Some(last) if t - *last < SWITCH_MERGE_FRACTION * tf => *last = 0.5 * (*last + t),
+            _ => merged.push(t),
+        }
+    }
+    merged
+}
+
+/// A mesh of free segments between the switch times, `nodes` nodes each.
+pub(crate) fn arc_mesh(switches: &[f64], tf: f64, nodes: usize) -> Mesh {
+    let mut edges = vec![0.0];
+    edges.extend_from_slice(switches);
+    edges.push(tf);
+    let fractions: Vec<f64> = edges.windows(2).map(|w| (w[1] - w[0]) / tf).collect();
+    Mesh {
+        degrees: vec![nodes - 1; fractions.len()],
+        lengths: SegmentLengths::Free {
+            min_fraction: ARC_MIN_FRACTION,
+            initial: fractions,
+        },
+    }
+}
+
+/// Worst cone intrusion (degrees) on the interpolated solution, on a grid `factor` times denser
+/// than the nodes.
+pub(crate) fn worst_intrusion(slew: &NormalisedSlew, s: &OcpSolution, factor: usize) -> f64 {
+    let count = s.times.len() * factor;
+    (0..=count)
+        .map(|i| {
+            let (x, _) = s.sample(s.tf * i as f64 / count as f64);
+            let q = State::from_slice(&x).q;
+            let n = norm(&q);
+            let sensor = rotate(&[q[0] / n, q[1] / n, q[2] / n, q[3] / n], &slew.sensor_axis);
+            slew.keep_out
+                .iter()
+                .map(|c| c.intrusion_deg(&sensor))
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .fold(f64::NEG_INFINITY, f64::max)
+}

@@ -1,0 +1,302 @@
+//! The plan file, stage two's output: the solution in scenario units, how it is executed,
+//! its verification by forward integration and its clearance of every cone, node by node and
+//! on a dense grid along the executed path.
+
+use serde::{Deserialize, Serialize};
+use slew_lgl::{SqpOutcome, SqpStatus};
+
+use crate::domain::attitude::{norm, rotate, Quaternion, State, Vector3};
+use crate::domain::error::Result;
+use crate::domain::passage::{passages, Passage};
+use crate::domain::scenario::Scenario;
+use crate::domain::units::{ConeIntrusion, NormalisedSlew, Trajectory, Violations};
+use crate::domain::verify::{propagate, Verification};
+use crate::stage_two::executed::{ExecutedPlan, ExecutedTorque, SATURATION};
+use crate::stage_two::execution::execution;
+use crate::stage_two::mesh::switch_times;
+use crate::stage_two::settings::LglSettings;
+
+/// A plan whose continuous path enters a cone by more than this is not feasible (degrees):
+/// the accuracy to which the dense grid (ten points a node) resolves the path.
+pub const CONE_TOLERANCE_DEG: f64 = 0.05;
+
+/// The executed plan must end within this of the target attitude (degrees) to be verified.
+pub const TARGET_TOLERANCE_DEG: f64 = 0.1;
+
+/// ... and within this of the target rates, in normalised units (rad per `sqrt(I/M)`).
+pub const RATE_TOLERANCE: f64 = 1e-3;
+
+/// One solve of the refinement.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PassLog {
+    /// "uniform", "switches", "switches again" or "tightened".
+    pub mesh: String,
+    /// Segments and nodes per segment.
+    pub segments: usize,
+    /// Nodes in all.
+    pub nodes: usize,
+    /// Cone margin used (degrees).
+    pub cone_margin_deg: f64,
+    /// How it ended.
+    pub status: SqpStatus,
+    /// Final time (scenario units).
+    pub tf: f64,
+    /// SQP iterations.
+    pub iterations: usize,
+    /// Wall time.
+    pub elapsed_s: f64,
+}
+
+/// Stage two's output.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Plan {
+    /// "lgl".
+    pub stage: String,
+    /// The SQP's status for the plan kept.
+    pub status: SqpStatus,
+    /// No cone entered by more than [`CONE_TOLERANCE_DEG`] on the dense grid (interpolated and executed), and
+    /// verified: the plan flies. Whether it is optimal is `status`.
+    pub feasible: bool,
+    /// The executed plan met the target within [`TARGET_TOLERANCE_DEG`] and its rates within
+    /// [`RATE_TOLERANCE`].
+    pub verified: bool,
+    /// The scenario file.
+    pub scenario_file: String,
+    /// The scenario's name.
+    pub scenario_name: String,
+    /// Time unit label.
+    pub time_unit: String,
+    /// Final time.
+    pub tf: f64,
+    /// Nodes in all (joints counted once per segment).
+    pub nodes: usize,
+    /// Segments.
+    pub segments: usize,
+    /// Degree of each segment.
+    pub segment_degrees: Vec<usize>,
+    /// Duration of each segment (scenario units).
+    pub segment_durations: Vec<f64>,
+    /// SQP iterations over all passes.
+    pub iterations: usize,
+    /// QP solves over all passes.
+    pub qp_solves: usize,
+    /// Final KKT residual.
+    pub kkt_residual: f64,
+    /// Final largest constraint violation (normalised units).
+    pub max_violation: f64,
+    /// Node times (scenario units).
+    pub t: Vec<f64>,
+    /// Attitude at the nodes.
+    pub quaternion: Vec<Quaternion>,
+    /// Rates at the nodes (scenario units).
+    pub rates: Vec<Vector3>,
+    /// Torques at the nodes (scenario units).
+    pub torques: Vec<Vector3>,
+    /// Sensor direction at the nodes.
+    pub sensor: Vec<Vector3>,
+    /// Largest `| |q| - 1 |` over the nodes.
+    pub quaternion_norm_error: f64,
+    /// Costates at the nodes (fitted; normalised units).
+    pub costates: Vec<[f64; 7]>,
+    /// Raw covector-mapping costates `-nu / w`.
+    pub costates_raw: Vec<[f64; 7]>,
+    /// `H` from the fitted costates.
+    pub hamiltonian: Vec<f64>,
+    /// `H` from the raw costates.
+    pub hamiltonian_raw: Vec<f64>,
+    /// `max |H + 1|` from the fitted costates (the final figure).
+    pub max_hamiltonian_error: f64,
+    /// `max |H + 1|` from the raw costates.
+    pub max_hamiltonian_error_raw: f64,
+    /// How the final Hamiltonian figure was obtained.
+    pub hamiltonian_method: String,
+    /// Per axis: share of saturated nodes where `u_i = -M_i sign(lambda_w,i)`.
+    pub pmp_agreement: Vector3,
+    /// Switch times found (scenario units).
+    pub switch_times: Vec<f64>,
+    /// How the torques are executed (what `slew verify` integrates).
+    #[serde(default)]
+    pub executed: ExecutedPlan,
+    /// Worst intrusion per cone on the dense interpolated grid (positive inside).
+    pub cone_clearance_deg: Vec<ConeIntrusion>,
+    /// Worst intrusion per cone along the executed, forward-integrated path.
+    pub cone_clearance_executed_deg: Vec<ConeIntrusion>,
+    /// Which way round each cone.
+    pub passages: Vec<Passage>,
+    /// "none" or the guess file.
+    pub guess: String,
+    /// The executed plan integrated forward.
+    pub verification: Verification,
+    /// Every solve made.
+    pub passes: Vec<PassLog>,
+    /// Wall time of stage two, seconds.
+    pub elapsed_s: f64,
+    /// The scenario as read.
+    pub scenario: serde_json::Value,
+}
+
+impl Plan {
+    /// The status as written in the plan file (`converged`, `line_search_failed`, ...).
+    pub fn status_name(&self) -> String {
+        self.status.name().to_string()
+    }
+}
+
+/// The plan of one solve; the caller fills in the passes, iteration counts and time.
+pub(crate) fn assemble_plan(
+    scenario: &Scenario,
+    slew: &NormalisedSlew,
+    outcome: SqpOutcome,
+    settings: &LglSettings,
+    guess: String,
+    clock: std::time::Instant,
+) -> Result<Plan> {
+    let SqpOutcome { solution: s, info } = outcome;
+    let scaling = slew.scaling;
+    let torques: Vec<Vector3> = s.controls.iter().map(|u| [u[0], u[1], u[2]]).collect();
+    let interpolant =
+        ExecutedTorque::new(&s.mesh.degrees, &s.durations, &torques, slew.torque_limit);
+    let (execution, verification) = execution(slew, &s, &interpolant, settings)?;
+    let (executed_path, interpolated) = dense_paths(slew, &s, &interpolant, &execution, settings)?;
+    let clearance = Violations::measure(&interpolated, slew).cone_intrusion_deg;
+    let clearance_executed = Violations::measure(&executed_path, slew).cone_intrusion_deg;
+    let within = |c: &[ConeIntrusion]| c.iter().all(|c| c.worst_deg <= CONE_TOLERANCE_DEG);
+    let verified = verification.final_attitude_error_deg <= TARGET_TOLERANCE_DEG
+        && verification.final_rate_error * scaling.time <= RATE_TOLERANCE;
+    let max_err = |h: &[f64]| h.iter().fold(0.0f64, |a, v| a.max((v + 1.0).abs()));
+    let to7 = |v: &Vec<f64>| -> [f64; 7] { std::array::from_fn(|i| v[i]) };
+    let quaternions: Vec<Quaternion> = s.states.iter().map(|x| State::from_slice(x).q).collect();
+    Ok(Plan {
+        stage: "lgl".into(),
+        status: s.status,
+        feasible: within(&clearance) && within(&clearance_executed) && verified,
+        verified,
+        scenario_file: scenario.file.clone(),
+        scenario_name: scenario.name.clone(),
+        time_unit: scenario.time_unit.clone(),
+        tf: scaling.to_time(s.tf),
+        nodes: s.times.len(),
+        segments: s.durations.len(),
+        segment_degrees: s.mesh.degrees.clone(),
+        segment_durations: s.durations.iter().map(|&d| scaling.to_time(d)).collect(),
+        iterations: info.iterations,
+        qp_solves: info.qp_solves,
+        kkt_residual: info.kkt_residual,
+        max_violation: info.max_violation,
+        t: s.times.iter().map(|&t| scaling.to_time(t)).collect(),
+        quaternion_norm_error: quaternions
+            .iter()
+            .map(|q| (norm(q) - 1.0).abs())
+            .fold(0.0, f64::max),
+        sensor: quaternions
+            .iter()
+            .map(|q| rotate(q, &slew.sensor_axis))
+            .collect(),
+        quaternion: quaternions,
+        rates: s
+            .states
+            .iter()
+            .map(|x| scaling.to_rates(&State::from_slice(x).rates))
+            .collect(),
+        torques: torques.iter().map(|u| scaling.to_torque(u)).collect(),
+        costates: s.costates_fitted.iter().map(to7).collect(),
+        costates_raw: s.costates.iter().map(to7).collect(),
+        max_hamiltonian_error: max_err(&s.hamiltonian_fitted),
+        max_hamiltonian_error_raw: max_err(&s.hamiltonian),
+        hamiltonian: s.hamiltonian_fitted.clone(),
+        hamiltonian_raw: s.hamiltonian.clone(),
+        hamiltonian_method: HAMILTONIAN_METHOD.into(),
+        pmp_agreement: pmp_agreement(slew, &s),
+        switch_times: switch_times(&s)
+            .iter()
+            .map(|&t| scaling.to_time(t))
+            .collect(),
+        executed: execution,
+        cone_clearance_deg: clearance,
+        cone_clearance_executed_deg: clearance_executed,
+        passages: passages(&executed_path.sensor, &slew.keep_out),
+        guess,
+        verification,
+        passes: Vec::new(),
+        elapsed_s: clock.elapsed().as_secs_f64(),
+        scenario: scenario.raw.clone(),
+    })
+}
+
+/// How the plan's Hamiltonian figure is obtained, as the plan file says it.
+const HAMILTONIAN_METHOD: &str = "costates fitted to the collocated adjoint equations at every \
+    node with continuity at the joints (closure conditions), closest to the raw covector-mapping \
+    estimate in the quadrature-weighted norm; segments end at the detected switches";
+
+/// The executed path, integrated forward, and the interpolated solution, on the same dense
+/// grid (`dense_factor` times the nodes, plus the executed torque's breakpoints).
+fn dense_paths(
+    slew: &NormalisedSlew,
+    s: &slew_lgl::OcpSolution,
+    interpolant: &ExecutedTorque,
+    execution: &ExecutedPlan,
+    settings: &LglSettings,
+) -> Result<(Trajectory, Trajectory)> {
+    let (executed, breakpoints) =
+        execution.torque(interpolant, slew.torque_limit, slew.scaling, s.tf);
+    let count = s.times.len() * settings.dense_factor;
+    let mut stops: Vec<f64> = (0..=count)
+        .map(|i| s.tf * i as f64 / count as f64)
+        .collect();
+    stops.extend(breakpoints.iter().copied());
+    stops.sort_by(f64::total_cmp);
+    stops.dedup();
+    let (states, _) = propagate(slew, &executed, &stops, settings.verify_tolerance)?;
+    let executed_path = Trajectory {
+        t: stops.clone(),
+        quaternion: states.iter().map(|x| State::from_slice(x).q).collect(),
+        rates: states.iter().map(|x| State::from_slice(x).rates).collect(),
+        torques: stops.iter().map(|&t| executed(t)).collect(),
+        sensor: states
+            .iter()
+            .map(|x| rotate(&State::from_slice(x).q, &slew.sensor_axis))
+            .collect(),
+    };
+    let interpolated_q: Vec<Quaternion> = stops
+        .iter()
+        .map(|&t| State::from_slice(&s.sample(t).0).q)
+        .collect();
+    let interpolated = Trajectory {
+        t: stops.clone(),
+        sensor: interpolated_q
+            .iter()
+            .map(|q| {
+                let n = norm(q);
+                rotate(&[q[0] / n, q[1] / n, q[2] / n, q[3] / n], &slew.sensor_axis)
+            })
+            .collect(),
+        quaternion: interpolated_q,
+        rates: vec![],
+        torques: vec![],
+    };
+    Ok((executed_path, interpolated))
+}
+
+/// Per axis: the share of saturated nodes whose torque is Pontryagin's `u_i = -M_i
+/// sign(lambda_w,i / I_i)` (1 where no node saturates).
+fn pmp_agreement(slew: &NormalisedSlew, s: &slew_lgl::OcpSolution) -> Vector3 {
+    let mut agree = [0.0; 3];
+    for j in 0..3 {
+        let (mut saturated, mut matching) = (0usize, 0usize);
+        for (u, l) in s.controls.iter().zip(&s.costates_fitted) {
+            if u[j].abs() >= SATURATION * slew.torque_limit[j] {
+                saturated += 1;
+                let expected = -(l[j] / slew.inertia[j]).signum() * slew.torque_limit[j];
+                if (u[j] - expected).abs() < 1e-6 + (1.0 - SATURATION) * slew.torque_limit[j] {
+                    matching += 1;
+                }
+            }
+        }
+        agree[j] = if saturated == 0 {
+            1.0
+        } else {
+            matching as f64 / saturated as f64
+        };
+    }
+    agree
+}

@@ -1,0 +1,139 @@
+//! Stage-two settings: the scenario's `lgl` object, the SQP's settings inside it.
+
+use serde::{Deserialize, Serialize};
+use slew_lgl::SqpSettings;
+
+use crate::domain::error::{Result, SlewError};
+use crate::domain::scenario::Scenario;
+
+/// Stage-two settings: the scenario's `lgl` object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LglSettings {
+    /// Nodes per segment of the first, uniform mesh. Default 13.
+    pub nodes: usize,
+    /// Segments of the first mesh. Default 3: with 13 nodes each, measured against 4 x 13,
+    /// 3 x 11, 3 x 15, 4 x 9, 4 x 10 and 5 x 11 on 20 stage-one guesses of cases FG and B
+    /// (and 6 of A and Bilimoria-Wie), the fastest that reached the best optimum of each for
+    /// every guess (case B's 3.0653; 4 x 13 ends on 3.0667, 3 x 11 on 3.0656).
+    pub segments: usize,
+    /// Refine onto a mesh with segments between detected switches. Default true.
+    pub switch_refinement: bool,
+    /// Nodes per segment of the switch mesh. Default 8.
+    pub nodes_per_arc: usize,
+    /// Switch-mesh solves at most. Default 2: a solve that has not converged within
+    /// `switch_pass_iterations` is stopped and the switches are read again from where it got
+    /// to, for a new mesh. The first mesh can merge switches of different axes that lie close
+    /// together, and a switch inside an arc leaves the SQP crawling: on five random 60-170 deg
+    /// slews with unequal inertias, two switch meshes stalled or hit 100 iterations (4 to 5 s);
+    /// re-meshed, both converged (2.0 and 4.7 s). On twelve more such slews, drawn after the
+    /// limit was chosen, every switch mesh converged within 38 iterations and none re-meshed.
+    pub switch_passes: usize,
+    /// Iteration limit of a switch-mesh solve that another may follow. Default 40: the
+    /// fixtures' switch meshes converge within 12, the random slews' above within 38 (a limit
+    /// of 30 re-meshed two of those, each slower for it).
+    pub switch_pass_iterations: usize,
+    /// Iteration limit of the solves after the first (switch mesh, tightened cones), which
+    /// start from a solution. Default 100: on the fixtures they take 2 to 7 (up to 92 with the
+    /// full-weight Hessian), and one that
+    /// needs more is not refining its start (before switch times at rounding level were
+    /// ignored, Bilimoria-Wie from no guess crept 300 iterations, 78 s, on a 26-arc mesh).
+    pub refinement_max_iterations: usize,
+    /// Widening of every cone (degrees) to start with. Default 0.
+    pub cone_margin_deg: f64,
+    /// Solves allowed for tightening the cones after a dense-grid intrusion. Default 3.
+    pub tightening_passes: usize,
+    /// The dense check grid has this many times the nodes. Default 10.
+    pub dense_factor: usize,
+    /// Verification tolerance. Default 1e-10.
+    pub verify_tolerance: f64,
+    /// The SQP's settings.
+    pub sqp: SqpSettings,
+}
+
+impl Default for LglSettings {
+    fn default() -> Self {
+        Self {
+            nodes: 13,
+            segments: 3,
+            switch_refinement: true,
+            nodes_per_arc: 8,
+            switch_passes: 2,
+            switch_pass_iterations: 40,
+            refinement_max_iterations: 100,
+            cone_margin_deg: 0.0,
+            tightening_passes: 3,
+            dense_factor: 10,
+            verify_tolerance: 1e-10,
+            sqp: SqpSettings::default(),
+        }
+    }
+}
+
+impl LglSettings {
+    /// Reads the scenario's `lgl` object (absent: defaults); errors name `lgl.<field>`.
+    pub fn from_scenario(scenario: &Scenario) -> Result<Self> {
+        let settings: Self = match &scenario.lgl {
+            None => Self::default(),
+            Some(v) => serde_path_to_error::deserialize(v).map_err(|e| {
+                SlewError::input(
+                    &scenario.file,
+                    format!("lgl.{}", e.path()),
+                    e.inner().to_string(),
+                )
+            })?,
+        };
+        settings.validate(&scenario.file)?;
+        Ok(settings)
+    }
+
+    /// Checks every field.
+    pub fn validate(&self, file: &str) -> Result<()> {
+        let bad = |field: &str, m: String| Err(SlewError::input(file, format!("lgl.{field}"), m));
+        if !(3..=200).contains(&self.nodes) {
+            return bad("nodes", format!("expected 3 to 200, got {}", self.nodes));
+        }
+        if !(1..=50).contains(&self.segments) {
+            return bad(
+                "segments",
+                format!("expected 1 to 50, got {}", self.segments),
+            );
+        }
+        if !(3..=60).contains(&self.nodes_per_arc) {
+            return bad(
+                "nodes_per_arc",
+                format!("expected 3 to 60, got {}", self.nodes_per_arc),
+            );
+        }
+        if !(self.cone_margin_deg.is_finite() && (0.0..10.0).contains(&self.cone_margin_deg)) {
+            return bad(
+                "cone_margin_deg",
+                format!("expected 0 to 10, got {}", self.cone_margin_deg),
+            );
+        }
+        if !(1..=10).contains(&self.switch_passes) {
+            return bad(
+                "switch_passes",
+                format!("expected 1 to 10, got {}", self.switch_passes),
+            );
+        }
+        if self.switch_pass_iterations < 1 {
+            return bad("switch_pass_iterations", "expected at least 1".into());
+        }
+        if self.refinement_max_iterations < 1 {
+            return bad("refinement_max_iterations", "expected at least 1".into());
+        }
+        if self.dense_factor < 1 {
+            return bad("dense_factor", "expected at least 1".into());
+        }
+        if !(self.verify_tolerance > 0.0 && self.verify_tolerance < 1e-3) {
+            return bad(
+                "verify_tolerance",
+                format!("expected (0, 1e-3), got {}", self.verify_tolerance),
+            );
+        }
+        self.sqp
+            .validate()
+            .map_err(|e| SlewError::input(file, format!("lgl.sqp.{}", e.field), e.message))
+    }
+}

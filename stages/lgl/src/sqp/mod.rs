@@ -1,0 +1,468 @@
+//! Sequential quadratic programming on the transcribed NLP (Nocedal & Wright, *Numerical
+//! Optimization*, 2nd ed., chapter 18): QP subproblems solved by clarabel ([`qp`]), an exact
+//! Hessian per node made positive semidefinite ([`hessian`]), an l1-merit backtracking line
+//! search ([`merit`]), and elastic mode (l1 slacks on the linearised constraints) when a
+//! linearisation is inconsistent.
+//!
+//! The loop is argmin's shape: [`Sqp::step`] takes one iteration and [`Sqp::terminate`] holds
+//! every stopping test, asked at the points of the iteration where each can be decided.
+
+mod hessian;
+mod merit;
+mod qp;
+mod solution;
+
+use std::time::Instant;
+
+pub use solution::{IterationLog, OcpSolution, SolveInfo, SqpOutcome, SqpStatus};
+
+use crate::error::SettingsError;
+use crate::observer::{Control, Observer};
+use crate::problem::OptimalControlProblem;
+use crate::settings::{HessianKind, Mesh, SqpSettings};
+use crate::transcription::{Evaluation, Transcription};
+use hessian::{hessian, symmetric_product};
+use merit::{infinity_norm, kkt_residual, l1_infeasibility, line_search, max_violation};
+use qp::{QpData, QpOutcome};
+
+/// An improvement of the best near-feasible tf by less than this share does not count as
+/// progress for the stall test: far below what an executed plan's accuracy can resolve.
+const STALL_RELATIVE_GAIN: f64 = 1e-8;
+/// Iterates within this many feasibility tolerances count as near-feasible for the stall
+/// test: a slow but real descent (away from a saddle, say) may hover just above the
+/// tolerance and must not count as a stall.
+const NEAR_FEASIBLE_FACTOR: f64 = 100.0;
+/// A feasible iterate whose QP step is below this (infinity norm) has converged, whatever
+/// the stationarity estimate: no step the QP can find changes it.
+const CONVERGED_STEP: f64 = 1e-10;
+/// The elastic QP is stuck when its slacks carry all but this share of the violation.
+const STUCK_SHARE: f64 = 1e-6;
+/// Stuck elastic QPs in a row that make the problem (locally) infeasible.
+const INFEASIBLE_STREAK: usize = 3;
+/// The proximal term's start, its factors after a full and after a cut step, and its cap.
+const PROXIMAL_START: f64 = 1e-2;
+const PROXIMAL_DECREASE: f64 = 10.0;
+const PROXIMAL_INCREASE: f64 = 4.0;
+const PROXIMAL_MAX: f64 = 1e6;
+/// The merit penalty is at least this times the largest multiplier, plus the floor, and at
+/// most the cap (Nocedal & Wright, eq. 18.36, with Powell's damping).
+const PENALTY_MARGIN: f64 = 1.5;
+const PENALTY_FLOOR: f64 = 1e-3;
+const PENALTY_MAX: f64 = 1e8;
+/// A step cut below this without acceptance ends the solve.
+const FAILED_STEP: f64 = 1e-10;
+
+/// A starting point: `tf` and the state and control at each fraction `t / tf` of the slew.
+pub struct InitialGuess<'a> {
+    /// Final time.
+    pub tf: f64,
+    /// `(x, u)` at fraction `s` in [0, 1].
+    pub at: &'a dyn Fn(f64) -> (Vec<f64>, Vec<f64>),
+}
+
+/// Solves `problem` on `mesh` from `guess`, telling `observer` of every iteration. Bad
+/// settings, mesh or guess are a [`SettingsError`]; every other ending is a status.
+pub fn solve<P: OptimalControlProblem>(
+    problem: &P,
+    mesh: &Mesh,
+    guess: &InitialGuess,
+    settings: &SqpSettings,
+    observer: &mut dyn Observer,
+) -> Result<SqpOutcome, SettingsError> {
+    mesh.validate()?;
+    settings.validate()?;
+    if !(guess.tf.is_finite() && guess.tf > 0.0) {
+        return Err(SettingsError::new(
+            "guess.tf",
+            format!("expected a finite time > 0, got {}", guess.tf),
+        ));
+    }
+    let start = Instant::now();
+    let t = Transcription::new(problem, mesh);
+    // The gradient of `tf = sum T_k`: 1 at the durations, 0 elsewhere.
+    let first_duration = t.t_index(0);
+    let gradient: Vec<f64> = (0..t.variables())
+        .map(|i| if i >= first_duration { 1.0 } else { 0.0 })
+        .collect();
+    let mut sqp = Sqp::new(&t, guess, &gradient, settings);
+    let status = loop {
+        if let Some(status) = sqp.step(observer) {
+            break status;
+        }
+    };
+    Ok(sqp.finish(status, start))
+}
+
+/// Where in an iteration a stopping test is asked, with what it needs.
+enum Checkpoint {
+    /// Before anything is evaluated.
+    Begin,
+    /// The iterate evaluated: its violation and, after the first iteration, the KKT
+    /// residual with the current multipliers.
+    Evaluated {
+        violation: f64,
+        residual: Option<f64>,
+    },
+    /// No QP solution.
+    QpFailed,
+    /// The QP solved: the violation at the iterate, whether elastic mode was needed and the
+    /// step's size; `self.kkt` holds the QP's stationarity estimate.
+    Solved {
+        violation: f64,
+        elastic: bool,
+        step_size: f64,
+    },
+    /// The step taken (or not).
+    Stepped {
+        accepted: bool,
+        alpha: f64,
+        elastic: bool,
+        control: Control,
+    },
+}
+
+/// The SQP's state between iterations.
+pub struct Sqp<'a, P: OptimalControlProblem> {
+    t: &'a Transcription<'a, P>,
+    settings: &'a SqpSettings,
+    /// The iterate.
+    z: Vec<f64>,
+    eval: Evaluation,
+    multipliers: Vec<f64>,
+    /// The objective's gradient.
+    gradient: &'a [f64],
+    merit_penalty: f64,
+    /// A proximal term on the step, raised when the line search cuts the step and lowered when
+    /// a full step is taken: the controls of a minimum-time problem enter the Lagrangian
+    /// linearly, so without it each QP is nearly an LP whose steps jump between vertices.
+    proximal: f64,
+    /// (tf, l1 infeasibility) of the last iterates, for the nonmonotone line search; their
+    /// merits are recomputed with the penalty of the moment.
+    recent: Vec<(f64, f64)>,
+    best_tf: f64,
+    best_tf_iteration: usize,
+    elastic_streak: usize,
+    iteration: usize,
+    qp_solves: usize,
+    kkt: f64,
+    log: Vec<IterationLog>,
+}
+
+impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
+    fn new(
+        t: &'a Transcription<'a, P>,
+        guess: &InitialGuess,
+        gradient: &'a [f64],
+        settings: &'a SqpSettings,
+    ) -> Self {
+        Self {
+            t,
+            settings,
+            z: initial_point(t, guess),
+            eval: Evaluation::default(),
+            multipliers: vec![0.0; t.equality_rows + t.inequality_rows],
+            gradient,
+            merit_penalty: 1.0,
+            proximal: PROXIMAL_START,
+            recent: Vec::with_capacity(settings.merit_memory),
+            best_tf: f64::INFINITY,
+            best_tf_iteration: 0,
+            elastic_streak: 0,
+            iteration: 0,
+            qp_solves: 0,
+            kkt: f64::INFINITY,
+            log: Vec::new(),
+        }
+    }
+
+    /// Every stopping test: `Some(status)` ends the solve.
+    fn terminate(&self, at: &Checkpoint) -> Option<SqpStatus> {
+        let s = self.settings;
+        let feasible = |violation: f64| violation <= s.feasibility_tolerance;
+        match *at {
+            Checkpoint::Begin => {
+                (self.iteration >= s.max_iterations).then_some(SqpStatus::MaxIterations)
+            }
+            Checkpoint::Evaluated {
+                violation,
+                residual,
+            } => {
+                if feasible(violation) && residual.is_some_and(|r| r <= s.optimality_tolerance) {
+                    Some(SqpStatus::Converged)
+                } else if s.stall_iterations > 0
+                    && feasible(violation)
+                    && self.iteration - self.best_tf_iteration >= s.stall_iterations
+                {
+                    Some(SqpStatus::Stalled)
+                } else {
+                    None
+                }
+            }
+            Checkpoint::QpFailed => Some(SqpStatus::QpFailed),
+            Checkpoint::Solved {
+                violation,
+                elastic,
+                step_size,
+            } => {
+                if !elastic
+                    && feasible(violation)
+                    && (self.kkt <= s.optimality_tolerance || step_size <= CONVERGED_STEP)
+                {
+                    Some(SqpStatus::Converged)
+                } else if self.elastic_streak >= INFEASIBLE_STREAK {
+                    Some(SqpStatus::Infeasible)
+                } else {
+                    None
+                }
+            }
+            Checkpoint::Stepped {
+                accepted,
+                alpha,
+                elastic,
+                control,
+            } => {
+                if !accepted && alpha < FAILED_STEP {
+                    Some(if elastic {
+                        SqpStatus::Infeasible
+                    } else {
+                        SqpStatus::LineSearchFailed
+                    })
+                } else if control == Control::Stop {
+                    Some(SqpStatus::Stopped)
+                } else {
+                    None
+                }
+            }
+        }
+    }
+
+    /// One iteration: evaluate, solve the QP (elastic if need be), search the merit along its
+    /// step, move, tell the observer. `Some(status)` when a stopping test ends the solve.
+    pub fn step(&mut self, observer: &mut dyn Observer) -> Option<SqpStatus> {
+        let t = self.t;
+        if let Some(status) = self.terminate(&Checkpoint::Begin) {
+            return Some(status);
+        }
+        t.assemble(&self.z, &mut self.eval, &mut |_| {});
+        let violation = max_violation(&self.eval, t.path_rows);
+        if violation <= NEAR_FEASIBLE_FACTOR * self.settings.feasibility_tolerance {
+            let tf = t.final_time(&self.z);
+            if tf < self.best_tf - STALL_RELATIVE_GAIN * tf.abs() {
+                (self.best_tf, self.best_tf_iteration) = (tf, self.iteration);
+            }
+        }
+        // The KKT conditions at z with the current multipliers, free of the proximal term.
+        let residual = (self.iteration > 0)
+            .then(|| kkt_residual(t, &self.eval, self.gradient, &self.multipliers));
+        let evaluated = Checkpoint::Evaluated {
+            violation,
+            residual,
+        };
+        if let Some(status) = self.terminate(&evaluated) {
+            if status == SqpStatus::Converged {
+                self.kkt = residual.unwrap_or(self.kkt);
+            }
+            return Some(status);
+        }
+        let hessian = hessian(t, &self.z, &self.multipliers, self.settings, self.proximal);
+        let qp = QpData {
+            t,
+            hessian: &hessian,
+            gradient: self.gradient,
+            settings: self.settings,
+        };
+        let Some((step, duals, elastic, slack)) = self.solve_qp(&qp) else {
+            return self.terminate(&Checkpoint::QpFailed);
+        };
+        // Stationarity of the QP: P d + grad + A^T y = 0, so the NLP's KKT residual at z with
+        // the QP's multipliers is |P d|.
+        self.kkt = infinity_norm(&symmetric_product(&hessian, &step, t.variables()));
+        let step_size = infinity_norm(&step);
+        // Local infeasibility: the elastic QP cannot reduce the linearised l1 violation any
+        // further (its slacks already carry all of the current violation), repeatedly.
+        let current = l1_infeasibility(&self.eval, t.path_rows);
+        let stuck = elastic && current - slack <= STUCK_SHARE * (1.0 + current);
+        let solved = Checkpoint::Solved {
+            violation,
+            elastic,
+            step_size,
+        };
+        self.elastic_streak = if stuck { self.elastic_streak + 1 } else { 0 };
+        match self.terminate(&solved) {
+            Some(SqpStatus::Converged) => {
+                self.multipliers = duals;
+                return Some(SqpStatus::Converged);
+            }
+            Some(status) => return Some(status),
+            None => {}
+        }
+        self.update_penalty(&duals);
+        let (step, alpha, accepted) = self.search(&qp, step, elastic);
+        self.advance(&step, &duals, alpha, current, elastic);
+        let entry = IterationLog {
+            iteration: self.iteration,
+            tf: t.final_time(&self.z),
+            violation,
+            kkt: self.kkt,
+            step: alpha,
+            step_norm: step_size,
+            proximal: self.proximal,
+            elastic,
+        };
+        let control = observer.observe(&entry);
+        self.log.push(entry);
+        self.terminate(&Checkpoint::Stepped {
+            accepted,
+            alpha,
+            elastic,
+            control,
+        })
+    }
+
+    /// The QP at the iterate, in elastic mode if its linearisation is inconsistent: `(step,
+    /// duals, elastic, slack)`, or `None` when neither can be solved.
+    fn solve_qp(&mut self, qp: &QpData<P>) -> Option<(Vec<f64>, Vec<f64>, bool, f64)> {
+        match qp.solve(&self.eval, None, &mut self.qp_solves)? {
+            QpOutcome::Solved { step, duals, .. } => Some((step, duals, false, 0.0)),
+            QpOutcome::Infeasible => {
+                match qp.solve(
+                    &self.eval,
+                    Some(self.settings.elastic_penalty),
+                    &mut self.qp_solves,
+                )? {
+                    QpOutcome::Solved { step, duals, slack } => Some((step, duals, true, slack)),
+                    QpOutcome::Infeasible => None,
+                }
+            }
+        }
+    }
+
+    /// Powell's update: the penalty follows the multipliers down as well as up, so the large
+    /// duals of an early elastic step (priced at `elastic_penalty`) do not make every later
+    /// step pay for second-order constraint errors at that price.
+    fn update_penalty(&mut self, duals: &[f64]) {
+        let largest_dual = duals[..self.t.equality_rows + self.t.path_rows]
+            .iter()
+            .fold(0.0f64, |a, v| a.max(v.abs()));
+        let needed = PENALTY_MARGIN * largest_dual + PENALTY_FLOOR;
+        self.merit_penalty = needed
+            .max(0.5 * (self.merit_penalty + needed))
+            .min(PENALTY_MAX);
+    }
+
+    /// The line search along the QP step, and along the second-order correction when the full
+    /// step is cut: `(step, alpha, accepted)`.
+    fn search(&mut self, qp: &QpData<P>, step: Vec<f64>, elastic: bool) -> (Vec<f64>, f64, bool) {
+        let (t, settings) = (self.t, self.settings);
+        let along = |d: &[f64]| {
+            line_search(
+                t,
+                &self.z,
+                d,
+                &self.eval,
+                self.gradient,
+                self.merit_penalty,
+                settings,
+                &self.recent,
+            )
+        };
+        let (alpha, accepted) = along(&step);
+        if alpha < 1.0 && !elastic && settings.hessian == HessianKind::Exact {
+            // Second-order correction against the Maratos effect: re-solve the QP with the
+            // constraint values at the full step, so the corrected step follows the curved
+            // constraints; take it if the merit accepts it whole.
+            let mut qp_solves = self.qp_solves;
+            let corrected = qp.second_order_correction(&self.z, &step, &self.eval, &mut qp_solves);
+            let result = corrected.and_then(|c| {
+                let (a, ok) = along(&c);
+                (ok && a == 1.0).then_some(c)
+            });
+            self.qp_solves = qp_solves;
+            if let Some(corrected) = result {
+                return (corrected, 1.0, true);
+            }
+        }
+        (step, alpha, accepted)
+    }
+
+    /// Moves the iterate by `alpha` along `step`, adapts the proximal term and the multiplier
+    /// estimates, and counts the iteration.
+    fn advance(
+        &mut self,
+        step: &[f64],
+        duals: &[f64],
+        alpha: f64,
+        current_infeasibility: f64,
+        elastic: bool,
+    ) {
+        let t = self.t;
+        if self.settings.merit_memory > 0 {
+            if self.recent.len() == self.settings.merit_memory {
+                self.recent.remove(0);
+            }
+            self.recent
+                .push((t.final_time(&self.z), current_infeasibility));
+        }
+        for (zi, di) in self.z.iter_mut().zip(step) {
+            *zi += alpha * di;
+        }
+        t.project(&mut self.z);
+        self.proximal = if alpha >= 1.0 {
+            (self.proximal / PROXIMAL_DECREASE).max(self.settings.hessian_floor)
+        } else {
+            (self.proximal * PROXIMAL_INCREASE).min(PROXIMAL_MAX)
+        };
+        // An elastic QP's duals are its slack prices, not estimates of the NLP's multipliers:
+        // folded into the Hessian they would give it curvature of the order of the elastic
+        // penalty and freeze the steps.
+        if !elastic {
+            for (m, d) in self.multipliers.iter_mut().zip(duals) {
+                *m += alpha * (d - *m);
+            }
+        }
+        self.iteration += 1;
+    }
+
+    /// The outcome at the last iterate.
+    fn finish(mut self, status: SqpStatus, start: Instant) -> SqpOutcome {
+        let t = self.t;
+        t.assemble(&self.z, &mut self.eval, &mut |_| {});
+        let max_violation = max_violation(&self.eval, t.path_rows);
+        let solution = solution::extract(t, &self.z, &self.multipliers, status);
+        SqpOutcome {
+            solution,
+            info: SolveInfo {
+                iterations: self.iteration,
+                qp_solves: self.qp_solves,
+                kkt_residual: self.kkt,
+                max_violation,
+                log: self.log,
+                elapsed_s: start.elapsed().as_secs_f64(),
+            },
+        }
+    }
+}
+
+/// The NLP point of `guess` on the transcription's nodes, projected onto the bounds.
+fn initial_point<P: OptimalControlProblem>(t: &Transcription<P>, guess: &InitialGuess) -> Vec<f64> {
+    let mut z = vec![0.0; t.variables()];
+    let fractions = t.mesh.initial_fractions().to_vec();
+    let mut begin = 0.0;
+    for k in 0..t.segments() {
+        for (i, tau) in t.rules[k].nodes.iter().enumerate() {
+            let s = begin + fractions[k] * 0.5 * (tau + 1.0);
+            let (x, u) = (guess.at)(s.clamp(0.0, 1.0));
+            let (sn, cn) = (t.state_node(k, i), t.control_node(k, i));
+            for j in 0..t.nx {
+                z[t.x_index(sn, j)] = x[j];
+            }
+            for j in 0..t.nu {
+                z[t.u_index(cn, j)] = u[j];
+            }
+        }
+        z[t.t_index(k)] = guess.tf * fractions[k];
+        begin += fractions[k];
+    }
+    t.project(&mut z);
+    z
+}
