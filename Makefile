@@ -17,6 +17,8 @@ test:
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets --release --locked -- -D warnings
 	$(CARGO) test --workspace --release --locked
+	$(CARGO) run --release --locked -q -p slew-lgl --example double_integrator
+	$(CARGO) run --release --locked -q -p slew-swarm --example rosenbrock
 
 bench: build
 	$(SLEW) bench --scenario fixtures/cases/case_b.json

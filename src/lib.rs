@@ -12,6 +12,27 @@
 //! - [`stage_two`]: the attitude problem posed to the LGL engine, the mesh passes, the executed
 //!   torques and the plan file.
 //!
+//! ```
+//! use slew::domain::units::NormalisedSlew;
+//! use slew::stage_two::eigenaxis_time;
+//! use slew::Scenario;
+//!
+//! // A 90 deg rest-to-rest turn about the body z axis of a unit-inertia body with unit torque.
+//! let text = r#"{
+//!     "name": "z90",
+//!     "inertia": [1, 1, 1],
+//!     "torque_limit": 1,
+//!     "initial": {"quaternion": [0, 0, 0, 1]},
+//!     "target": {"axis": [0, 0, 1], "angle_deg": 90},
+//!     "final_time": {"min": 0.1, "max": 10}
+//! }"#;
+//! let scenario = Scenario::parse("z90.json", text).expect("a valid scenario");
+//! let slew = NormalisedSlew::new(&scenario);
+//! // The eigenaxis bang-bang time 2 sqrt(theta / a) with a = M / I = 1.
+//! let t = eigenaxis_time(&slew);
+//! assert!((t - 2.0 * std::f64::consts::FRAC_PI_2.sqrt()).abs() < 1e-12);
+//! ```
+//!
 //! The command line, its reports and plots live with the binary (`src/commands`,
 //! `src/report`); `docs/architecture.md` draws the rooms and the rule between them.
 #![warn(missing_docs)]

@@ -19,7 +19,7 @@ pub fn stage_two() -> Result<()> {
         let path = format!("fixtures/cases/{case}.json");
         let loaded = crate::commands::load::load(&path)?;
         let (scenario, defaults) = (&loaded.scenario, loaded.lgl.clone());
-        let guess = stage_one::run(scenario, Method::Inverse, &loaded.ipso, &mut |_| {})?;
+        let guess = stage_one::run(scenario, Method::Inverse, &loaded.ipso, &mut ())?;
         let single = LglSettings {
             nodes: 50,
             segments: 1,
@@ -89,7 +89,7 @@ pub fn run(scenario_path: &str, seconds: f64, full_run: bool) -> Result<()> {
         s.swarm.particles = 500;
         s.swarm.iterations = 3000;
         s.swarm.seed = 1;
-        let g = stage_one::run(&scenario, Method::Inverse, &s, &mut |_| {})?;
+        let g = stage_one::run(&scenario, Method::Inverse, &s, &mut ())?;
         println!(
             "| 500 particles x 3000 iterations, seed 1, {all} threads: wall time | {:.3} s |",
             g.elapsed_s

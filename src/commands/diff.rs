@@ -186,7 +186,7 @@ pub fn run(scenario_path: &str, seed: u64, budget: Budget, out_dir: &str) -> Res
     })?;
     let ipso = budget.run_settings(&base, seed);
     eprintln!("{}: stage one (seed {seed})", scenario.name);
-    let guess = stage_one::run(&scenario, Method::Inverse, &ipso, &mut |_| {})?;
+    let guess = stage_one::run(&scenario, Method::Inverse, &ipso, &mut ())?;
     let guess_path = format!("{out_dir}/guess.json");
     write_json_atomic(&guess_path, &guess)?;
     eprintln!("{}: stage two from the guess (G)", scenario.name);
@@ -210,7 +210,7 @@ pub fn run(scenario_path: &str, seed: u64, budget: Budget, out_dir: &str) -> Res
         );
         let mut free = scenario.clone();
         free.keep_out.clear();
-        let free_guess = stage_one::run(&free, Method::Inverse, &ipso, &mut |_| {})?;
+        let free_guess = stage_one::run(&free, Method::Inverse, &ipso, &mut ())?;
         let plan = refine(
             &free,
             Some(&free_guess.start(&NormalisedSlew::new(&free), "unconstrained")?),
@@ -561,7 +561,7 @@ pub fn across_seeds(
     for seed in seeds {
         eprintln!("{}: seed {seed}", scenario.name);
         let ipso = budget.run_settings(&base, seed);
-        let guess = stage_one::run(&scenario, Method::Inverse, &ipso, &mut |_| {})?;
+        let guess = stage_one::run(&scenario, Method::Inverse, &ipso, &mut ())?;
         let plan = refine(
             &scenario,
             Some(&guess.start(&NormalisedSlew::new(&scenario), &format!("seed {seed}"))?),

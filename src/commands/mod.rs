@@ -10,7 +10,7 @@ pub mod stats;
 use std::io::IsTerminal;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use slew_swarm::{Comparison, Progress};
+use slew_swarm::Comparison;
 
 use slew::domain::error::{Result, SlewError};
 use slew::stage_one::guess::{write_json_atomic, Guess};
@@ -242,15 +242,16 @@ pub fn run() -> Result<()> {
                 settings.swarm.seed = seed;
             }
             let bar = progress_bar(settings.swarm.iterations, quiet);
-            let mut report = |p: &Progress| {
-                if let Some(bar) = &bar {
-                    if p.iteration.is_multiple_of(25) || p.iteration == p.iterations {
-                        bar.set_position(p.iteration as u64);
-                        bar.set_message(format!("best cost {:.4}", p.best.merit()));
-                    }
+            let guess = match &bar {
+                Some(bar) => {
+                    let mut observer = slew_swarm::Every {
+                        n: 25,
+                        inner: crate::report::progress::SwarmBar(bar),
+                    };
+                    stage_one::run(&scenario, swarm.method, &settings, &mut observer)?
                 }
+                None => stage_one::run(&scenario, swarm.method, &settings, &mut ())?,
             };
-            let guess = stage_one::run(&scenario, swarm.method, &settings, &mut report)?;
             if let Some(bar) = bar {
                 bar.finish_and_clear();
             }

@@ -86,7 +86,7 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
             "{}: stage one (seed {seed}, {} particles x {} iterations)",
             scenario.name, ipso.swarm.particles, ipso.swarm.iterations
         );
-        let guess = stage_one::run(scenario, Method::Inverse, &ipso, &mut |_| {})?;
+        let guess = stage_one::run(scenario, Method::Inverse, &ipso, &mut ())?;
         let guess_path = format!("{folder}/guess.json");
         write_json_atomic(&guess_path, &guess)?;
         eprintln!(

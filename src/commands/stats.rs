@@ -140,7 +140,7 @@ pub fn run_statistics(
             let mut s = settings.clone();
             s.swarm.particles = particles;
             s.swarm.seed = seed;
-            let g = stage_one::run(scenario, method, &s, &mut |_| {})?;
+            let g = stage_one::run(scenario, method, &s, &mut ())?;
             let record = record(&g, scenario, reference);
             if verbose {
                 eprintln!(

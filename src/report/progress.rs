@@ -1,5 +1,6 @@
-//! Progress shown while the engines run: the SQP's iteration log on stderr (`slew refine
-//! --verbose`). The engines never print; this observer does, for the command line.
+//! Progress shown while the engines run: the swarm's progress bar (`slew pso`) and the SQP's
+//! iteration log on stderr (`slew refine --verbose`). The engines never print; these
+//! observers do, for the command line.
 
 use slew_lgl::{Control, IterationLog, Observer};
 
@@ -20,5 +21,17 @@ impl Observer for SqpLog {
             if e.elastic { " elastic" } else { "" }
         );
         Control::Continue
+    }
+}
+
+/// Moves a progress bar with the swarm's iterations and shows the best cost.
+pub struct SwarmBar<'a>(pub &'a indicatif::ProgressBar);
+
+impl slew_swarm::Observer for SwarmBar<'_> {
+    fn observe(&mut self, p: &slew_swarm::Progress) -> slew_swarm::Control {
+        self.0.set_position(p.iteration as u64);
+        self.0
+            .set_message(format!("best cost {:.4}", p.best.merit()));
+        slew_swarm::Control::Continue
     }
 }

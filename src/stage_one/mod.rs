@@ -10,7 +10,7 @@ pub mod start;
 
 pub use settings::{Budget, IpsoSettings, Method};
 
-use slew_swarm::{minimise, Comparison, Objective, Progress};
+use slew_swarm::{minimise, Comparison, Objective, Observer};
 
 use crate::domain::error::{Result, SlewError};
 use crate::domain::passage::passages;
@@ -26,15 +26,15 @@ pub fn run(
     scenario: &Scenario,
     method: Method,
     settings: &IpsoSettings,
-    progress: &mut dyn FnMut(&Progress),
+    observer: &mut dyn Observer,
 ) -> Result<Guess> {
     settings.validate().map_err(|(field, message)| {
         SlewError::input(&scenario.file, format!("ipso.{field}"), message)
     })?;
     let slew = NormalisedSlew::new(scenario);
     match method {
-        Method::Inverse => run_inverse(scenario, &slew, settings, progress),
-        Method::Direct => run_direct(scenario, &slew, settings, progress),
+        Method::Inverse => run_inverse(scenario, &slew, settings, observer),
+        Method::Direct => run_direct(scenario, &slew, settings, observer),
     }
 }
 
@@ -44,19 +44,20 @@ fn run_swarm<O: Objective>(
     fitness: &O,
     bounds: slew_swarm::Bounds,
     settings: &IpsoSettings,
-    progress: &mut dyn FnMut(&Progress),
+    observer: &mut dyn Observer,
 ) -> Result<(slew_swarm::SwarmOutcome, f64)> {
-    let start = std::time::Instant::now();
-    let outcome = minimise(fitness, &bounds, &settings.swarm, progress)
-        .map_err(|e| SlewError::input(&scenario.file, "ipso.swarm", e.to_string()))?;
-    Ok((outcome, start.elapsed().as_secs_f64()))
+    let outcome = minimise(fitness, &bounds, &settings.swarm, observer).map_err(|e| {
+        SlewError::input(&scenario.file, format!("ipso.swarm.{}", e.field), e.message)
+    })?;
+    let elapsed = outcome.info.elapsed_s;
+    Ok((outcome, elapsed))
 }
 
 fn run_inverse(
     scenario: &Scenario,
     slew: &NormalisedSlew,
     settings: &IpsoSettings,
-    progress: &mut dyn FnMut(&Progress),
+    observer: &mut dyn Observer,
 ) -> Result<Guess> {
     for (field, rates) in [
         ("initial.rates", slew.initial_rates),
@@ -79,8 +80,8 @@ fn run_inverse(
         settings.samples,
         settings.penalty_weights(),
     );
-    let (outcome, elapsed) = run_swarm(scenario, &fitness, fitness.bounds(), settings, progress)?;
-    let best = &outcome.best_position;
+    let (outcome, elapsed) = run_swarm(scenario, &fitness, fitness.bounds(), settings, observer)?;
+    let best = &outcome.solution.position;
     let tf = fitness.final_time(best);
     let samples = fitness.trajectory(best, &uniform_parameters(settings.samples));
     let dense = fitness.trajectory(best, &uniform_parameters(settings.dense_samples()));
@@ -117,7 +118,7 @@ fn run_direct(
     scenario: &Scenario,
     slew: &NormalisedSlew,
     settings: &IpsoSettings,
-    progress: &mut dyn FnMut(&Progress),
+    observer: &mut dyn Observer,
 ) -> Result<Guess> {
     let fitness = DirectShooting::new(
         slew,
@@ -127,8 +128,8 @@ fn run_direct(
         settings.penalty_weights(),
         settings.direct_end_weight,
     );
-    let (outcome, elapsed) = run_swarm(scenario, &fitness, fitness.bounds(), settings, progress)?;
-    let best = &outcome.best_position;
+    let (outcome, elapsed) = run_swarm(scenario, &fitness, fitness.bounds(), settings, observer)?;
+    let best = &outcome.solution.position;
     let tf = fitness.final_time(best);
     let torque = |t: f64| fitness.torque_at(best, (t / tf).clamp(0.0, 1.0));
     let trajectory_at = |count: usize| -> Result<Trajectory> {
@@ -217,7 +218,7 @@ fn assemble(
         iterations: settings.swarm.iterations,
         time_unit: scenario.time_unit.clone(),
         tf: samples.t.last().copied().unwrap_or(0.0) * scaling.time,
-        cost: outcome.best.merit(),
+        cost: outcome.solution.fitness.merit(),
         feasible: sample_violations.feasible,
         feasible_dense: dense_violations.feasible,
         violations: ViolationPair {
@@ -227,12 +228,12 @@ fn assemble(
         passages: passages(&dense.sensor, &slew.keep_out),
         control_points,
         samples: samples.to_scenario_units(&scaling),
-        history: outcome.history.iter().map(|f| f.merit()).collect(),
-        resets: outcome.resets,
+        history: outcome.info.history.iter().map(|f| f.merit()).collect(),
+        resets: outcome.info.resets,
         verification,
-        evaluations: outcome.evaluations,
+        evaluations: outcome.info.evaluations,
         elapsed_s: elapsed,
-        evaluations_per_s: outcome.evaluations as f64 / elapsed.max(1e-12),
+        evaluations_per_s: outcome.info.evaluations as f64 / elapsed.max(1e-12),
         threads: rayon::current_num_threads(),
         scenario: scenario.raw.clone(),
     }

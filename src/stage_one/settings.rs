@@ -125,9 +125,8 @@ impl IpsoSettings {
     /// Checks every field: `Err((field, message))`.
     pub fn validate(&self) -> std::result::Result<(), (String, String)> {
         let bad = |field: &str, message: String| Err((field.to_string(), message));
-        if let Err(m) = self.swarm.validate() {
-            let field = m.split(':').next().unwrap_or("").to_string();
-            return Err((format!("swarm.{field}"), m));
+        if let Err(e) = self.swarm.validate() {
+            return Err((format!("swarm.{}", e.field), e.message));
         }
         if let Some(w) = &self.custom_weights {
             for (field, v) in [("time", w.time), ("torque", w.torque), ("cone", w.cone)] {

@@ -23,7 +23,7 @@
 //! assert_eq!(out.solution.status, SqpStatus::Converged);
 //! // Two fixed halves put the one switch on the joint, where a polynomial may jump.
 //! assert!((out.solution.tf - 2.0).abs() < 1e-6);
-//! //! ```
+//! ```
 //!
 //! [`test_problems::DoubleIntegrator`] shows how a problem is written; the engine knows nothing
 //! of spacecraft. `examples/double_integrator.rs` solves it with free segment lengths and an

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::SettingsError;
+
 /// How two particles are compared.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -14,7 +16,7 @@ pub enum Comparison {
     FeasibilityFirst,
 }
 
-/// Constants of the particle swarm (Basu 2018, section 3 of REFERENCE.md).
+/// Constants of the particle swarm (Basu 2018, section 3.3).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SwarmSettings {
@@ -108,36 +110,40 @@ impl SwarmSettings {
         }
     }
 
-    /// Checks every field; the message names the field and what was expected.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks every field; the error names it and what was expected.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let bad = |field: &str, message: String| Err(SettingsError::new(field, message));
         let finite_nonneg = |name: &str, v: f64| {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err(format!("{name}: expected a finite number >= 0, got {v}"))
+                bad(name, format!("expected a finite number >= 0, got {v}"))
             }
         };
         if self.particles < 2 {
-            return Err(format!(
-                "particles: expected at least 2, got {}",
-                self.particles
-            ));
+            return bad(
+                "particles",
+                format!("expected at least 2, got {}", self.particles),
+            );
         }
         if self.islands < 1 {
-            return Err("islands: expected at least 1, got 0".into());
+            return bad("islands", "expected at least 1, got 0".into());
         }
         if self.iterations < 1 {
-            return Err("iterations: expected at least 1, got 0".into());
+            return bad("iterations", "expected at least 1, got 0".into());
         }
         finite_nonneg("inertia_start", self.inertia_start)?;
         finite_nonneg("inertia_end", self.inertia_end)?;
         finite_nonneg("cognitive", self.cognitive)?;
         finite_nonneg("social", self.social)?;
         if !(self.velocity_fraction.is_finite() && self.velocity_fraction > 0.0) {
-            return Err(format!(
-                "velocity_fraction: expected a finite number > 0, got {}",
-                self.velocity_fraction
-            ));
+            return bad(
+                "velocity_fraction",
+                format!(
+                    "expected a finite number > 0, got {}",
+                    self.velocity_fraction
+                ),
+            );
         }
         for (name, v) in [
             ("stagnation_start", self.stagnation_start),
@@ -145,11 +151,14 @@ impl SwarmSettings {
             ("reset_fraction", self.reset_fraction),
         ] {
             if !(0.0..=1.0).contains(&v) {
-                return Err(format!("{name}: expected a number in [0, 1], got {v}"));
+                return bad(name, format!("expected a number in [0, 1], got {v}"));
             }
         }
-        if self.stagnation_interval < 1 || self.stagnation_window < 1 {
-            return Err("stagnation_interval and stagnation_window: expected at least 1".into());
+        if self.stagnation_interval < 1 {
+            return bad("stagnation_interval", "expected at least 1, got 0".into());
+        }
+        if self.stagnation_window < 1 {
+            return bad("stagnation_window", "expected at least 1, got 0".into());
         }
         Ok(())
     }

@@ -1,214 +1,242 @@
 //! The particle swarm: the update rules, bounds, velocity clamps and stagnation reset of
-//! Basu (2018, section 3.3; REFERENCE.md section 3), with fitness evaluated in parallel, and
-//! optionally cut into islands (independent sub-swarms whose best of all is the answer).
+//! Basu (2018, section 3.3; docs/method.md in the slew repository), with fitness evaluated in
+//! parallel, and optionally cut into islands (independent sub-swarms whose best of all is the
+//! answer).
 //!
-//! The loop is pure apart from the reductions, which run in particle order: the swarm's
-//! trajectory depends on the seed alone, never on the number of threads.
+//! The loop is argmin's shape: [`Swarm::step`] takes one iteration and [`Swarm::terminate`]
+//! holds the stopping tests. It is pure apart from the reductions, which run in particle
+//! order: the swarm's trajectory depends on the seed alone, never on the number of threads.
+
+use std::time::Instant;
 
 use rand::RngExt;
 use rayon::prelude::*;
 
+use crate::error::SettingsError;
+use crate::fitness::{Bounds, Fitness, Objective};
+use crate::observer::{Control, Observer, Progress};
 use crate::rng::{stream, Purpose};
 use crate::settings::{Comparison, SwarmSettings};
-
-/// The value of one particle: an objective to minimise and a constraint violation (zero when
-/// feasible). In [`Comparison::Penalty`] mode only their sum counts.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Fitness {
-    /// The objective (for a minimum-time problem: the weighted final time).
-    pub cost: f64,
-    /// Total weighted constraint violation, `>= 0`; zero means feasible.
-    pub violation: f64,
-}
-
-impl Fitness {
-    /// The worst possible fitness, worse than any finite one.
-    pub const WORST: Fitness = Fitness {
-        cost: f64::INFINITY,
-        violation: f64::INFINITY,
-    };
-
-    /// `cost + violation`: the penalty function of Basu (2018).
-    pub fn merit(&self) -> f64 {
-        self.cost + self.violation
-    }
-
-    /// No constraint is violated.
-    pub fn is_feasible(&self) -> bool {
-        self.violation <= 0.0
-    }
-
-    /// A NaN anywhere makes the particle the worst, so it can never become a best.
-    fn sanitised(self) -> Self {
-        if self.cost.is_nan() || self.violation.is_nan() {
-            Self::WORST
-        } else {
-            self
-        }
-    }
-
-    /// Whether `self` is strictly better than `other` under `comparison`.
-    pub fn is_better_than(&self, other: &Fitness, comparison: Comparison) -> bool {
-        match comparison {
-            Comparison::Penalty => self.merit() < other.merit(),
-            Comparison::FeasibilityFirst => match (self.is_feasible(), other.is_feasible()) {
-                (true, true) => self.cost < other.cost,
-                (true, false) => true,
-                (false, true) => false,
-                (false, false) => self.violation < other.violation,
-            },
-        }
-    }
-}
-
-/// A function the swarm minimises. It must be pure: the same position gives the same fitness.
-pub trait Objective: Sync {
-    /// Scratch memory for one evaluation, allocated once per parallel chunk of particles.
-    type Workspace: Send;
-    /// Number of decision variables.
-    fn dimension(&self) -> usize;
-    /// A fresh workspace.
-    fn workspace(&self) -> Self::Workspace;
-    /// The fitness of one position.
-    fn evaluate(&self, position: &[f64], workspace: &mut Self::Workspace) -> Fitness;
-    /// Positions that some particles start at instead of random ones: known reasonable
-    /// answers, which the swarm then has to beat. None by default.
-    fn seeds(&self) -> Vec<Vec<f64>> {
-        Vec::new()
-    }
-}
-
-/// Box bounds of the search space.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Bounds {
-    /// Lower bound per element.
-    pub lower: Vec<f64>,
-    /// Upper bound per element.
-    pub upper: Vec<f64>,
-}
-
-/// Errors in setting up a swarm (bad input); running never fails.
-#[derive(Debug, Clone, PartialEq)]
-pub enum SwarmError {
-    /// A setting is out of range.
-    Settings(String),
-    /// Bounds are of the wrong length, not finite or not ordered.
-    Bounds(String),
-}
-
-impl std::fmt::Display for SwarmError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::Settings(m) => write!(f, "swarm settings: {m}"),
-            Self::Bounds(m) => write!(f, "swarm bounds: {m}"),
-        }
-    }
-}
-
-impl std::error::Error for SwarmError {}
-
-/// What the progress callback is told after every iteration.
-#[derive(Debug, Clone, Copy)]
-pub struct Progress {
-    /// Iterations done.
-    pub iteration: usize,
-    /// Iterations in all.
-    pub iterations: usize,
-    /// The swarm's best so far.
-    pub best: Fitness,
-}
-
-/// The result of a run.
-#[derive(Debug, Clone)]
-pub struct SwarmOutcome {
-    /// The best position found.
-    pub best_position: Vec<f64>,
-    /// Its fitness.
-    pub best: Fitness,
-    /// The global best after initialisation and after every iteration (`iterations + 1` entries).
-    pub history: Vec<Fitness>,
-    /// Objective evaluations made.
-    pub evaluations: u64,
-    /// Stagnation resets made.
-    pub resets: usize,
-}
 
 /// Particles per parallel task: enough work per task to amortise rayon's scheduling, few
 /// enough that two cores stay balanced on a few hundred particles.
 const CHUNK: usize = 8;
 
-/// Minimises `objective` within `bounds`. `progress` is called after every iteration.
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SwarmStatus {
+    /// Every iteration of the settings was run.
+    IterationLimit,
+    /// The observer asked the run to stop.
+    Stopped,
+}
+
+/// The answer of a run.
+#[derive(Debug, Clone)]
+pub struct SwarmSolution {
+    /// How the run ended.
+    pub status: SwarmStatus,
+    /// The best position found.
+    pub position: Vec<f64>,
+    /// Its fitness.
+    pub fitness: Fitness,
+}
+
+/// How the run went.
+#[derive(Debug, Clone)]
+pub struct SwarmInfo {
+    /// The global best after initialisation and after every iteration (`iterations + 1`
+    /// entries).
+    pub history: Vec<Fitness>,
+    /// Iterations run.
+    pub iterations: usize,
+    /// Objective evaluations made.
+    pub evaluations: u64,
+    /// Stagnation resets made.
+    pub resets: usize,
+    /// Wall time, seconds.
+    pub elapsed_s: f64,
+}
+
+/// A run's result: the solution and the diagnostics.
+#[derive(Debug, Clone)]
+pub struct SwarmOutcome {
+    /// The best position, its fitness and the status.
+    pub solution: SwarmSolution,
+    /// History, counts and time.
+    pub info: SwarmInfo,
+}
+
+/// Minimises `objective` within `bounds`, telling `observer` of every iteration. Bad
+/// settings or bounds are a [`SettingsError`]; running never fails.
 pub fn minimise<O: Objective>(
     objective: &O,
     bounds: &Bounds,
     settings: &SwarmSettings,
-    progress: &mut dyn FnMut(&Progress),
-) -> Result<SwarmOutcome, SwarmError> {
-    settings.validate().map_err(SwarmError::Settings)?;
-    let dim = objective.dimension();
-    check_bounds(bounds, dim)?;
-    let n = settings.particles;
-    let range: Vec<f64> = bounds
-        .lower
-        .iter()
-        .zip(&bounds.upper)
-        .map(|(l, u)| u - l)
-        .collect();
-    let velocity_limit: Vec<f64> = range
-        .iter()
-        .map(|r| r * settings.velocity_fraction)
-        .collect();
+    observer: &mut dyn Observer,
+) -> Result<SwarmOutcome, SettingsError> {
+    settings.validate()?;
+    check_bounds(bounds, objective.dimension())?;
+    let start = Instant::now();
+    let mut swarm = Swarm::new(objective, bounds, settings);
+    let mut control = Control::Continue;
+    let status = loop {
+        if let Some(status) = swarm.terminate(control) {
+            break status;
+        }
+        swarm.step();
+        control = observer.observe(&Progress {
+            iteration: swarm.iteration,
+            iterations: settings.iterations,
+            best: swarm.global_fitness,
+        });
+    };
+    Ok(SwarmOutcome {
+        solution: SwarmSolution {
+            status,
+            position: swarm.global_position,
+            fitness: swarm.global_fitness,
+        },
+        info: SwarmInfo {
+            history: swarm.history,
+            iterations: swarm.iteration,
+            evaluations: swarm.evaluations,
+            resets: swarm.resets,
+            elapsed_s: start.elapsed().as_secs_f64(),
+        },
+    })
+}
 
-    let mut positions = vec![0.0; n * dim];
-    positions
-        .par_chunks_mut(dim)
-        .enumerate()
-        .for_each(|(p, x)| redraw(x, bounds, &range, settings.seed, Purpose::Initialise, p, 0));
-    for (x, seed) in positions.chunks_mut(dim).zip(objective.seeds()) {
-        if seed.len() == dim {
-            for (k, value) in x.iter_mut().enumerate() {
-                *value = seed[k].clamp(bounds.lower[k], bounds.upper[k]);
+/// The swarm between iterations: every buffer sized once, at the start.
+pub struct Swarm<'a, O: Objective> {
+    objective: &'a O,
+    bounds: &'a Bounds,
+    settings: &'a SwarmSettings,
+    dim: usize,
+    /// `upper - lower` per element.
+    range: Vec<f64>,
+    velocity_limit: Vec<f64>,
+    positions: Vec<f64>,
+    velocities: Vec<f64>,
+    fitness: Vec<Fitness>,
+    workspaces: Vec<O::Workspace>,
+    /// Each particle's own best.
+    best_positions: Vec<f64>,
+    best_fitness: Vec<Fitness>,
+    /// Island i holds particles `starts[i]..starts[i + 1]`; each has its own best.
+    starts: Vec<usize>,
+    island_of: Vec<usize>,
+    island_position: Vec<f64>,
+    island_fitness: Vec<Fitness>,
+    global_position: Vec<f64>,
+    global_fitness: Fitness,
+    history: Vec<Fitness>,
+    /// The first iteration at which a stagnation reset may happen.
+    stagnation_start: usize,
+    last_reset: usize,
+    resets: usize,
+    reset_count: usize,
+    iteration: usize,
+    evaluations: u64,
+}
+
+impl<'a, O: Objective> Swarm<'a, O> {
+    /// The initial swarm: random positions (the objective's seeds first), evaluated.
+    fn new(objective: &'a O, bounds: &'a Bounds, settings: &'a SwarmSettings) -> Self {
+        let dim = objective.dimension();
+        let n = settings.particles;
+        let range: Vec<f64> = bounds
+            .lower
+            .iter()
+            .zip(&bounds.upper)
+            .map(|(l, u)| u - l)
+            .collect();
+        let velocity_limit: Vec<f64> = range
+            .iter()
+            .map(|r| r * settings.velocity_fraction)
+            .collect();
+        let mut positions = vec![0.0; n * dim];
+        positions
+            .par_chunks_mut(dim)
+            .enumerate()
+            .for_each(|(p, x)| redraw(x, bounds, &range, settings.seed, Purpose::Initialise, p, 0));
+        for (x, seed) in positions.chunks_mut(dim).zip(objective.seeds()) {
+            if seed.len() == dim {
+                for (k, value) in x.iter_mut().enumerate() {
+                    *value = seed[k].clamp(bounds.lower[k], bounds.upper[k]);
+                }
             }
         }
+        let mut fitness = vec![Fitness::WORST; n];
+        let mut workspaces: Vec<O::Workspace> = (0..n.div_ceil(CHUNK))
+            .map(|_| objective.workspace())
+            .collect();
+        evaluate_all(objective, &positions, &mut fitness, &mut workspaces, dim);
+        let islands = settings.islands_used();
+        let starts: Vec<usize> = (0..=islands).map(|i| i * n / islands).collect();
+        let island_of: Vec<usize> = (0..n)
+            .map(|p| starts.partition_point(|&s| s <= p) - 1)
+            .collect();
+        let mut island_position = vec![0.0; islands * dim];
+        let mut island_fitness = vec![Fitness::WORST; islands];
+        update_island_bests(
+            &fitness,
+            &positions,
+            &starts,
+            settings.comparison,
+            &mut island_fitness,
+            &mut island_position,
+        );
+        let global = best_index(&fitness, settings.comparison);
+        let global_position = positions[global * dim..(global + 1) * dim].to_vec();
+        let global_fitness = fitness[global];
+        let mut history = Vec::with_capacity(settings.iterations + 1);
+        history.push(global_fitness);
+        Self {
+            objective,
+            bounds,
+            settings,
+            dim,
+            range,
+            velocity_limit,
+            best_positions: positions.clone(),
+            best_fitness: fitness.clone(),
+            positions,
+            velocities: vec![0.0; n * dim],
+            fitness,
+            workspaces,
+            starts,
+            island_of,
+            island_position,
+            island_fitness,
+            global_position,
+            global_fitness,
+            history,
+            stagnation_start: (settings.stagnation_start * settings.iterations as f64).ceil()
+                as usize,
+            last_reset: 0,
+            resets: 0,
+            reset_count: ((settings.reset_fraction * n as f64).floor() as usize).min(n),
+            iteration: 0,
+            evaluations: n as u64,
+        }
     }
-    let mut velocities = vec![0.0; n * dim];
-    let mut fitness = vec![Fitness::WORST; n];
-    let mut workspaces: Vec<O::Workspace> = (0..n.div_ceil(CHUNK))
-        .map(|_| objective.workspace())
-        .collect();
 
-    evaluate_all(objective, &positions, &mut fitness, &mut workspaces, dim);
-    let mut evaluations = n as u64;
-    let mut best_positions = positions.clone();
-    let mut best_fitness = fitness.clone();
-    // Island i holds particles starts[i]..starts[i + 1]; each has its own best.
-    let islands = settings.islands_used();
-    let starts: Vec<usize> = (0..=islands).map(|i| i * n / islands).collect();
-    let island_of: Vec<usize> = (0..n)
-        .map(|p| starts.partition_point(|&s| s <= p) - 1)
-        .collect();
-    let mut island_position = vec![0.0; islands * dim];
-    let mut island_fitness = vec![Fitness::WORST; islands];
-    update_island_bests(
-        &fitness,
-        &positions,
-        &starts,
-        settings.comparison,
-        &mut island_fitness,
-        &mut island_position,
-    );
-    let mut global = best_index(&fitness, settings.comparison);
-    let mut global_position = positions[global * dim..(global + 1) * dim].to_vec();
-    let mut global_fitness = fitness[global];
-    let mut history = Vec::with_capacity(settings.iterations + 1);
-    history.push(global_fitness);
+    /// The stopping tests: every iteration run, or the observer's stop.
+    fn terminate(&self, control: Control) -> Option<SwarmStatus> {
+        if self.iteration >= self.settings.iterations {
+            Some(SwarmStatus::IterationLimit)
+        } else if control == Control::Stop {
+            Some(SwarmStatus::Stopped)
+        } else {
+            None
+        }
+    }
 
-    let stagnation_start = (settings.stagnation_start * settings.iterations as f64).ceil() as usize;
-    let mut last_reset = 0usize;
-    let mut resets = 0usize;
-    let reset_count = ((settings.reset_fraction * n as f64).floor() as usize).min(n);
-
-    for iteration in 0..settings.iterations {
+    /// One iteration: move every particle, evaluate, update the bests, reset on stagnation.
+    pub fn step(&mut self) {
+        let (settings, dim, n) = (self.settings, self.dim, self.settings.particles);
+        let iteration = self.iteration;
         let inertia = if settings.iterations > 1 {
             settings.inertia_start
                 + (settings.inertia_end - settings.inertia_start) * iteration as f64
@@ -222,84 +250,93 @@ pub fn minimise<O: Objective>(
             social: settings.social,
             seed: settings.seed,
             iteration: iteration as u64,
-            island_best: &island_position,
-            island_of: &island_of,
-            velocity_limit: &velocity_limit,
-            bounds,
+            island_best: &self.island_position,
+            island_of: &self.island_of,
+            velocity_limit: &self.velocity_limit,
+            bounds: self.bounds,
         };
-        positions
+        self.positions
             .par_chunks_mut(dim)
-            .zip(velocities.par_chunks_mut(dim))
-            .zip(best_positions.par_chunks(dim))
+            .zip(self.velocities.par_chunks_mut(dim))
+            .zip(self.best_positions.par_chunks(dim))
             .enumerate()
             .with_min_len(CHUNK)
             .for_each(|(p, ((x, v), own_best))| step.apply(p, x, v, own_best));
+        evaluate_all(
+            self.objective,
+            &self.positions,
+            &mut self.fitness,
+            &mut self.workspaces,
+            dim,
+        );
+        self.evaluations += n as u64;
+        self.update_bests();
+        self.history.push(self.global_fitness);
+        let done = iteration + 1;
+        if done >= self.stagnation_start
+            && done - self.last_reset >= settings.stagnation_interval
+            && self.history.len() > settings.stagnation_window
+            && is_stagnant(&self.history, settings)
+        {
+            self.reset(iteration);
+            self.last_reset = done;
+            self.resets += 1;
+        }
+        self.iteration = done;
+    }
 
-        evaluate_all(objective, &positions, &mut fitness, &mut workspaces, dim);
-        evaluations += n as u64;
-
-        for p in 0..n {
-            if fitness[p].is_better_than(&best_fitness[p], settings.comparison) {
-                best_fitness[p] = fitness[p];
-                best_positions[p * dim..(p + 1) * dim]
-                    .copy_from_slice(&positions[p * dim..(p + 1) * dim]);
+    /// Each particle's own best, each island's, and the global best.
+    fn update_bests(&mut self) {
+        let (comparison, dim) = (self.settings.comparison, self.dim);
+        for p in 0..self.settings.particles {
+            if self.fitness[p].is_better_than(&self.best_fitness[p], comparison) {
+                self.best_fitness[p] = self.fitness[p];
+                self.best_positions[p * dim..(p + 1) * dim]
+                    .copy_from_slice(&self.positions[p * dim..(p + 1) * dim]);
             }
         }
         update_island_bests(
-            &best_fitness,
-            &best_positions,
-            &starts,
-            settings.comparison,
-            &mut island_fitness,
-            &mut island_position,
+            &self.best_fitness,
+            &self.best_positions,
+            &self.starts,
+            comparison,
+            &mut self.island_fitness,
+            &mut self.island_position,
         );
-        let candidate = best_index(&best_fitness, settings.comparison);
-        if best_fitness[candidate].is_better_than(&global_fitness, settings.comparison) {
-            global = candidate;
-            global_fitness = best_fitness[global];
-            global_position.copy_from_slice(&best_positions[global * dim..(global + 1) * dim]);
+        let candidate = best_index(&self.best_fitness, comparison);
+        if self.best_fitness[candidate].is_better_than(&self.global_fitness, comparison) {
+            self.global_fitness = self.best_fitness[candidate];
+            self.global_position
+                .copy_from_slice(&self.best_positions[candidate * dim..(candidate + 1) * dim]);
         }
-        history.push(global_fitness);
-
-        let done = iteration + 1;
-        if done >= stagnation_start
-            && done - last_reset >= settings.stagnation_interval
-            && history.len() > settings.stagnation_window
-            && is_stagnant(&history, settings)
-        {
-            let chosen = choose_particles(n, reset_count, settings.seed, iteration as u64);
-            for &p in &chosen {
-                let x = &mut positions[p * dim..(p + 1) * dim];
-                redraw(
-                    x,
-                    bounds,
-                    &range,
-                    settings.seed,
-                    Purpose::Reset,
-                    p,
-                    iteration + 1,
-                );
-                velocities[p * dim..(p + 1) * dim].fill(0.0);
-                best_positions[p * dim..(p + 1) * dim].copy_from_slice(x);
-                best_fitness[p] = Fitness::WORST;
-            }
-            last_reset = done;
-            resets += 1;
-        }
-        progress(&Progress {
-            iteration: done,
-            iterations: settings.iterations,
-            best: global_fitness,
-        });
     }
 
-    Ok(SwarmOutcome {
-        best_position: global_position,
-        best: global_fitness,
-        history,
-        evaluations,
-        resets,
-    })
+    /// The stagnation reset after `iteration`: `reset_count` particles re-drawn at random,
+    /// at rest, their own bests forgotten.
+    fn reset(&mut self, iteration: usize) {
+        let (settings, dim) = (self.settings, self.dim);
+        let chosen = choose_particles(
+            settings.particles,
+            self.reset_count,
+            settings.seed,
+            iteration as u64,
+        );
+        for &p in &chosen {
+            let x = &mut self.positions[p * dim..(p + 1) * dim];
+            redraw(
+                x,
+                self.bounds,
+                &self.range,
+                settings.seed,
+                Purpose::Reset,
+                p,
+                iteration + 1,
+            );
+            self.velocities[p * dim..(p + 1) * dim].fill(0.0);
+            self.best_positions[p * dim..(p + 1) * dim].copy_from_slice(x);
+            self.best_fitness[p] = Fitness::WORST;
+        }
+    }
 }
 
 /// The read-only data of one velocity-and-position update.
@@ -349,19 +386,23 @@ impl Step<'_> {
     }
 }
 
-fn check_bounds(bounds: &Bounds, dim: usize) -> Result<(), SwarmError> {
+fn check_bounds(bounds: &Bounds, dim: usize) -> Result<(), SettingsError> {
     if bounds.lower.len() != dim || bounds.upper.len() != dim {
-        return Err(SwarmError::Bounds(format!(
-            "expected {dim} lower and upper bounds, got {} and {}",
-            bounds.lower.len(),
-            bounds.upper.len()
-        )));
+        return Err(SettingsError::new(
+            "bounds",
+            format!(
+                "expected {dim} lower and upper bounds, got {} and {}",
+                bounds.lower.len(),
+                bounds.upper.len()
+            ),
+        ));
     }
     for (i, (l, u)) in bounds.lower.iter().zip(&bounds.upper).enumerate() {
         if !(l.is_finite() && u.is_finite() && l < u) {
-            return Err(SwarmError::Bounds(format!(
-                "element {i}: expected finite lower < upper, got [{l}, {u}]"
-            )));
+            return Err(SettingsError::new(
+                format!("bounds[{i}]"),
+                format!("expected finite lower < upper, got [{l}, {u}]"),
+            ));
         }
     }
     Ok(())
@@ -385,7 +426,6 @@ fn evaluate_all<O: Objective>(
         });
 }
 
-/// The first particle that no other beats (ties go to the lowest index).
 /// Raises each island's best to the best of its particles' own bests where that is better.
 fn update_island_bests(
     fitness: &[Fitness],
@@ -406,6 +446,7 @@ fn update_island_bests(
     }
 }
 
+/// The first particle that no other beats (ties go to the lowest index).
 fn best_index(fitness: &[Fitness], comparison: Comparison) -> usize {
     let mut best = 0;
     for (i, f) in fitness.iter().enumerate().skip(1) {

@@ -1,6 +1,6 @@
 //! Functions with known minima, for testing and benchmarking the swarm.
 
-use crate::swarm::{Fitness, Objective};
+use crate::fitness::{Fitness, Objective};
 
 /// `sum x_i^2`: minimum 0 at the origin.
 pub struct Sphere(pub usize);

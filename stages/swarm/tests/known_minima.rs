@@ -9,7 +9,7 @@ fn run<O: Objective>(objective: &O, half_width: f64, settings: &SwarmSettings) -
         lower: vec![-half_width; d],
         upper: vec![half_width; d],
     };
-    minimise(objective, &bounds, settings, &mut |_| {}).unwrap()
+    minimise(objective, &bounds, settings, &mut ()).unwrap()
 }
 
 fn settings(particles: usize, iterations: usize, seed: u64) -> SwarmSettings {
@@ -26,17 +26,25 @@ fn sphere_minimum_is_found() {
     let out = run(&Sphere(6), 5.0, &settings(40, 600, 3));
     // A 40-particle swarm with inertia falling to 0.1 contracts to well below 1e-6 in 600
     // iterations on a convex bowl.
-    assert!(out.best.cost < 1e-6, "{}", out.best.cost);
-    assert_eq!(out.history.len(), 601);
-    assert_eq!(out.evaluations, 40 * 601);
+    assert!(
+        out.solution.fitness.cost < 1e-6,
+        "{}",
+        out.solution.fitness.cost
+    );
+    assert_eq!(out.info.history.len(), 601);
+    assert_eq!(out.info.evaluations, 40 * 601);
 }
 
 #[test]
 fn rosenbrock_valley_is_followed_to_its_end() {
     let out = run(&Rosenbrock(2), 3.0, &settings(60, 1500, 5));
-    assert!(out.best.cost < 1e-4, "{}", out.best.cost);
-    assert!((out.best_position[0] - 1.0).abs() < 0.02);
-    assert!((out.best_position[1] - 1.0).abs() < 0.04);
+    assert!(
+        out.solution.fitness.cost < 1e-4,
+        "{}",
+        out.solution.fitness.cost
+    );
+    assert!((out.solution.position[0] - 1.0).abs() < 0.02);
+    assert!((out.solution.position[1] - 1.0).abs() < 0.04);
 }
 
 #[test]
@@ -44,14 +52,18 @@ fn rastrigin_global_minimum_is_found() {
     // Multimodal: the stagnation reset matters here. 2-D Rastrigin with 100 particles finds
     // the global basin reliably; 1e-4 is far below the next-best local minimum (~1.0).
     let out = run(&Rastrigin(2), 5.12, &settings(100, 800, 11));
-    assert!(out.best.cost < 1e-4, "{}", out.best.cost);
+    assert!(
+        out.solution.fitness.cost < 1e-4,
+        "{}",
+        out.solution.fitness.cost
+    );
 }
 
 #[test]
 fn history_never_gets_worse() {
     let s = settings(30, 300, 2);
     let out = run(&Rastrigin(4), 5.12, &s);
-    for w in out.history.windows(2) {
+    for w in out.info.history.windows(2) {
         assert!(!w[0].is_better_than(&w[1], s.comparison));
     }
 }
@@ -59,9 +71,13 @@ fn history_never_gets_worse() {
 #[test]
 fn feasibility_first_finds_the_constrained_optimum() {
     let out = run(&ConstrainedQuadratic, 2.0, &settings(40, 800, 4));
-    assert!(out.best.is_feasible());
+    assert!(out.solution.fitness.is_feasible());
     // The optimum 0.5 sits on the constraint; the swarm approaches it from the feasible side.
-    assert!((out.best.cost - 0.5).abs() < 1e-5, "{}", out.best.cost);
+    assert!(
+        (out.solution.fitness.cost - 0.5).abs() < 1e-5,
+        "{}",
+        out.solution.fitness.cost
+    );
 }
 
 #[test]
@@ -73,7 +89,11 @@ fn penalty_mode_is_available_and_compares_the_sum() {
     let out = run(&ConstrainedQuadratic, 2.0, &s);
     // With a unit penalty weight the penalised optimum is (0.5, 0.5) too (the penalty's slope
     // is larger than the objective's there), reached from either side.
-    assert!((out.best.merit() - 0.5).abs() < 1e-4, "{:?}", out.best);
+    assert!(
+        (out.solution.fitness.merit() - 0.5).abs() < 1e-4,
+        "{:?}",
+        out.solution.fitness
+    );
 }
 
 #[test]
@@ -88,18 +108,22 @@ fn same_seed_same_answer_on_any_number_of_threads() {
     };
     let (one, two, three) = (on(1), on(2), on(3));
     for other in [&two, &three] {
-        assert_eq!(one.best.cost.to_bits(), other.best.cost.to_bits());
+        assert_eq!(
+            one.solution.fitness.cost.to_bits(),
+            other.solution.fitness.cost.to_bits()
+        );
         let bits = |o: &SwarmOutcome| {
-            o.best_position
+            o.solution
+                .position
                 .iter()
                 .map(|v| v.to_bits())
                 .collect::<Vec<_>>()
         };
         assert_eq!(bits(&one), bits(other));
-        assert_eq!(one.resets, other.resets);
+        assert_eq!(one.info.resets, other.info.resets);
     }
     let different_seed = run(&Rastrigin(5), 5.12, &settings(64, 200, 10));
-    assert_ne!(one.best_position, different_seed.best_position);
+    assert_ne!(one.solution.position, different_seed.solution.position);
 }
 
 #[test]
@@ -112,23 +136,17 @@ fn bad_settings_and_bounds_are_errors() {
         lower: vec![0.0; 2],
         upper: vec![1.0; 2],
     };
-    assert!(minimise(&Sphere(2), &bounds, &bad, &mut |_| {}).is_err());
+    assert!(minimise(&Sphere(2), &bounds, &bad, &mut ()).is_err());
     let reversed = Bounds {
         lower: vec![1.0; 2],
         upper: vec![0.0; 2],
     };
-    assert!(minimise(
-        &Sphere(2),
-        &reversed,
-        &SwarmSettings::default(),
-        &mut |_| {}
-    )
-    .is_err());
+    assert!(minimise(&Sphere(2), &reversed, &SwarmSettings::default(), &mut ()).is_err());
     let short = Bounds {
         lower: vec![0.0],
         upper: vec![1.0],
     };
-    assert!(minimise(&Sphere(2), &short, &SwarmSettings::default(), &mut |_| {}).is_err());
+    assert!(minimise(&Sphere(2), &short, &SwarmSettings::default(), &mut ()).is_err());
 }
 
 /// Rastrigin with one particle seeded at its global minimum.
@@ -154,10 +172,14 @@ fn a_seeded_particle_is_kept_until_beaten() {
     // (it has about 10^8 local minima in this box); seeded at the minimum, the swarm starts
     // there and cannot lose it, since the global best only changes for a better one.
     let unaided = run(&Rastrigin(8), 5.12, &settings(10, 30, 2));
-    assert!(unaided.best.cost > 1.0, "{}", unaided.best.cost);
+    assert!(
+        unaided.solution.fitness.cost > 1.0,
+        "{}",
+        unaided.solution.fitness.cost
+    );
     let seeded = run(&SeededRastrigin(8), 5.12, &settings(10, 30, 2));
-    assert_eq!(seeded.history[0].cost, 0.0);
-    assert_eq!(seeded.best.cost, 0.0);
+    assert_eq!(seeded.info.history[0].cost, 0.0);
+    assert_eq!(seeded.solution.fitness.cost, 0.0);
 }
 
 #[test]
@@ -186,14 +208,14 @@ fn islands_search_apart_and_the_best_of_them_wins() {
         s.islands = 4;
         let islands = run(&TwoBasins, 4.0, &s);
         assert!(
-            islands.best.cost < 1e-8,
+            islands.solution.fitness.cost < 1e-8,
             "seed {seed}: {}",
-            islands.best.cost
+            islands.solution.fitness.cost
         );
-        assert!((islands.best_position[0] - 2.0).abs() < 1e-4);
+        assert!((islands.solution.position[0] - 2.0).abs() < 1e-4);
         assert_eq!(
-            islands.best_position,
-            run(&TwoBasins, 4.0, &s).best_position
+            islands.solution.position,
+            run(&TwoBasins, 4.0, &s).solution.position
         );
     }
     // Islands of fewer than ten particles are not made: 12 particles are one swarm.
@@ -203,14 +225,89 @@ fn islands_search_apart_and_the_best_of_them_wins() {
     let mut one = s.clone();
     one.islands = 1;
     assert_eq!(
-        run(&TwoBasins, 4.0, &s).best_position,
-        run(&TwoBasins, 4.0, &one).best_position
+        run(&TwoBasins, 4.0, &s).solution.position,
+        run(&TwoBasins, 4.0, &one).solution.position
     );
     s.islands = 0;
     let bounds = Bounds {
         lower: vec![-4.0],
         upper: vec![4.0],
     };
-    let error = minimise(&TwoBasins, &bounds, &s, &mut |_| {}).unwrap_err();
-    assert!(format!("{error:?}").contains("islands"), "{error:?}");
+    let error = minimise(&TwoBasins, &bounds, &s, &mut ()).unwrap_err();
+    assert_eq!(error.field, "islands", "{error}");
+}
+
+#[test]
+fn the_observer_sees_every_iteration_and_can_stop_the_run() {
+    use slew_swarm::{Control, Every, Progress, SwarmStatus};
+    let bounds = Bounds {
+        lower: vec![-5.0; 3],
+        upper: vec![5.0; 3],
+    };
+    let s = settings(20, 50, 4);
+    let mut seen = Vec::new();
+    let mut record = |p: &Progress| {
+        seen.push(p.iteration);
+        Control::Continue
+    };
+    let full = minimise(&Sphere(3), &bounds, &s, &mut record).unwrap();
+    assert_eq!(full.solution.status, SwarmStatus::IterationLimit);
+    assert_eq!(seen, (1..=50).collect::<Vec<_>>());
+    // Every 20th and the last.
+    let mut thinned = Vec::new();
+    let mut every = Every {
+        n: 20,
+        inner: |p: &Progress| {
+            thinned.push(p.iteration);
+            Control::Continue
+        },
+    };
+    minimise(&Sphere(3), &bounds, &s, &mut every).unwrap();
+    assert_eq!(thinned, vec![20, 40, 50]);
+    // Stopped after 10 iterations: the status says so, and the run is the first 10 of the
+    // full run (same seed, same streams).
+    let mut stop = |p: &Progress| {
+        if p.iteration == 10 {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
+    };
+    let stopped = minimise(&Sphere(3), &bounds, &s, &mut stop).unwrap();
+    assert_eq!(stopped.solution.status, SwarmStatus::Stopped);
+    assert_eq!(stopped.info.iterations, 10);
+    assert_eq!(stopped.info.history[..], full.info.history[..11]);
+}
+
+#[test]
+fn a_bad_setting_names_its_field() {
+    let bounds = Bounds {
+        lower: vec![0.0; 2],
+        upper: vec![1.0; 2],
+    };
+    for (field, s) in [
+        (
+            "stagnation_window",
+            SwarmSettings {
+                stagnation_window: 0,
+                ..SwarmSettings::default()
+            },
+        ),
+        (
+            "velocity_fraction",
+            SwarmSettings {
+                velocity_fraction: f64::NAN,
+                ..SwarmSettings::default()
+            },
+        ),
+    ] {
+        let e = minimise(&Sphere(2), &bounds, &s, &mut ()).unwrap_err();
+        assert_eq!(e.field, field, "{e}");
+    }
+    let reversed = Bounds {
+        lower: vec![0.0, 1.0],
+        upper: vec![1.0, 0.0],
+    };
+    let e = minimise(&Sphere(2), &reversed, &SwarmSettings::default(), &mut ()).unwrap_err();
+    assert_eq!(e.field, "bounds[1]", "{e}");
 }
