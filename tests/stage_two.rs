@@ -14,9 +14,15 @@ fn an_unconverged_refinement_says_so_and_still_verifies() {
     assert_eq!(plan["stage"], "lgl");
     assert_eq!(plan["guess"], "none");
     // Five iterations cannot converge from the eigenaxis start; the plan must not claim it.
-    // Whether it flies is a separate question: with no cones, feasible means verified.
     assert_eq!(plan["status"], "max_iterations");
-    assert_eq!(plan["feasible"], plan["verified"]);
+    // Whether it flies is a separate question, answered by the executed plan's integration:
+    // `verified` must be exactly "within 0.1 deg and 1e-3 rate units of the target" (unit
+    // inertia and torque, so scenario units are normalised ones), whatever the status.
+    let v = &plan["verification"];
+    let close = v["final_attitude_error_deg"].as_f64().unwrap() <= 0.1
+        && v["final_rate_error"].as_f64().unwrap() <= 1e-3;
+    assert_eq!(plan["verified"], close, "{v}");
+    assert_eq!(plan["feasible"], close, "no cones: feasible is verified");
     for key in [
         "tf",
         "nodes",
@@ -41,11 +47,18 @@ fn an_unconverged_refinement_says_so_and_still_verifies() {
     ] {
         assert!(!plan[key].is_null(), "missing {key}");
     }
-    // The executed torques never exceed the limit.
-    for u in plan["torques"].as_array().unwrap() {
-        for c in u.as_array().unwrap() {
-            assert!(c.as_f64().unwrap().abs() <= 1.0 + 1e-9);
-        }
+    // The executed torques, rebuilt from the plan file as `slew verify` rebuilds them, never
+    // exceed the limit of 1 anywhere on a grid 40 times the nodes.
+    let executed = executed_torque(&plan);
+    let tf = plan["tf"].as_f64().unwrap();
+    let count = 40 * plan["nodes"].as_u64().unwrap() as usize;
+    for i in 0..=count {
+        let u = executed(tf * i as f64 / count as f64);
+        assert!(
+            u.iter().all(|c| c.abs() <= 1.0),
+            "t {}: {u:?}",
+            tf * i as f64 / count as f64
+        );
     }
     let recorded = plan["verification"]["final_attitude_error_deg"]
         .as_f64()
@@ -96,6 +109,52 @@ fn refined_from_no_guess(
     assert!(o.status.success(), "{:?}", common::text(&o));
     let plan = read_json(&out);
     (out, plan)
+}
+
+/// The executed torque of a plan of a unit-inertia, unit-torque scenario (so scenario and
+/// normalised units agree), at a time in [0, tf], rebuilt from the file's nodes, segments and
+/// `executed` object.
+fn executed_torque(plan: &serde_json::Value) -> impl Fn(f64) -> [f64; 3] {
+    use slew::stage_two::executed::{ExecutedPlan, ExecutedTorque};
+    let numbers = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let degrees: Vec<usize> = plan["segment_degrees"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d.as_u64().unwrap() as usize)
+        .collect();
+    let torques: Vec<[f64; 3]> = plan["torques"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|u| {
+            let u = numbers(u);
+            [u[0], u[1], u[2]]
+        })
+        .collect();
+    let interpolant = ExecutedTorque::new(
+        &degrees,
+        &numbers(&plan["segment_durations"]),
+        &torques,
+        [1.0; 3],
+    );
+    let execution: ExecutedPlan = serde_json::from_value(plan["executed"].clone()).unwrap();
+    let scaling = slew::domain::units::Scaling {
+        time: 1.0,
+        torque: 1.0,
+        inertia: 1.0,
+    };
+    let tf = plan["tf"].as_f64().unwrap();
+    move |t| {
+        let (torque, _) = execution.torque(&interpolant, [1.0; 3], scaling, tf);
+        torque(t)
+    }
 }
 
 /// `slew verify FILE`'s final attitude error (deg), read from its output.

@@ -5,10 +5,10 @@
 
 use serde::Serialize;
 
+use crate::report::write::write_json_atomic;
 use slew::domain::attitude::{angle_between, norm, Quaternion};
 use slew::domain::error::{Result, SlewError};
 use slew::domain::units::NormalisedSlew;
-use slew::stage_one::guess::write_json_atomic;
 use slew::stage_one::{self, Budget, Method};
 use slew::stage_two::{refine, Plan};
 
@@ -663,4 +663,27 @@ pub fn seeds_markdown(t: &SeedTable) -> String {
         );
     }
     s
+}
+
+/// `slew diff`: the comparison for `seed`, or for the first of `seeds` (`A..B`) and then stage
+/// one and G for every seed of the range; the tables are printed.
+pub fn command(
+    scenario: &str,
+    seed: u64,
+    seeds: Option<&str>,
+    out_dir: &str,
+    budget: Budget,
+) -> Result<()> {
+    let range = match seeds {
+        Some(text) => Some(crate::commands::args::parse_seed_range(text)?),
+        None => None,
+    };
+    let first = range.as_ref().map_or(seed, |r| *r.start());
+    let d = run(scenario, first, budget, out_dir)?;
+    print!("{}", markdown(&d));
+    if let Some(range) = range {
+        let table = across_seeds(scenario, range, budget, &d, out_dir)?;
+        print!("{}", seeds_markdown(&table));
+    }
+    Ok(())
 }

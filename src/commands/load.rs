@@ -21,11 +21,6 @@ pub fn load(path: &str) -> Result<Loaded> {
     with_settings(Scenario::load(path)?)
 }
 
-/// Parses scenario text (`file` names it in errors) and both its settings sections.
-pub fn parse(file: &str, text: &str) -> Result<Loaded> {
-    with_settings(Scenario::parse(file, text)?)
-}
-
 fn with_settings(scenario: Scenario) -> Result<Loaded> {
     let ipso = IpsoSettings::from_scenario(&scenario)?;
     let lgl = LglSettings::from_scenario(&scenario)?;

@@ -3,9 +3,9 @@
 
 use serde::Serialize;
 
+use crate::report::write::write_json_atomic;
 use slew::domain::error::{Result, SlewError};
 use slew::domain::units::NormalisedSlew;
-use slew::stage_one::guess::write_json_atomic;
 use slew::stage_one::{self, Budget, Method};
 use slew::stage_two::refine;
 

@@ -223,3 +223,35 @@ fn summarise(particles: usize, runs: Vec<RunRecord>) -> StatsRow {
         runs,
     }
 }
+
+/// `slew stats`: the table for the scenario and options given, printed and written.
+pub fn command(a: &crate::commands::args::StatsArgs) -> Result<()> {
+    use crate::commands::args::{apply_scheme, apply_weights};
+    use std::io::IsTerminal;
+    let loaded = crate::commands::load::load(&a.scenario)?;
+    let (scenario, mut settings) = (loaded.scenario, loaded.ipso);
+    settings.swarm.iterations = a.iterations;
+    apply_scheme(&mut settings, a.scheme);
+    apply_weights(&mut settings, a.weights, a.comparison);
+    if a.particles.is_empty() || a.particles.contains(&0) || a.runs == 0 {
+        return Err(slew::SlewError::input(
+            "--particles/--runs",
+            "",
+            "expected swarm sizes of at least 2 and at least one run",
+        ));
+    }
+    let table = run_statistics(
+        &scenario,
+        a.method,
+        &settings,
+        &a.particles,
+        a.first_seed..a.first_seed + a.runs,
+        std::io::stderr().is_terminal(),
+    )?;
+    print!("{}", table.markdown());
+    if let Some(path) = &a.out {
+        crate::report::write::write_json_atomic(path, &table)?;
+        println!("wrote {path}");
+    }
+    Ok(())
+}

@@ -1,4 +1,7 @@
-//! What the commands write: SVG plots and the atomic JSON writer every output goes through.
+//! What the commands write: SVG plots, summaries, progress, and the atomic writer every
+//! output file goes through.
 
 pub mod plots;
 pub mod progress;
+pub mod summary;
+pub mod write;

@@ -4,6 +4,7 @@
 pub mod direct;
 pub mod fast_trig;
 pub mod guess;
+pub mod guess_file;
 pub mod inverse;
 pub mod settings;
 pub mod start;

@@ -24,9 +24,9 @@ pub enum Method {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct IpsoSettings {
-    /// The swarm's constants (particles 500, iterations 3000, seed 1, ...).
+    /// The swarm's constants (`slew_swarm::SwarmSettings`, whose fields give their defaults).
     pub swarm: SwarmSettings,
-    /// Penalty weights: "cpp" (default) or "matlab".
+    /// Penalty weights: `cpp` or `matlab`. Default `cpp`.
     pub weights: WeightSet,
     /// Explicit weights `{"time", "torque", "cone"}` that replace the named set.
     pub custom_weights: Option<Weights>,

@@ -9,6 +9,7 @@ pub mod executed;
 pub mod execution;
 pub mod mesh;
 pub mod plan;
+pub mod plan_file;
 pub mod problem;
 pub mod refine;
 pub mod settings;

@@ -18,8 +18,6 @@ pub struct AttitudeProblem {
     initial: [f64; 7],
     target: [f64; 7],
     final_time: (f64, f64),
-    rate_bound: f64,
-    bound_states: bool,
 }
 
 impl AttitudeProblem {
@@ -33,9 +31,6 @@ impl AttitudeProblem {
             1.0
         };
         let (w0, wf, e0) = (slew.initial_rates, slew.final_rates, slew.initial);
-        let peak = (0..3)
-            .map(|i| slew.torque_limit[i] / slew.inertia[i])
-            .fold(0.0, f64::max);
         Self {
             inertia: slew.inertia,
             torque_limit: slew.torque_limit,
@@ -61,10 +56,6 @@ impl AttitudeProblem {
                 sign * q[3],
             ],
             final_time: slew.final_time,
-            // No rate can exceed the largest acceleration times the longest slew (plus the
-            // initial rate); the bound only keeps QP steps finite.
-            rate_bound: peak * slew.final_time.1 + crate::domain::attitude::norm(&w0) + 1.0,
-            bound_states: false,
         }
     }
 
@@ -184,21 +175,12 @@ impl OptimalControlProblem for AttitudeProblem {
     }
 
     fn bounds(&self) -> ProblemBounds {
-        let r = self.rate_bound;
         let t = self.torque_limit;
-        // Rates and quaternion components are left unbounded unless asked for: the SQP's
-        // proximal term keeps its steps finite, and every bound row costs the QP time.
-        let (lo, hi) = if self.bound_states {
-            (
-                vec![-r, -r, -r, -1.05, -1.05, -1.05, -1.05],
-                vec![r, r, r, 1.05, 1.05, 1.05, 1.05],
-            )
-        } else {
-            (vec![f64::NEG_INFINITY; 7], vec![f64::INFINITY; 7])
-        };
+        // Rates and quaternion components are unbounded: the SQP's proximal term keeps its
+        // steps finite, and every bound row costs the QP time.
         ProblemBounds {
-            state_lower: lo,
-            state_upper: hi,
+            state_lower: vec![f64::NEG_INFINITY; 7],
+            state_upper: vec![f64::INFINITY; 7],
             control_lower: vec![-t[0], -t[1], -t[2]],
             control_upper: t.to_vec(),
             initial_state: self.initial.iter().map(|v| Some(*v)).collect(),

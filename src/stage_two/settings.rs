@@ -47,7 +47,7 @@ pub struct LglSettings {
     pub dense_factor: usize,
     /// Verification tolerance. Default 1e-10.
     pub verify_tolerance: f64,
-    /// The SQP's settings.
+    /// The SQP's settings (`slew_lgl::SqpSettings`, whose fields give their defaults).
     pub sqp: SqpSettings,
 }
 

@@ -50,7 +50,7 @@ pub struct SwarmSettings {
     pub stagnation_tolerance: f64,
     /// Fraction of the particles re-drawn at a reset. Default 0.5.
     pub reset_fraction: f64,
-    /// How particles are compared. Default feasibility-first.
+    /// How particles are compared. Default `feasibility_first`.
     pub comparison: Comparison,
     /// Independent sub-swarms (the island model): the particles are cut into this many
     /// contiguous blocks, each particle's social pull is towards the best of its own block,

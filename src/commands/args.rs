@@ -1,0 +1,282 @@
+//! The command line's arguments (clap) and how they change a scenario's settings.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use slew_swarm::Comparison;
+
+use slew::domain::error::{Result, SlewError};
+use slew::stage_one::inverse::WeightSet;
+use slew::stage_one::{self, Method};
+
+/// Time-optimal spacecraft slews that keep a sensor out of the Sun, Earth and Moon.
+#[derive(Parser)]
+#[command(name = "slew", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Penalty weight sets on the command line.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum WeightsArg {
+    Matlab,
+    Cpp,
+}
+
+/// Particle comparison on the command line.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum ComparisonArg {
+    /// Deb's rules: feasible beats infeasible, then violation, then cost.
+    FeasibilityFirst,
+    /// The dissertation's fixed-weight penalty function.
+    Penalty,
+}
+
+/// Constraint-handling scheme on the command line.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum SchemeArg {
+    /// This program's defaults: feasibility-first comparison, C++ weights, velocity bound 15 %
+    /// of the range, 0.1 % stagnation test.
+    Tuned,
+    /// Basu (2018) as published: penalty comparison, MATLAB weights, velocity bound the full
+    /// range, 1 % stagnation test.
+    Basu2018,
+}
+
+#[derive(clap::Args)]
+pub struct SwarmArgs {
+    /// Start from a whole scheme; --weights and --comparison then override parts of it.
+    #[arg(long, value_enum)]
+    pub scheme: Option<SchemeArg>,
+    #[command(flatten)]
+    pub budget: BudgetArgs,
+    /// Stage one's inverse dynamics (iPSO) or the direct baseline.
+    #[arg(long, value_enum, default_value = "inverse")]
+    pub method: Method,
+    /// Penalty weights (default: the scenario's).
+    #[arg(long, value_enum)]
+    pub weights: Option<WeightsArg>,
+    /// How particles are compared (default: the scenario's).
+    #[arg(long, value_enum)]
+    pub comparison: Option<ComparisonArg>,
+}
+
+/// Stage one's size, over the scenario's.
+#[derive(clap::Args)]
+pub struct BudgetArgs {
+    /// Number of particles (default: the scenario's `ipso.swarm.particles`).
+    #[arg(long)]
+    pub particles: Option<usize>,
+    /// Number of iterations (default: the scenario's `ipso.swarm.iterations`; stage two
+    /// needs far fewer).
+    #[arg(long)]
+    pub iterations: Option<usize>,
+}
+
+impl BudgetArgs {
+    pub fn budget(&self) -> stage_one::Budget {
+        stage_one::Budget {
+            particles: self.particles,
+            iterations: self.iterations,
+        }
+    }
+
+    pub fn checked(&self) -> Result<stage_one::Budget> {
+        let budget = self.budget();
+        budget
+            .validate()
+            .map_err(|(flag, message)| SlewError::input(flag, "", message))?;
+        Ok(budget)
+    }
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Stage one: plan a slew with the particle swarm and write a guess.
+    Pso {
+        /// Scenario file (JSON).
+        scenario: String,
+        #[command(flatten)]
+        swarm: SwarmArgs,
+        /// Seed of the random streams (default: the scenario's `ipso.swarm.seed`).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Write the guess JSON here (whole or not at all).
+        #[arg(long)]
+        out: Option<String>,
+        /// No summary and no progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Stage two: refine a slew by LGL collocation and SQP, from a guess or from none.
+    Refine {
+        /// Scenario file (JSON).
+        scenario: String,
+        /// A guess written by `slew pso` (default: no guess).
+        #[arg(long)]
+        guess: Option<String>,
+        /// Nodes per segment of the first mesh (default: the scenario's `lgl.nodes`).
+        #[arg(long)]
+        nodes: Option<usize>,
+        /// Segments of the first mesh (default: the scenario's `lgl.segments`).
+        #[arg(long)]
+        segments: Option<usize>,
+        /// Write the plan JSON here (whole or not at all).
+        #[arg(long)]
+        out: Option<String>,
+        /// Print the SQP's iteration log to stderr.
+        #[arg(long)]
+        verbose: bool,
+        /// No summary.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Plan one or more slews: stage one, stage two from its guess, verification, report, plots.
+    Pipeline {
+        /// Scenario files, or folders of them (planned in turn).
+        #[arg(required = true)]
+        scenarios: Vec<String>,
+        /// Stage one's seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Folder for one sub-folder per scenario and summary.json.
+        #[arg(long, default_value = "out")]
+        out_dir: String,
+        #[command(flatten)]
+        budget: BudgetArgs,
+    },
+    /// Case F against case G: refine from no guess and from the stage-one guess, side by side.
+    Diff {
+        /// Scenario file (JSON).
+        scenario: String,
+        /// Stage one's seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// A range of seeds, `A..B` inclusive: the full comparison for the first, then stage
+        /// one and G for every seed, with statistics (overrides --seed).
+        #[arg(long)]
+        seeds: Option<String>,
+        /// Folder for guess.json, plan_f.json, plan_g.json, diff.json and diff.md.
+        #[arg(long, default_value = "out")]
+        out_dir: String,
+        #[command(flatten)]
+        budget: BudgetArgs,
+    },
+    /// Integrate a guess's or plan's torques forward and compare the end with its target.
+    Verify {
+        /// A guess written by `slew pso` or a plan written by `slew refine`.
+        file: String,
+        /// Integrator relative and absolute tolerance.
+        #[arg(long, default_value_t = slew::domain::verify::DEFAULT_TOLERANCE)]
+        tolerance: f64,
+    },
+    /// Run statistics of stage one over swarm sizes and seeds (the dissertation's table).
+    Stats(StatsArgs),
+    /// Print every setting of the scenario's `ipso` and `lgl` sections with its default (JSON).
+    Defaults,
+    /// Benchmark the stage-one kernel and a full case B run.
+    Bench {
+        /// Scenario for the kernel and full-run figures.
+        #[arg(long, default_value = "fixtures/cases/case_b.json")]
+        scenario: String,
+        /// Seconds per kernel measurement.
+        #[arg(long, default_value_t = 2.0)]
+        seconds: f64,
+        /// Skip the full 500 x 3000 run and stage two.
+        #[arg(long)]
+        kernel_only: bool,
+    },
+}
+
+/// `A..B` (inclusive) with `A <= B`.
+pub fn parse_seed_range(text: &str) -> Result<std::ops::RangeInclusive<u64>> {
+    let bad = || {
+        SlewError::input(
+            "--seeds",
+            "",
+            format!("expected a seed range such as 1..20 (first <= last), got '{text}'"),
+        )
+    };
+    let (a, b) = text.split_once("..").ok_or_else(bad)?;
+    let (a, b): (u64, u64) = (
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    );
+    if a > b {
+        return Err(bad());
+    }
+    Ok(a..=b)
+}
+
+pub fn apply_swarm_args(settings: &mut stage_one::IpsoSettings, args: &SwarmArgs) {
+    args.budget.budget().apply(settings);
+    apply_scheme(settings, args.scheme);
+    apply_weights(settings, args.weights, args.comparison);
+}
+
+pub fn apply_scheme(settings: &mut stage_one::IpsoSettings, scheme: Option<SchemeArg>) {
+    let reference = match scheme {
+        None => return,
+        Some(SchemeArg::Tuned) => (slew_swarm::SwarmSettings::default(), WeightSet::Cpp),
+        Some(SchemeArg::Basu2018) => (slew_swarm::SwarmSettings::basu_2018(), WeightSet::Matlab),
+    };
+    let swarm = &mut settings.swarm;
+    swarm.velocity_fraction = reference.0.velocity_fraction;
+    swarm.stagnation_tolerance = reference.0.stagnation_tolerance;
+    swarm.comparison = reference.0.comparison;
+    swarm.islands = reference.0.islands;
+    settings.weights = reference.1;
+    settings.custom_weights = None;
+}
+
+pub fn apply_weights(
+    settings: &mut stage_one::IpsoSettings,
+    weights: Option<WeightsArg>,
+    comparison: Option<ComparisonArg>,
+) {
+    match weights {
+        Some(WeightsArg::Matlab) => settings.weights = WeightSet::Matlab,
+        Some(WeightsArg::Cpp) => settings.weights = WeightSet::Cpp,
+        None => {}
+    }
+    match comparison {
+        Some(ComparisonArg::FeasibilityFirst) => {
+            settings.swarm.comparison = Comparison::FeasibilityFirst
+        }
+        Some(ComparisonArg::Penalty) => settings.swarm.comparison = Comparison::Penalty,
+        None => {}
+    }
+}
+
+/// The options of `slew stats`.
+#[derive(clap::Args)]
+pub struct StatsArgs {
+    /// Scenario file (JSON).
+    pub scenario: String,
+    /// Comma-separated swarm sizes.
+    #[arg(long, value_delimiter = ',', default_value = "30,500,1000,1500")]
+    pub particles: Vec<usize>,
+    /// Runs (seeds first_seed, first_seed + 1, ...) per swarm size.
+    #[arg(long, default_value_t = 20)]
+    pub runs: u64,
+    /// Iterations per run.
+    #[arg(long, default_value_t = 3000)]
+    pub iterations: usize,
+    /// The first seed.
+    #[arg(long, default_value_t = 1)]
+    pub first_seed: u64,
+    /// Stage one's method.
+    #[arg(long, value_enum, default_value = "inverse")]
+    pub method: Method,
+    /// Start from a whole scheme; --weights and --comparison then override parts of it.
+    #[arg(long, value_enum)]
+    pub scheme: Option<SchemeArg>,
+    /// Penalty weights (default: the scenario's).
+    #[arg(long, value_enum)]
+    pub weights: Option<WeightsArg>,
+    /// How particles are compared (default: the scenario's).
+    #[arg(long, value_enum)]
+    pub comparison: Option<ComparisonArg>,
+    /// Write the statistics JSON here.
+    #[arg(long)]
+    pub out: Option<String>,
+}

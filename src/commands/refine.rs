@@ -1,0 +1,61 @@
+//! `slew refine`: stage two alone, from a guess file or from none, writing a plan.
+
+use slew::domain::error::Result;
+use slew::domain::units::NormalisedSlew;
+use slew::stage_one::guess_file::load_guess;
+use slew::stage_two::refine;
+
+use crate::commands::load::load;
+use crate::report::progress::SqpLog;
+use crate::report::summary::plan_summary;
+use crate::report::write::write_json_atomic;
+
+/// The options of `slew refine`.
+pub struct RefineArgs<'a> {
+    /// Scenario file.
+    pub scenario: &'a str,
+    /// Guess file, if any.
+    pub guess: Option<&'a str>,
+    /// First-mesh nodes per segment, over the scenario's.
+    pub nodes: Option<usize>,
+    /// First-mesh segments, over the scenario's.
+    pub segments: Option<usize>,
+    /// Plan file to write.
+    pub out: Option<&'a str>,
+    /// Print the SQP's iterations.
+    pub verbose: bool,
+    /// No summary.
+    pub quiet: bool,
+}
+
+/// Refines the scenario; writes the plan and a summary.
+pub fn run(a: &RefineArgs) -> Result<()> {
+    let loaded = load(a.scenario)?;
+    let (scenario, mut settings) = (loaded.scenario, loaded.lgl);
+    if let Some(n) = a.nodes {
+        settings.nodes = n;
+    }
+    if let Some(k) = a.segments {
+        settings.segments = k;
+    }
+    settings.validate("command line")?;
+    let start = match a.guess {
+        Some(path) => Some(load_guess(path)?.start(&NormalisedSlew::new(&scenario), path)?),
+        None => None,
+    };
+    let plan = if a.verbose {
+        refine(&scenario, start.as_ref(), &settings, &mut SqpLog)?
+    } else {
+        refine(&scenario, start.as_ref(), &settings, &mut ())?
+    };
+    if let Some(path) = a.out {
+        write_json_atomic(path, &plan)?;
+    }
+    if !a.quiet {
+        print!("{}", plan_summary(&plan));
+        if let Some(path) = a.out {
+            println!("wrote {path}");
+        }
+    }
+    Ok(())
+}

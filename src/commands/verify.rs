@@ -1,0 +1,30 @@
+//! `slew verify`: a guess or plan file read back and integrated forward again.
+
+use slew::domain::error::{Result, SlewError};
+use slew::stage_one::guess_file::guess_from_value;
+use slew::stage_two::plan_file::plan_from_value;
+
+/// Re-verifies `file` (a guess or a plan, told apart by its `stage`) and prints the result.
+pub fn run(file: &str, tolerance: f64) -> Result<()> {
+    if !(tolerance > 0.0 && tolerance < 1e-3) {
+        return Err(SlewError::input(
+            "--tolerance",
+            "",
+            format!("expected a number in (0, 1e-3), got {tolerance}"),
+        ));
+    }
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| SlewError::input(file, "", format!("cannot read: {e}")))?;
+    let value: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| SlewError::input(file, "", format!("not valid JSON: {e}")))?;
+    let v = if value.get("stage").and_then(|s| s.as_str()) == Some("lgl") {
+        plan_from_value(file, &value)?.reverify(file, tolerance)?
+    } else {
+        guess_from_value(file, &value)?.reverify(file, tolerance)?
+    };
+    println!(
+        "{file}: final attitude error {:.3e} deg, final rate error {:.3e} (tolerance {tolerance:e}, {} steps)",
+        v.final_attitude_error_deg, v.final_rate_error, v.steps
+    );
+    Ok(())
+}

@@ -1,0 +1,91 @@
+//! Reading a plan file back and re-verifying it: its executed torques rebuilt from its nodes,
+//! segments and `executed` object, and integrated forward again (`slew verify`).
+
+use serde_json::Value;
+
+use crate::domain::error::{Result, SlewError};
+use crate::domain::scenario::Scenario;
+use crate::domain::units::NormalisedSlew;
+use crate::domain::verify::{verify, Verification};
+use crate::stage_two::executed::{ExecutedPlan, ExecutedTorque};
+use crate::stage_two::plan::Plan;
+use crate::stage_two::settings::LglSettings;
+
+/// The plan in `value`, read from the file `path` (named in errors).
+pub fn plan_from_value(path: &str, value: &Value) -> Result<Plan> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        SlewError::input(
+            path,
+            e.path().to_string(),
+            format!("{} (expected a plan written by `slew refine`)", e.inner()),
+        )
+    })
+}
+
+impl Plan {
+    /// Re-verifies this plan, read from `path`: its executable torque rebuilt from its nodes,
+    /// integrated forward.
+    pub fn reverify(&self, path: &str, tolerance: f64) -> Result<Verification> {
+        let scenario = Scenario::parse(
+            &format!("{path} (embedded scenario)"),
+            &self.scenario.to_string(),
+        )?;
+        LglSettings::from_scenario(&scenario)?;
+        let slew = NormalisedSlew::new(&scenario);
+        self.check_sizes(path)?;
+        let s = slew.scaling;
+        let torques: Vec<[f64; 3]> = self
+            .torques
+            .iter()
+            .map(|u| [u[0] / s.torque, u[1] / s.torque, u[2] / s.torque])
+            .collect();
+        let durations: Vec<f64> = self
+            .segment_durations
+            .iter()
+            .map(|&d| s.from_time(d))
+            .collect();
+        let executed = ExecutedTorque::new(
+            &self.segment_degrees,
+            &durations,
+            &torques,
+            slew.torque_limit,
+        );
+        let tf: f64 = durations.iter().sum();
+        let (torque, breaks) = self.executed.torque(&executed, slew.torque_limit, s, tf);
+        verify(&slew, tf, &torque, &breaks, tolerance)
+    }
+
+    /// The nodes, segments and executed joints must agree in number.
+    fn check_sizes(&self, path: &str) -> Result<()> {
+        let nodes: usize = self.segment_degrees.iter().map(|d| d + 1).sum();
+        if self.torques.len() != nodes || self.segment_durations.len() != self.segment_degrees.len()
+        {
+            return Err(SlewError::input(
+                path,
+                "torques",
+                format!(
+                    "expected {nodes} nodes for the segments given, got {}",
+                    self.torques.len()
+                ),
+            ));
+        }
+        if let ExecutedPlan::Interpolant {
+            joints: Some(joints),
+            ..
+        } = &self.executed
+        {
+            let expected = self.segment_degrees.len().saturating_sub(1);
+            if joints.len() != expected || joints.iter().any(|t| !t.is_finite()) {
+                return Err(SlewError::input(
+                    path,
+                    "executed.joints",
+                    format!(
+                        "expected {expected} finite times, one per joint of the segments given, \
+                         got {joints:?}"
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
