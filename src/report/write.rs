@@ -1,31 +1,33 @@
-//! Every output file goes through here: written whole or not at all.
+//! Every output file goes through here: written whole or not at all (a temporary beside the
+//! target, then a rename), so an interrupted run leaves the old file or none, never half.
 
 use serde::Serialize;
 
 use slew::domain::error::{Result, SlewError};
 
-/// Writes `value` as pretty JSON to `path` atomically: a temporary file beside it, then a
-/// rename, so an interrupted run leaves the old file or none, never half of one.
-pub fn write_json_atomic<T: Serialize>(path: &str, value: &T) -> Result<()> {
-    let text = serde_json::to_string_pretty(value)
-        .map_err(|e| SlewError::Bug(format!("cannot serialise {path}: {e}")))?;
+/// Writes `text` to `path` atomically.
+pub fn write_atomic(path: &str, text: &str) -> Result<()> {
     let target = std::path::Path::new(path);
     let dir = target
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(std::path::Path::new("."));
-    let name = target
-        .file_name()
-        .and_then(|n| n.to_str())
-        .unwrap_or("out.json");
+    let name = target.file_name().and_then(|n| n.to_str()).unwrap_or("out");
     let temporary = dir.join(format!(".{name}.{}.partial", std::process::id()));
     let io = |source| SlewError::Io {
         file: path.to_string(),
         source,
     };
-    std::fs::write(&temporary, text + "\n").map_err(io)?;
+    std::fs::write(&temporary, text).map_err(io)?;
     std::fs::rename(&temporary, target).map_err(|e| {
         let _ = std::fs::remove_file(&temporary);
         io(e)
     })
+}
+
+/// Writes `value` as pretty JSON (and a final newline) to `path` atomically.
+pub fn write_json_atomic<T: Serialize>(path: &str, value: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| SlewError::Bug(format!("cannot serialise {path}: {e}")))?;
+    write_atomic(path, &(text + "\n"))
 }
