@@ -1,10 +1,11 @@
-# slew: `make` builds, `make test` is the whole check CI runs, `make pipeline` plans the
-# dissertation's cases, `make bench` measures.
+# slew: `make` builds, `make test` is the whole check CI runs, `make pipeline` runs `slew diff`
+# (case F against case G) on the dissertation's cases, `make bench` measures, `make regression`
+# checks that every fixture's plans are still the recorded ones.
 CARGO ?= cargo
 SLEW := target/release/slew
 OUT ?= out
 
-.PHONY: all build test bench pipeline fmt clippy clean
+.PHONY: all build test rooms regression regression-run regression-record bench pipeline fmt clippy clean
 
 all: build
 
@@ -13,19 +14,41 @@ build:
 
 # Tests run the real solvers, so they are built optimised (profile.test has opt-level 3 and
 # --release shares the build with `make build`).
-test:
+test: rooms
 	$(CARGO) fmt --all -- --check
 	$(CARGO) clippy --workspace --all-targets --release --locked -- -D warnings
 	$(CARGO) test --workspace --release --locked
 	$(CARGO) run --release --locked -q -p slew-lgl --example double_integrator
 	$(CARGO) run --release --locked -q -p slew-swarm --example rosenbrock
+	$(CARGO) doc --workspace --no-deps --locked -q
+	$(MAKE) regression
+
+# No import circles in src/ and no arrow from a lower room to a higher one (docs/architecture.md).
+rooms:
+	python3 tools/check_rooms.py src
+
+# The plans of every fixture (`slew pipeline` on fixtures/cases and fixtures/random, and `make
+# pipeline`) against the recorded fingerprints: tf, status, switch times, segments, executed
+# plan, to 1e-12. After a change that is meant to change plans, `make regression-record` and
+# say why in the commit.
+REGRESSION := $(OUT)/regression
+regression: regression-run
+	python3 tools/plan_fingerprint.py compare $(REGRESSION) fixtures/regression/plans.json
+
+regression-run: build
+	@rm -rf $(REGRESSION) && mkdir -p $(REGRESSION)
+	@$(SLEW) pipeline fixtures/cases fixtures/random --out-dir $(REGRESSION)/fixtures > $(REGRESSION)/log.txt 2>&1
+	@$(MAKE) -s pipeline OUT=$(REGRESSION)/make_pipeline >> $(REGRESSION)/log.txt 2>&1
+
+regression-record: regression-run
+	python3 tools/plan_fingerprint.py record $(REGRESSION) fixtures/regression/plans.json
 
 bench: build
 	$(SLEW) bench --scenario fixtures/cases/case_b.json
 
-# The guess-vs-no-guess comparison (the dissertation's cases F and G) on case FG, case B and
-# the Bilimoria-Wie slew: one folder each under $(OUT) with the guess, both plans, diff.json
-# and diff.md; the tables are printed.
+# `slew diff` (not `slew pipeline`): the guess-vs-no-guess comparison (the dissertation's cases
+# F and G) on case FG, case B and the Bilimoria-Wie slew, one folder each under $(OUT) with the
+# guess, both plans, diff.json, diff.md and plots; the tables are printed.
 PIPELINE_CASES := case_fg case_b bw180
 pipeline: build
 	@mkdir -p $(OUT)

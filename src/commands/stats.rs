@@ -1,5 +1,5 @@
 //! Run statistics of stage one over swarm sizes and seeds (the dissertation's table in
-//! REFERENCE.md section 3).
+//! docs/method.md, section 3).
 
 use serde::Serialize;
 

@@ -1,4 +1,4 @@
-//! Attitude kinematics and dynamics of a rigid body (REFERENCE.md section 1).
+//! Attitude kinematics and dynamics of a rigid body (docs/method.md, section 1).
 //!
 //! Quaternions are `[e1, e2, e3, e4]`, scalar last, Hamilton's product, rotating body vectors
 //! into inertial ones; the kinematics are `e' = 1/2 e (x) [w, 0]` with `w` the body rates.
@@ -185,9 +185,9 @@ mod tests {
         let theta: f64 = 135f64.to_radians();
         let q = from_axis_angle(&[0.0, 0.0, 1.0], theta);
         let s = rotate(&q, &[1.0, 0.0, 0.0]);
-        // REFERENCE: a rotation theta about z turns b1 to [cos theta, sin theta, 0].
+        // docs/method.md, section 1: a rotation theta about z turns b1 to [cos theta, sin theta, 0].
         assert!((s[0] - theta.cos()).abs() < 1e-15 && (s[1] - theta.sin()).abs() < 1e-15);
-        // REFERENCE's closed form of the first column.
+        // docs/method.md's closed form of the first column.
         let e = q;
         let closed = [
             1.0 - 2.0 * (e[1] * e[1] + e[2] * e[2]),

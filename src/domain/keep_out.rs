@@ -1,5 +1,5 @@
 //! Keep-out cones around bright bodies: the sensor axis `s` must satisfy `s . d <= cos a`
-//! for every cone of unit direction `d` and half-angle `a` (REFERENCE.md section 1).
+//! for every cone of unit direction `d` and half-angle `a` (docs/method.md, section 1).
 
 use crate::domain::attitude::{dot, Vector3};
 

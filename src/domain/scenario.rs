@@ -1,7 +1,7 @@
 //! Scenario files: the spacecraft, the slew and the keep-out cones, in physical units.
 //!
 //! A file is parsed strictly (unknown fields are errors, every error names its field path),
-//! then validated into a [`Scenario`]. The solvers work in normalised units (REFERENCE.md
+//! then validated into a [`Scenario`]. The solvers work in normalised units (docs/method.md,
 //! section 1): time in `sqrt(I_ref / M_ref)`, torque in `M_ref`, inertia in `I_ref`, with
 //! `I_ref` the largest principal inertia and `M_ref` the largest torque limit; `units::Scaling`
 //! converts back, so every time a user sees is in the scenario's own units.

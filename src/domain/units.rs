@@ -1,4 +1,4 @@
-//! A scenario in the solvers' normalised units (REFERENCE.md section 1), and the measures of a
+//! A scenario in the solvers' normalised units (docs/method.md, section 1), and the measures of a
 //! trajectory that both stages and the verification share: torque excess and cone intrusion.
 
 use serde::{Deserialize, Serialize};

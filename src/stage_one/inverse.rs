@@ -1,5 +1,5 @@
 //! Stage one's fitness: inverse dynamics of a B-spline attitude (Basu 2018, chapter 4;
-//! REFERENCE.md section 3).
+//! docs/method.md, section 3).
 //!
 //! A particle is `[alpha P1..Pn, beta P1..Pn, theta P1..Pn, tf]`. Each angle is a clamped
 //! cubic spline with control points `[v0, v0, P1..Pn, vf, vf]`, so its slope is zero at both
@@ -13,7 +13,7 @@
 //! axis, whichever way, is a small change of alpha or beta. Measured in the body frame, an
 //! eigenaxis along z sits at the pole beta = pi/2, on the bound of the search box: tilts that
 //! swing the sensor one way round a cone are then a step of beta away and the mirror tilts a
-//! half-turn of alpha away, and the swarm on case B only ever tried the first (REFERENCE.md
+//! half-turn of alpha away, and the swarm on case B only ever tried the first (docs/method.md,
 //! section 3 measures the angles in the body frame).
 
 use serde::{Deserialize, Serialize};
@@ -378,7 +378,7 @@ impl InverseDynamics {
     }
 }
 
-/// Rows 1-3 of `2 E(e) v` (REFERENCE.md section 1).
+/// Rows 1-3 of `2 E(e) v` (docs/method.md, section 1).
 #[inline(always)]
 fn body_rates(e: &Quaternion, v: &Quaternion) -> Vector3 {
     [

@@ -1,5 +1,5 @@
 //! Stage two: the slew posed to the LGL engine ([`problem`]) and refined in passes
-//! ([`refine`]): a first solve on a uniform mesh from a start (stage one's guess, or the
+//! ([`refine()`]): a first solve on a uniform mesh from a start (stage one's guess, or the
 //! eigenaxis rotation without one), solves on meshes whose segments end at the detected
 //! switches ([`mesh`]), solves with the cones tightened where the path enters them between
 //! the nodes, and the plan ([`plan`]) executed as switch times or corrected polynomials

@@ -1,5 +1,5 @@
 //! Costates from the NLP's multipliers: the covector mapping (`lambda = -nu / w`, Fahroo & Ross
-//! 2001; REFERENCE.md section 4) and a fitted estimate free of the LGL zig-zag.
+//! 2001; docs/method.md, section 4) and a fitted estimate free of the LGL zig-zag.
 //!
 //! The KKT conditions make the raw estimate satisfy the collocated adjoint equation
 //! `D lambda + (T/2) f_x' lambda + g_x' mu / w = 0` at the interior nodes of each segment only.

@@ -1,5 +1,5 @@
 //! Legendre-Gauss-Lobatto nodes, quadrature weights and the differentiation matrix
-//! (Canuto, Hussaini, Quarteroni & Zang, *Spectral Methods*, 2006, section 2.3; REFERENCE.md
+//! (Canuto, Hussaini, Quarteroni & Zang, *Spectral Methods*, 2006, section 2.3; docs/method.md
 //! section 4).
 //!
 //! The `N + 1` nodes on [-1, 1] are the ends and the roots of `P_N'`. They are found by Newton

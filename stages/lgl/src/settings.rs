@@ -119,27 +119,23 @@ pub struct SqpSettings {
     /// Iteration limit. Default 300.
     pub max_iterations: usize,
     /// Largest constraint violation (defects are in state units per normalised time) accepted
-    /// at convergence. Default 1e-7: tighter than clarabel's own accuracy lets the last steps
-    /// achieve reliably, and far below what the executed plan's 0.1 deg needs.
+    /// at convergence. Default 1e-7: as tight as clarabel's own accuracy lets the last steps
+    /// achieve reliably.
     pub feasibility_tolerance: f64,
     /// Largest KKT stationarity residual accepted at convergence. Default 1e-6.
     pub optimality_tolerance: f64,
     /// Hessian of the Lagrangian: `exact` (per-node blocks by differences of the analytic
     /// gradients, eigenvalues clipped) or `identity` (the adaptive proximal term alone, a
-    /// damped sequential linear programming that converges linearly). Default exact.
+    /// damped sequential linear programming that converges linearly). Default `exact`.
     pub hessian: HessianKind,
     /// Smallest eigenvalue kept in each Hessian block. Default 1e-6.
     pub hessian_floor: f64,
     /// Weight on the clipped curvature of the exact Hessian blocks, in (0, 1]. Default 0.03.
-    /// Clipping a node's block keeps the positive half of an indefinite form (the attitude
-    /// kinematics are bilinear in quaternion and rate) and drops the negative half, so at full
-    /// weight the model charges for moves that cost the true Lagrangian nothing and the QP
-    /// takes full but short steps: case FG's guesses crept 30 steps down the slope of tf
-    /// below 2.92. Measured on 20 stage-one guesses of cases FG, A and B: 0.01, 0.03 and 0.1
-    /// all end every FG and B guess on the best optimum in a third to a tenth of the full-weight
-    /// iterations; 0.03 was fastest in all (27.6 s for the 60 refinements against 30.5 and
-    /// 31.8 s) and left one case A guess on a local optimum (2.928), 0.01 and 0.1 none. On a
-    /// 4 x 13 first mesh 0.01 ended one case A switch mesh on a worse point.
+    /// Clipping a node's block keeps the positive half of an indefinite form (dynamics
+    /// bilinear in state and control, say) and drops the negative half, so at full weight the
+    /// model charges for moves that cost the true Lagrangian nothing and the QP takes full but
+    /// short steps; with a small weight the adaptive proximal term limits the steps instead.
+    /// The measurements behind 0.03 are in the slew repository's docs/tuning.md.
     pub curvature_weight: f64,
     /// Penalty on elastic slacks when a QP's linearisation is inconsistent. Default 1e4.
     pub elastic_penalty: f64,
@@ -149,22 +145,19 @@ pub struct SqpSettings {
     /// against the largest merit of the current and the last `merit_memory` iterates, 0 for
     /// a monotone search. Default 4: near a bang-bang optimum the full SQP step raises the l1
     /// merit by second-order constraint errors (the Maratos effect) and a monotone search
-    /// needs a second-order-correction QP nearly every iteration; with memory 4 the full step
-    /// is taken and the QPs per solve fall by 40 %, at unchanged optima (case FG, case A,
-    /// case B, Bilimoria-Wie, stage-one seeds 1-6).
+    /// needs a second-order-correction QP nearly every iteration; with a memory the full step
+    /// is taken and fewer QPs are solved (docs/tuning.md).
     pub merit_memory: usize,
     /// Stop with status `stalled` when this many iterations in a row have not lowered the
     /// best tf of the near-feasible iterates (violation within 100 times the tolerance) by
-    /// more than 1e-8 of it; 0 never stops. Default 30: on case B's
-    /// switch mesh, where the path touches the Sun cone at one instant, the SQP otherwise
-    /// wanders within 1e-6 of tf until the iteration limit.
+    /// more than 1e-8 of it; 0 never stops. Default 30: where a path constraint is touched at
+    /// one instant the multipliers are not unique and the SQP otherwise wanders within 1e-6
+    /// of tf until the iteration limit.
     pub stall_iterations: usize,
     /// When clarabel refines each KKT solve iteratively. Default `never`: refinement takes
-    /// about a third of every QP, and without it the SQP reached the same optima in as many
-    /// iterations (20 stage-one guesses of cases FG, A and B, 6 of Bilimoria-Wie). With the
-    /// full-weight Hessian (`curvature_weight` 1) the free-length switch meshes did need it:
-    /// case A's took 3 to 4 times the iterations and 3 of 6 guesses ended on a worse point;
-    /// `auto` refines on free-length meshes only.
+    /// about a third of every QP and, with the weighted curvature, buys no iterations; with
+    /// `curvature_weight` 1 the free-length meshes need it, which `auto` gives
+    /// (docs/tuning.md).
     pub qp_refinement: QpRefinement,
 }
 

@@ -35,8 +35,8 @@ pub struct SwarmSettings {
     pub cognitive: f64,
     /// Social factor: the pull towards the swarm's best is this times U[0, 1). Default 1.49445.
     pub social: f64,
-    /// Velocity bound per element as a fraction of (upper - lower). Default 0.15 (Basu: 1.0;
-    /// on the keep-out cases a tighter clamp keeps particles from bouncing between the bounds).
+    /// Velocity bound per element as a fraction of (upper - lower). Default 0.15 (Basu: 1.0; a
+    /// tighter clamp keeps particles from bouncing between the bounds).
     pub velocity_fraction: f64,
     /// Stagnation checks begin after this fraction of the iterations. Default 0.1.
     pub stagnation_start: f64,
@@ -55,11 +55,10 @@ pub struct SwarmSettings {
     /// Independent sub-swarms (the island model): the particles are cut into this many
     /// contiguous blocks, each particle's social pull is towards the best of its own block,
     /// and the answer is the best of all blocks; fewer islands are used where there are not
-    /// [`MIN_ISLAND_PARTICLES`] particles for each. Default 8 (Basu: 1). One swarm commits early
-    /// to one way round a cone, by chance: on case B (500 particles, seeds 1-20) one swarm
-    /// went above the Sun, into the closed Sun-Moon corridor, 11 times in 20, and 8 islands
-    /// never (a prototype with 2 and 4 islands: 6 and 1 times); the median tf fell from 4.41
-    /// to 3.85.
+    /// [`MIN_ISLAND_PARTICLES`] particles for each. Default 8 (Basu: 1). One swarm commits
+    /// early, by chance, to one basin of a multimodal function; islands search several and
+    /// keep the best (the two-basin test; docs/tuning.md in the slew repository for the
+    /// spacecraft measurements).
     pub islands: usize,
 }
 

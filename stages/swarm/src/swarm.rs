@@ -3,7 +3,7 @@
 //! parallel, and optionally cut into islands (independent sub-swarms whose best of all is the
 //! answer).
 //!
-//! The loop is argmin's shape: [`Swarm::step`] takes one iteration and [`Swarm::terminate`]
+//! The loop is argmin's shape: [`Swarm::step`] takes one iteration and `Swarm::terminate`
 //! holds the stopping tests. It is pure apart from the reductions, which run in particle
 //! order: the swarm's trajectory depends on the seed alone, never on the number of threads.
 

@@ -1,10 +1,10 @@
 //! Sequential quadratic programming on the transcribed NLP (Nocedal & Wright, *Numerical
-//! Optimization*, 2nd ed., chapter 18): QP subproblems solved by clarabel ([`qp`]), an exact
-//! Hessian per node made positive semidefinite ([`hessian`]), an l1-merit backtracking line
-//! search ([`merit`]), and elastic mode (l1 slacks on the linearised constraints) when a
+//! Optimization*, 2nd ed., chapter 18): QP subproblems solved by clarabel (`qp`), an exact
+//! Hessian per node made positive semidefinite (`hessian`), an l1-merit backtracking line
+//! search (`merit`), and elastic mode (l1 slacks on the linearised constraints) when a
 //! linearisation is inconsistent.
 //!
-//! The loop is argmin's shape: [`Sqp::step`] takes one iteration and [`Sqp::terminate`] holds
+//! The loop is argmin's shape: [`Sqp::step`] takes one iteration and `Sqp::terminate` holds
 //! every stopping test, asked at the points of the iteration where each can be decided.
 
 mod hessian;
