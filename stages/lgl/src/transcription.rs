@@ -220,29 +220,43 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
     }
 
     /// Evaluates every constraint and Jacobian entry at `z` into `eval`; `pattern` is called
-    /// with every entry's position, in the same order as the values.
+    /// with every entry's position, in the same order as the values. Rows: the defects, the
+    /// fixed fractions and the boundary conditions (equalities), then the path constraints,
+    /// the final-time bounds, the segments' minimum durations and the variable bounds.
     pub(crate) fn assemble(
         &self,
         z: &[f64],
         eval: &mut Evaluation,
         pattern: &mut dyn FnMut(Entry),
     ) {
-        let (nx, nu, np) = (self.nx, self.nu, self.np);
         eval.equality.clear();
         eval.inequality.clear();
         eval.jacobian.clear();
+        let mut rows = Rows {
+            eval,
+            pattern,
+            row: 0,
+        };
+        self.defects(z, &mut rows);
+        self.fixed_fractions(z, &mut rows);
+        for &(i, v) in &self.fixed_boundary {
+            rows.emit(i, 1.0);
+            rows.equality(z[i] - v);
+        }
+        let equality_rows = rows.row;
+        self.path_constraints(z, &mut rows);
+        let path_rows = rows.row - equality_rows;
+        self.time_and_bounds(z, &mut rows);
+        debug_assert_eq!(path_rows, self.np * self.control_nodes);
+        debug_assert!(equality_rows == rows.eval.equality.len());
+    }
+
+    /// Defects at every node of every segment: `sum_l D_il X_l - (T_k / 2) f(X_i, U_i)`.
+    fn defects(&self, z: &[f64], rows: &mut Rows) {
+        let (nx, nu) = (self.nx, self.nu);
         let mut f = vec![0.0; nx];
         let mut fx = vec![0.0; nx * nx];
         let mut fu = vec![0.0; nx * nu];
-        let mut g = vec![0.0; np];
-        let mut gx = vec![0.0; np * nx];
-        let mut gu = vec![0.0; np * nu];
-        let mut row = 0;
-        let mut emit = |eval: &mut Evaluation, row: usize, col: usize, value: f64| {
-            pattern(Entry { row, col });
-            eval.jacobian.push(value);
-        };
-        // Defects.
         for k in 0..self.segments() {
             let rule = &self.rules[k];
             let n = rule.len();
@@ -260,98 +274,92 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
                         let d = rule.d(i, l);
                         value += d * z[self.x_index(self.state_node(k, l), j)];
                         let extra = if l == i { -half * fx[j * nx + j] } else { 0.0 };
-                        emit(eval, row, self.x_index(self.state_node(k, l), j), d + extra);
+                        rows.emit(self.x_index(self.state_node(k, l), j), d + extra);
                     }
                     for m in 0..nx {
                         if m != j {
-                            emit(eval, row, self.x_index(s, m), -half * fx[j * nx + m]);
+                            rows.emit(self.x_index(s, m), -half * fx[j * nx + m]);
                         }
                     }
                     for m in 0..nu {
-                        emit(eval, row, self.u_index(c, m), -half * fu[j * nu + m]);
+                        rows.emit(self.u_index(c, m), -half * fu[j * nu + m]);
                     }
-                    emit(eval, row, self.t_index(k), -0.5 * f[j]);
-                    eval.equality.push(value);
-                    row += 1;
+                    rows.emit(self.t_index(k), -0.5 * f[j]);
+                    rows.equality(value);
                 }
             }
         }
-        // Fixed fractions: T_k - h_k sum T = 0 for all but the last segment.
+    }
+
+    /// Fixed fractions: `T_k - h_k sum T = 0` for all but the last segment.
+    fn fixed_fractions(&self, z: &[f64], rows: &mut Rows) {
         if let SegmentLengths::Fixed(fractions) = &self.mesh.lengths {
             let tf = self.final_time(z);
             for (k, h) in fractions.iter().enumerate().take(self.segments() - 1) {
                 for m in 0..self.segments() {
                     let coefficient = if m == k { 1.0 - h } else { -h };
-                    emit(eval, row, self.t_index(m), coefficient);
+                    rows.emit(self.t_index(m), coefficient);
                 }
-                eval.equality.push(z[self.t_index(k)] - h * tf);
-                row += 1;
+                rows.equality(z[self.t_index(k)] - h * tf);
             }
         }
-        // Boundary conditions.
-        for &(i, v) in &self.fixed_boundary {
-            emit(eval, row, i, 1.0);
-            eval.equality.push(z[i] - v);
-            row += 1;
+    }
+
+    /// The problem's path constraints `g(x, u) <= 0` at every node.
+    fn path_constraints(&self, z: &[f64], rows: &mut Rows) {
+        let (nx, nu, np) = (self.nx, self.nu, self.np);
+        if np == 0 {
+            return;
         }
-        let equality_rows = row;
-        // Path constraints.
-        let mut in_row = 0;
-        if np > 0 {
-            for k in 0..self.segments() {
-                for i in 0..self.rules[k].len() {
-                    let s = self.state_node(k, i);
-                    let c = self.control_node(k, i);
-                    let x = &z[self.x_index(s, 0)..self.x_index(s, 0) + nx];
-                    let u = &z[self.u_index(c, 0)..self.u_index(c, 0) + nu];
-                    self.problem.path(x, u, &mut g);
-                    self.problem.path_jacobian(x, u, &mut gx, &mut gu);
-                    for p in 0..np {
-                        let r = equality_rows + in_row;
-                        for m in 0..nx {
-                            emit(eval, r, self.x_index(s, m), gx[p * nx + m]);
-                        }
-                        for m in 0..nu {
-                            emit(eval, r, self.u_index(c, m), gu[p * nu + m]);
-                        }
-                        eval.inequality.push(g[p]);
-                        in_row += 1;
+        let mut g = vec![0.0; np];
+        let mut gx = vec![0.0; np * nx];
+        let mut gu = vec![0.0; np * nu];
+        for k in 0..self.segments() {
+            for i in 0..self.rules[k].len() {
+                let s = self.state_node(k, i);
+                let c = self.control_node(k, i);
+                let x = &z[self.x_index(s, 0)..self.x_index(s, 0) + nx];
+                let u = &z[self.u_index(c, 0)..self.u_index(c, 0) + nu];
+                self.problem.path(x, u, &mut g);
+                self.problem.path_jacobian(x, u, &mut gx, &mut gu);
+                for p in 0..np {
+                    for m in 0..nx {
+                        rows.emit(self.x_index(s, m), gx[p * nx + m]);
                     }
+                    for m in 0..nu {
+                        rows.emit(self.u_index(c, m), gu[p * nu + m]);
+                    }
+                    rows.inequality(g[p]);
                 }
             }
         }
-        let path_rows = in_row;
-        // Final-time bounds.
+    }
+
+    /// The final-time bounds, the segments' minimum durations and the variable bounds.
+    fn time_and_bounds(&self, z: &[f64], rows: &mut Rows) {
         let tf = self.final_time(z);
         let (tf_lo, tf_hi) = self.bounds.final_time;
         for (sign, value) in [(1.0, tf - tf_hi), (-1.0, tf_lo - tf)] {
             for m in 0..self.segments() {
-                emit(eval, equality_rows + in_row, self.t_index(m), sign);
+                rows.emit(self.t_index(m), sign);
             }
-            eval.inequality.push(value);
-            in_row += 1;
+            rows.inequality(value);
         }
-        // Segment minimum durations.
         if let Some(tmin) = self.minimum_duration() {
             for k in 0..self.segments() {
-                emit(eval, equality_rows + in_row, self.t_index(k), -1.0);
-                eval.inequality.push(tmin - z[self.t_index(k)]);
-                in_row += 1;
+                rows.emit(self.t_index(k), -1.0);
+                rows.inequality(tmin - z[self.t_index(k)]);
             }
         }
-        // Variable bounds.
         for &(i, b, upper) in &self.bounded {
             let (sign, value) = if upper {
                 (1.0, z[i] - b)
             } else {
                 (-1.0, b - z[i])
             };
-            emit(eval, equality_rows + in_row, i, sign);
-            eval.inequality.push(value);
-            in_row += 1;
+            rows.emit(i, sign);
+            rows.inequality(value);
         }
-        debug_assert_eq!(path_rows, self.np * self.control_nodes);
-        debug_assert!(equality_rows == eval.equality.len());
     }
 
     /// Clamps `z` into the variable bounds.
@@ -399,5 +407,33 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
                 }
             }
         }
+    }
+}
+
+/// The rows being assembled: values into `eval`, every Jacobian entry's position to `pattern`.
+struct Rows<'e, 'p> {
+    eval: &'e mut Evaluation,
+    pattern: &'p mut dyn FnMut(Entry),
+    /// The row being filled.
+    row: usize,
+}
+
+impl Rows<'_, '_> {
+    /// A Jacobian entry of the current row.
+    fn emit(&mut self, col: usize, value: f64) {
+        (self.pattern)(Entry { row: self.row, col });
+        self.eval.jacobian.push(value);
+    }
+
+    /// Closes the current row as an equality of value `value`.
+    fn equality(&mut self, value: f64) {
+        self.eval.equality.push(value);
+        self.row += 1;
+    }
+
+    /// Closes the current row as an inequality `value <= 0`.
+    fn inequality(&mut self, value: f64) {
+        self.eval.inequality.push(value);
+        self.row += 1;
     }
 }

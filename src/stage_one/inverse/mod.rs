@@ -1,0 +1,325 @@
+//! Stage one's fitness: inverse dynamics of a B-spline attitude (Basu 2018, chapter 4;
+//! docs/method.md, section 3).
+//!
+//! A particle is `[alpha P1..Pn, beta P1..Pn, theta P1..Pn, tf]`. Each angle is a clamped
+//! cubic spline with control points `[v0, v0, P1..Pn, vf, vf]`, so its slope is zero at both
+//! ends and the slew is rest-to-rest by construction. The relative rotation
+//! `r = [lambda sin(theta/2), cos(theta/2)]`, `lambda = F [cos b cos a, cos b sin a, sin b]`, is
+//! unit exactly; the attitude is `q = q0 (x) r`, whose body rates equal those of `r`. Rates and
+//! torques follow by differentiation, so the end conditions hold exactly and no integrator runs.
+//!
+//! `F` is the eigenaxis frame (`eigenaxis_frame`): a fixed rotation whose first column is the
+//! eigenaxis of the whole slew, so alpha = beta = 0 is the eigenaxis and every tilt of the
+//! axis, whichever way, is a small change of alpha or beta. Measured in the body frame, an
+//! eigenaxis along z sits at the pole beta = pi/2, on the bound of the search box: tilts that
+//! swing the sensor one way round a cone are then a step of beta away and the mirror tilts a
+//! half-turn of alpha away, and the swarm on case B only ever tried the first (the dissertation
+//! measures the angles in the body frame; docs/method.md, section 7).
+
+mod eigenaxis;
+mod kernel;
+#[cfg(test)]
+mod tests;
+
+pub use eigenaxis::eigenaxis_frame;
+
+use serde::{Deserialize, Serialize};
+use slew_swarm::{BasisTable, Bounds, ClampedCubic, Fitness, Objective};
+
+use crate::domain::attitude::{
+    cross, multiply, rotate, to_axis_angle, torque_for, unit, Quaternion, Vector3,
+};
+use crate::domain::units::{NormalisedSlew, Trajectory};
+use crate::stage_one::fast_trig::sin_cos_small;
+
+/// The largest number of free control points per angle a particle may have.
+pub const MAX_FREE_CONTROL_POINTS: usize = 28;
+
+/// Penalty weights of the cost `J = k_t tf + k_M sum torque excess + k_c sum cone excess`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Weights {
+    /// `k_t`, on the final time.
+    pub time: f64,
+    /// `k_M`, on torque excess.
+    pub torque: f64,
+    /// `k_c`, on cone excess.
+    pub cone: f64,
+}
+
+/// The weight sets of the dissertation's two codes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum WeightSet {
+    /// MATLAB: `k_t = 100, k_M = 100, k_c = 1e5` (so `J / 100 = tf` when feasible).
+    Matlab,
+    /// C++: `k_t = 10, k_M = 1000, k_c = 1e5`. The default: torque excess priced ten times
+    /// higher against cone excess, which on case B turns 3 of 20 feasible runs into 15.
+    #[default]
+    Cpp,
+}
+
+impl WeightSet {
+    /// The weights.
+    pub fn weights(self) -> Weights {
+        match self {
+            Self::Matlab => Weights {
+                time: 100.0,
+                torque: 100.0,
+                cone: 1e5,
+            },
+            Self::Cpp => Weights {
+                time: 10.0,
+                torque: 1000.0,
+                cone: 1e5,
+            },
+        }
+    }
+
+    /// The name used on the command line and in outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Matlab => "matlab",
+            Self::Cpp => "cpp",
+        }
+    }
+}
+
+/// Value, first and second time derivative of alpha, beta and theta at one instant.
+pub type AngleDerivatives = [[f64; 3]; 3];
+
+/// The relative attitude and what follows from it at one instant.
+#[derive(Debug, Clone, Copy)]
+pub struct RelativeState {
+    /// Rotation from the initial attitude.
+    pub rotation: Quaternion,
+    /// Body rates.
+    pub rates: Vector3,
+    /// Torques by inverse dynamics.
+    pub torques: Vector3,
+    /// Sensor axis in the initial attitude's frame.
+    pub sensor: Vector3,
+}
+
+/// The inverse-dynamics fitness of one slew.
+pub struct InverseDynamics {
+    spline: ClampedCubic,
+    samples: BasisTable,
+    free: usize,
+    /// Columns of the eigenaxis frame `F`, in the initial attitude's frame.
+    frame: [Vector3; 3],
+    start: Vector3,
+    end: Vector3,
+    initial: Quaternion,
+    sensor_axis: Vector3,
+    inertia: Vector3,
+    torque_limit: Vector3,
+    /// Cone axes in the initial attitude's frame (`R(q0)^T d`) and `cos` of their half-angles,
+    /// so the kernel needs the sensor only relative to the start.
+    cone_axes: Vec<Vector3>,
+    cone_cos: Vec<f64>,
+    weights: Weights,
+    time_bounds: (f64, f64),
+}
+
+impl InverseDynamics {
+    /// The fitness at `sample_count` equally spaced times with `free` free control points per
+    /// angle. `free` must be in `1..=MAX_FREE_CONTROL_POINTS` and `sample_count >= 2` (the
+    /// settings check both).
+    pub fn new(slew: &NormalisedSlew, free: usize, sample_count: usize, weights: Weights) -> Self {
+        let spline = ClampedCubic::uniform(free + 4).expect("at least 5 control points");
+        let samples = spline
+            .tabulate(&crate::domain::units::uniform_parameters(sample_count))
+            .expect("parameters in [0, 1]");
+        let to_initial = crate::domain::attitude::conjugate(&slew.initial);
+        // At theta = 0 the axis has no effect on the attitude or its rates, so the axis
+        // splines may start anywhere: starting them at the eigenaxis (alpha = beta = 0 in the
+        // eigenaxis frame) puts the eigenaxis slew (every axis control point zero) at the
+        // centre of the search space.
+        let (frame, angle) = eigenaxis_frame(&slew.initial, &slew.target);
+
+        Self {
+            spline,
+            samples,
+            free,
+            frame,
+            start: [0.0, 0.0, 0.0],
+            end: [0.0, 0.0, angle],
+            initial: slew.initial,
+            sensor_axis: slew.sensor_axis,
+            inertia: slew.inertia,
+            torque_limit: slew.torque_limit,
+            cone_axes: slew
+                .keep_out
+                .iter()
+                .map(|c| rotate(&to_initial, &c.direction))
+                .collect(),
+            cone_cos: slew.keep_out.iter().map(|c| c.cos_half_angle).collect(),
+            weights,
+            time_bounds: slew.final_time,
+        }
+    }
+
+    /// Search bounds: alpha in [-pi, pi], beta in [-pi/2, pi/2], theta in [-pi, pi], tf in the
+    /// scenario's bounds.
+    pub fn bounds(&self) -> Bounds {
+        use std::f64::consts::{FRAC_PI_2, PI};
+        let n = self.free;
+        let mut lower = Vec::with_capacity(3 * n + 1);
+        let mut upper = Vec::with_capacity(3 * n + 1);
+        for (lo, hi) in [(-PI, PI), (-FRAC_PI_2, FRAC_PI_2), (-PI, PI)] {
+            lower.extend(std::iter::repeat_n(lo, n));
+            upper.extend(std::iter::repeat_n(hi, n));
+        }
+        lower.push(self.time_bounds.0);
+        upper.push(self.time_bounds.1);
+        Bounds { lower, upper }
+    }
+
+    /// End values of alpha, beta, theta (the start values are zero): `[0, 0, slew angle]`.
+    pub fn end_angles(&self) -> Vector3 {
+        self.end
+    }
+
+    /// Columns of the eigenaxis frame in which alpha and beta are measured.
+    pub fn frame(&self) -> [Vector3; 3] {
+        self.frame
+    }
+
+    /// The final time (normalised) of a particle.
+    pub fn final_time(&self, particle: &[f64]) -> f64 {
+        particle[3 * self.free]
+    }
+
+    /// The full control points `[v0, v0, P1..Pn, vf, vf]` of angle `k` (0 alpha, 1 beta,
+    /// 2 theta), in a fixed-size buffer of which the first `free + 4` entries count.
+    #[inline(always)]
+    fn control_points(&self, particle: &[f64], k: usize) -> [f64; MAX_FREE_CONTROL_POINTS + 4] {
+        let mut p = [0.0; MAX_FREE_CONTROL_POINTS + 4];
+        self.fill_control_points(particle, k, &mut p);
+        p
+    }
+
+    #[inline(always)]
+    fn fill_control_points(&self, particle: &[f64], k: usize, p: &mut [f64]) {
+        let n = self.free;
+        p[0] = self.start[k];
+        p[1] = self.start[k];
+        p[2..2 + n].copy_from_slice(&particle[k * n..(k + 1) * n]);
+        p[2 + n] = self.end[k];
+        p[3 + n] = self.end[k];
+    }
+
+    /// The three angle splines' full control points, for output.
+    pub fn all_control_points(&self, particle: &[f64]) -> [Vec<f64>; 3] {
+        let n = self.free + 4;
+        [0, 1, 2].map(|k| self.control_points(particle, k)[..n].to_vec())
+    }
+
+    /// Angles and their time derivatives at normalised time `u = t / tf`.
+    pub fn angles_at(&self, particle: &[f64], u: f64) -> AngleDerivatives {
+        let tf = self.final_time(particle);
+        let n = self.free + 4;
+        [0, 1, 2].map(|k| {
+            let [v, d, dd] = self
+                .spline
+                .evaluate(&self.control_points(particle, k)[..n], u);
+            [v, d / tf, dd / (tf * tf)]
+        })
+    }
+
+    /// The state at one instant from the angles and their derivatives.
+    #[inline(always)]
+    pub fn relative_state(&self, angles: &AngleDerivatives) -> RelativeState {
+        let [[a, da, dda], [b, db, ddb], [th, dth, ddth]] = *angles;
+        // The angles lie within the control points' hull, inside the search bounds (|x| <= pi).
+        let (sa, ca) = sin_cos_small(a);
+        let (sb, cb) = sin_cos_small(b);
+        let (sh, ch) = sin_cos_small(0.5 * th);
+        let (dh, ddh) = (0.5 * dth, 0.5 * ddth);
+        // Axis lambda and its first two derivatives (chain rule through alpha and beta).
+        let l = [cb * ca, cb * sa, sb];
+        let dl = [
+            -sb * db * ca - cb * sa * da,
+            -sb * db * sa + cb * ca * da,
+            cb * db,
+        ];
+        let sq = da * da + db * db;
+        let ddl = [
+            -cb * ca * sq - sb * ca * ddb + 2.0 * sb * sa * da * db - cb * sa * dda,
+            -cb * sa * sq - sb * sa * ddb - 2.0 * sb * ca * da * db + cb * ca * dda,
+            -sb * db * db + cb * ddb,
+        ];
+        let [l, dl, ddl] = [l, dl, ddl].map(|v| self.out_of_frame(&v));
+        // Euler parameters e = [lambda sin h, cos h], h = theta / 2, and derivatives.
+        let e = [l[0] * sh, l[1] * sh, l[2] * sh, ch];
+        let k1 = ch * dh;
+        let k2 = -sh * dh * dh + ch * ddh;
+        let de = [
+            dl[0] * sh + l[0] * k1,
+            dl[1] * sh + l[1] * k1,
+            dl[2] * sh + l[2] * k1,
+            -sh * dh,
+        ];
+        let dde = [
+            ddl[0] * sh + 2.0 * dl[0] * k1 + l[0] * k2,
+            ddl[1] * sh + 2.0 * dl[1] * k1 + l[1] * k2,
+            ddl[2] * sh + 2.0 * dl[2] * k1 + l[2] * k2,
+            -ch * dh * dh - sh * ddh,
+        ];
+        // w = 2 E(e) e' and w' = 2 E(e) e'' (rows 1-3 of E(e') e' vanish identically).
+        let rates = body_rates(&e, &de);
+        let rate_derivative = body_rates(&e, &dde);
+        let torques = torque_for(&self.inertia, &rates, &rate_derivative);
+        RelativeState {
+            rotation: e,
+            rates,
+            torques,
+            sensor: rotate(&e, &self.sensor_axis),
+        }
+    }
+
+    /// The trajectory at normalised times `u` in [0, 1] (normalised units, inertial attitude).
+    pub fn trajectory(&self, particle: &[f64], parameters: &[f64]) -> Trajectory {
+        let tf = self.final_time(particle);
+        let mut out = Trajectory::default();
+        for &u in parameters {
+            let state = self.relative_state(&self.angles_at(particle, u));
+            let q = multiply(&self.initial, &state.rotation);
+            out.t.push(u * tf);
+            out.quaternion.push(q);
+            out.rates.push(state.rates);
+            out.torques.push(state.torques);
+            out.sensor.push(rotate(&self.initial, &state.sensor));
+        }
+        out
+    }
+
+    /// The torques at normalised time `u`, for forward integration.
+    pub fn torque_at(&self, particle: &[f64], u: f64) -> Vector3 {
+        self.relative_state(&self.angles_at(particle, u)).torques
+    }
+
+    /// Knot parameters in (0, 1), where torques have kinks: integrator breakpoints.
+    pub fn breakpoints(&self) -> &[f64] {
+        self.spline.interior_knots()
+    }
+}
+
+impl InverseDynamics {
+    /// `F v`: a vector given in the eigenaxis frame, in the initial attitude's frame.
+    #[inline(always)]
+    fn out_of_frame(&self, v: &Vector3) -> Vector3 {
+        let [c0, c1, c2] = &self.frame;
+        [0, 1, 2].map(|i| c0[i] * v[0] + c1[i] * v[1] + c2[i] * v[2])
+    }
+}
+
+/// Rows 1-3 of `2 E(e) v` (docs/method.md, section 1).
+#[inline(always)]
+fn body_rates(e: &Quaternion, v: &Quaternion) -> Vector3 {
+    [
+        2.0 * (e[3] * v[0] + e[2] * v[1] - e[1] * v[2] - e[0] * v[3]),
+        2.0 * (-e[2] * v[0] + e[3] * v[1] + e[0] * v[2] - e[1] * v[3]),
+        2.0 * (e[1] * v[0] - e[0] * v[1] + e[3] * v[2] - e[2] * v[3]),
+    ]
+}
