@@ -174,25 +174,7 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
         Some(a) => direction(file, "sensor_axis", a)?,
         None => [1.0, 0.0, 0.0],
     };
-    let mut keep_out = Vec::with_capacity(f.keep_out.len());
-    for (i, cone) in f.keep_out.iter().enumerate() {
-        let field = format!("keep_out[{i}]");
-        if cone.name.trim().is_empty() {
-            return Err(err(
-                &format!("{field}.name"),
-                "expected a non-empty name".into(),
-            ));
-        }
-        let d = direction(file, &format!("{field}.direction"), cone.direction)?;
-        let a = cone.half_angle_deg;
-        if !(a.is_finite() && a > 0.0 && a < 90.0) {
-            return Err(err(
-                &format!("{field}.half_angle_deg"),
-                format!("expected an angle strictly between 0 and 90 degrees, got {a}"),
-            ));
-        }
-        keep_out.push(KeepOut::new(&cone.name, d, a.to_radians()));
-    }
+    let keep_out = cones(file, &f.keep_out)?;
     let (lo, hi) = (f.final_time.min, f.final_time.max);
     for (field, v) in [("final_time.min", lo), ("final_time.max", hi)] {
         if !(v.is_finite() && v > 0.0) {
@@ -243,6 +225,31 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
         }
     }
     Ok(scenario)
+}
+
+/// The keep-out cones: named, a non-zero direction, a half-angle strictly inside (0, 90) deg.
+fn cones(file: &str, cones: &[ConeFile]) -> Result<Vec<KeepOut>> {
+    let err = |field: &str, message: String| SlewError::input(file, field, message);
+    let mut keep_out = Vec::with_capacity(cones.len());
+    for (i, cone) in cones.iter().enumerate() {
+        let field = format!("keep_out[{i}]");
+        if cone.name.trim().is_empty() {
+            return Err(err(
+                &format!("{field}.name"),
+                "expected a non-empty name".into(),
+            ));
+        }
+        let d = direction(file, &format!("{field}.direction"), cone.direction)?;
+        let a = cone.half_angle_deg;
+        if !(a.is_finite() && a > 0.0 && a < 90.0) {
+            return Err(err(
+                &format!("{field}.half_angle_deg"),
+                format!("expected an angle strictly between 0 and 90 degrees, got {a}"),
+            ));
+        }
+        keep_out.push(KeepOut::new(&cone.name, d, a.to_radians()));
+    }
+    Ok(keep_out)
 }
 
 fn positive_vector(file: &str, field: &str, v: [f64; 3]) -> Result<Vector3> {

@@ -33,76 +33,100 @@ pub(crate) fn execution(
     };
     let mut best = ExecutedPlan::default();
     let mut verification = check(&best)?;
-    let torques: Vec<Vector3> = s.controls.iter().map(|u| [u[0], u[1], u[2]]).collect();
-    if let Some(bang) =
-        SwitchedTorque::from_nodes(&s.times, &torques, slew.torque_limit, BANG_SATURATION)
-    {
-        let (corrected, _) =
-            bang.corrected(slew, tf, tolerance, SHOOTING_ITERATIONS, SHOOTING_GOAL)?;
-        let candidate = ExecutedPlan::Switches {
-            first_sign: corrected.first_sign,
-            switch_times: corrected
-                .switches
-                .map(|axis| axis.iter().map(|t| t * scaling.time).collect()),
-        };
+    if let Some(candidate) = switch_plan(slew, s, tolerance)? {
         let v = check(&candidate)?;
         if v.final_attitude_error_deg < verification.final_attitude_error_deg {
             (best, verification) = (candidate, v);
         }
     }
     if verification.final_attitude_error_deg > SWITCH_PLAN_GOOD_ENOUGH_DEG {
-        // The interpolated arcs' levels and tilts, and where the arcs meet: an axis that is
-        // bang-bang throughout has no interpolated arc, so on a plan with an arc along a cone
-        // the levels alone leave fewer handles than the six end conditions, and the joints
-        // (the switch times, on a switch mesh) supply the rest.
-        let joints = interpolant.joints();
-        let retimable = matches!(s.mesh.lengths, slew_lgl::SegmentLengths::Free { .. });
-        let mut p0 = vec![0.0; 6];
-        if retimable {
-            p0.extend_from_slice(&joints);
-        }
-        let shifted = |p: &[f64]| -> Box<dyn Fn(f64) -> Vector3 + '_> {
-            let (offset, slope) = ([p[0], p[1], p[2]], [p[3], p[4], p[5]]);
-            if p.len() > 6 {
-                let retimed = interpolant.retimed(&p[6..], tf);
-                Box::new(move |t| retimed.at_ramped(t, &offset, &slope, tf))
-            } else {
-                Box::new(move |t| interpolant.at_ramped(t, &offset, &slope, tf))
-            }
-        };
-        let breaks = |p: &[f64]| {
-            if p.len() > 6 {
-                interpolant.retimed(&p[6..], tf).joints()
-            } else {
-                joints.clone()
-            }
-        };
-        let (p, _) = shoot(
-            slew,
-            tf,
-            &p0,
-            &shifted,
-            &breaks,
-            tolerance,
-            SHOOTING_ITERATIONS,
-            SHOOTING_GOAL,
-        )?;
-        let candidate = ExecutedPlan::Interpolant {
-            offset: [p[0], p[1], p[2]].map(|v| v * scaling.torque),
-            slope: [p[3], p[4], p[5]].map(|v| v * scaling.torque),
-            joints: (p.len() > 6).then(|| {
-                interpolant
-                    .retimed(&p[6..], tf)
-                    .joints()
-                    .iter()
-                    .map(|t| t * scaling.time)
-                    .collect()
-            }),
-        };
+        let candidate = shot_interpolant(slew, s, interpolant, tolerance)?;
         let v = check(&candidate)?;
         if v.final_attitude_error_deg < verification.final_attitude_error_deg {
             (best, verification) = (candidate, v);
         }
     }
     Ok((best, verification))
+}
+
+/// Where every torque is bang-bang: the switch list read off the nodes, its times corrected
+/// by shooting onto the target. `None` where some torque is not bang-bang.
+fn switch_plan(
+    slew: &NormalisedSlew,
+    s: &OcpSolution,
+    tolerance: f64,
+) -> Result<Option<ExecutedPlan>> {
+    let torques: Vec<Vector3> = s.controls.iter().map(|u| [u[0], u[1], u[2]]).collect();
+    let Some(bang) =
+        SwitchedTorque::from_nodes(&s.times, &torques, slew.torque_limit, BANG_SATURATION)
+    else {
+        return Ok(None);
+    };
+    let (corrected, _) =
+        bang.corrected(slew, s.tf, tolerance, SHOOTING_ITERATIONS, SHOOTING_GOAL)?;
+    let scaling = slew.scaling;
+    Ok(Some(ExecutedPlan::Switches {
+        first_sign: corrected.first_sign,
+        switch_times: corrected
+            .switches
+            .map(|axis| axis.iter().map(|t| t * scaling.time).collect()),
+    }))
+}
+
+/// The interpolant with an offset and a slope per axis, and on a switch mesh its joints,
+/// shot onto the target. The interpolated arcs' levels and tilts, and where the arcs meet: an
+/// axis that is bang-bang throughout has no interpolated arc, so on a plan with an arc along a
+/// cone the levels alone leave fewer handles than the six end conditions, and the joints (the
+/// switch times, on a switch mesh) supply the rest.
+fn shot_interpolant(
+    slew: &NormalisedSlew,
+    s: &OcpSolution,
+    interpolant: &ExecutedTorque,
+    tolerance: f64,
+) -> Result<ExecutedPlan> {
+    let (tf, scaling) = (s.tf, slew.scaling);
+    let joints = interpolant.joints();
+    let retimable = matches!(s.mesh.lengths, slew_lgl::SegmentLengths::Free { .. });
+    let mut p0 = vec![0.0; 6];
+    if retimable {
+        p0.extend_from_slice(&joints);
+    }
+    let shifted = |p: &[f64]| -> Box<dyn Fn(f64) -> Vector3 + '_> {
+        let (offset, slope) = ([p[0], p[1], p[2]], [p[3], p[4], p[5]]);
+        if p.len() > 6 {
+            let retimed = interpolant.retimed(&p[6..], tf);
+            Box::new(move |t| retimed.at_ramped(t, &offset, &slope, tf))
+        } else {
+            Box::new(move |t| interpolant.at_ramped(t, &offset, &slope, tf))
+        }
+    };
+    let breaks = |p: &[f64]| {
+        if p.len() > 6 {
+            interpolant.retimed(&p[6..], tf).joints()
+        } else {
+            joints.clone()
+        }
+    };
+    let (p, _) = shoot(
+        slew,
+        tf,
+        &p0,
+        &shifted,
+        &breaks,
+        tolerance,
+        SHOOTING_ITERATIONS,
+        SHOOTING_GOAL,
+    )?;
+    Ok(ExecutedPlan::Interpolant {
+        offset: [p[0], p[1], p[2]].map(|v| v * scaling.torque),
+        slope: [p[3], p[4], p[5]].map(|v| v * scaling.torque),
+        joints: (p.len() > 6).then(|| {
+            interpolant
+                .retimed(&p[6..], tf)
+                .joints()
+                .iter()
+                .map(|t| t * scaling.time)
+                .collect()
+        }),
+    })
 }

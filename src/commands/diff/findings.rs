@@ -102,85 +102,11 @@ pub fn markdown(d: &Diff) -> String {
         d.scenario, d.seed, d.guess_tf, d.time_unit, d.guess_feasible.0, d.guess_feasible.1
     );
     s += "| | F (no guess) | G (stage-one guess) |\n| --- | --- | --- |\n";
-    let row = |name: &str, a: String, b: String| format!("| {name} | {a} | {b} |\n");
-    let (f, g) = (&d.f, &d.g);
-    s += &row("status", f.status.clone(), g.status.clone());
-    s += &row(
-        "feasible (dense grid, executed, verified)",
-        f.feasible.to_string(),
-        g.feasible.to_string(),
-    );
-    s += &row(
-        &format!("tf ({})", d.time_unit),
-        format!("{:.4}", f.tf),
-        format!("{:.4}", g.tf),
-    );
-    let round = |p: &[String]| {
-        if p.is_empty() {
-            "no cones".to_string()
-        } else {
-            p.join(", ")
-        }
-    };
-    s += &row("way round", round(&f.passages), round(&g.passages));
-    s += &row(
-        "SQP iterations / QP solves",
-        format!("{} / {}", f.iterations, f.qp_solves),
-        format!("{} / {}", g.iterations, g.qp_solves),
-    );
-    s += &row(
-        "stage one time (s)",
-        "-".into(),
-        format!("{:.2}", g.stage_one_s),
-    );
-    s += &row(
-        "stage two time (s)",
-        format!("{:.2}", f.stage_two_s),
-        format!("{:.2}", g.stage_two_s),
-    );
-    s += &row(
-        "total time (s)",
-        format!("{:.2}", f.stage_two_s),
-        format!("{:.2}", g.stage_one_s + g.stage_two_s),
-    );
-    s += &row(
-        "max abs(H + 1), fitted (raw)",
-        format!(
-            "{:.4} ({:.1})",
-            f.max_hamiltonian_error, f.max_hamiltonian_error_raw
-        ),
-        format!(
-            "{:.4} ({:.1})",
-            g.max_hamiltonian_error, g.max_hamiltonian_error_raw
-        ),
-    );
-    let intrusion = |v: f64| {
-        if v.is_finite() {
-            format!("{v:+.3}")
-        } else {
-            "no cones".to_string()
-        }
-    };
-    s += &row(
-        "worst cone intrusion, executed (deg)",
-        intrusion(f.worst_intrusion_deg),
-        intrusion(g.worst_intrusion_deg),
-    );
-    s += &row(
-        "largest torque / limit",
-        format!("{:.4}", f.torque_use),
-        format!("{:.4}", g.torque_use),
-    );
-    s += &row(
-        "final attitude error (deg)",
-        format!("{:.2e}", f.final_attitude_error_deg),
-        format!("{:.2e}", g.final_attitude_error_deg),
-    );
-    s += &row(
-        "final rate error",
-        format!("{:.2e}", f.final_rate_error),
-        format!("{:.2e}", g.final_rate_error),
-    );
+    let tf_row = format!("tf ({})", d.time_unit);
+    for (name, cell) in table_rows(&tf_row) {
+        let (f, g) = (cell(&d.f), cell(&d.g));
+        s += &format!("| {name} | {f} | {g} |\n");
+    }
     s += &format!(
         "\nLargest attitude difference between the plans: {:.2} deg.\n",
         d.max_attitude_difference_deg
@@ -196,4 +122,60 @@ pub fn markdown(d: &Diff) -> String {
         s += &format!("- {f}\n");
     }
     s
+}
+
+/// A cell of the table for one side.
+type Cell = fn(&Side) -> String;
+
+/// The table's rows: a name and how each side's cell reads.
+fn table_rows(tf_row: &str) -> Vec<(&str, Cell)> {
+    vec![
+        ("status", |s| s.status.clone()),
+        ("feasible (dense grid, executed, verified)", |s| {
+            s.feasible.to_string()
+        }),
+        (tf_row, |s| format!("{:.4}", s.tf)),
+        ("way round", |s| {
+            if s.passages.is_empty() {
+                "no cones".to_string()
+            } else {
+                s.passages.join(", ")
+            }
+        }),
+        ("SQP iterations / QP solves", |s| {
+            format!("{} / {}", s.iterations, s.qp_solves)
+        }),
+        ("stage one time (s)", |s| {
+            // F starts from no guess: it has no stage one.
+            if s.label.starts_with('F') {
+                "-".into()
+            } else {
+                format!("{:.2}", s.stage_one_s)
+            }
+        }),
+        ("stage two time (s)", |s| format!("{:.2}", s.stage_two_s)),
+        ("total time (s)", |s| {
+            format!("{:.2}", s.stage_one_s + s.stage_two_s)
+        }),
+        ("max abs(H + 1), fitted (raw)", |s| {
+            format!(
+                "{:.4} ({:.1})",
+                s.max_hamiltonian_error, s.max_hamiltonian_error_raw
+            )
+        }),
+        ("worst cone intrusion, executed (deg)", |s| {
+            if s.worst_intrusion_deg.is_finite() {
+                format!("{:+.3}", s.worst_intrusion_deg)
+            } else {
+                "no cones".to_string()
+            }
+        }),
+        ("largest torque / limit", |s| format!("{:.4}", s.torque_use)),
+        ("final attitude error (deg)", |s| {
+            format!("{:.2e}", s.final_attitude_error_deg)
+        }),
+        ("final rate error", |s| {
+            format!("{:.2e}", s.final_rate_error)
+        }),
+    ]
 }

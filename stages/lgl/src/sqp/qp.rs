@@ -49,14 +49,52 @@ impl<P: OptimalControlProblem> QpData<'_, P> {
     ) -> Option<QpOutcome> {
         let t = self.t;
         let n = t.variables();
+        let (m_eq, m_in) = (t.equality_rows, t.inequality_rows);
+        let (a, b, q, slacks) = self.constraints(eval, elastic);
+        let p = self.hessian_matrix(n + slacks);
+        let cones: Vec<SupportedConeT<f64>> =
+            vec![ZeroConeT(m_eq), NonnegativeConeT(m_in + slacks)];
+        let settings = DefaultSettings {
+            verbose: false,
+            max_iter: QP_MAX_ITERATIONS,
+            iterative_refinement_enable: self
+                .settings
+                .qp_refinement
+                .enabled(matches!(t.mesh.lengths, SegmentLengths::Free { .. })),
+            ..DefaultSettings::default()
+        };
+        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).ok()?;
+        solver.solve();
+        *qp_solves += 1;
+        match solver.solution.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {
+                let step = solver.solution.x[..n].to_vec();
+                let duals = solver.solution.z[..m_eq + m_in].to_vec();
+                let slack = solver.solution.x[n..].iter().map(|v| v.max(0.0)).sum();
+                Some(QpOutcome::Solved { step, duals, slack })
+            }
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                Some(QpOutcome::Infeasible)
+            }
+            _ => None,
+        }
+    }
+
+    /// The linearised constraints `A d + s = b` (`s` in the zero cone for the equalities, the
+    /// nonnegative cone for the rest), the linear cost `q` and the number of elastic slacks.
+    fn constraints(
+        &self,
+        eval: &Evaluation,
+        elastic: Option<f64>,
+    ) -> (CscMatrix<f64>, Vec<f64>, Vec<f64>, usize) {
+        let t = self.t;
+        let n = t.variables();
         let (m_eq, m_in, m_path) = (t.equality_rows, t.inequality_rows, t.path_rows);
         let slacks = if elastic.is_some() {
             2 * m_eq + m_path
         } else {
             0
         };
-        let total = n + slacks;
-        let rows = m_eq + m_in + slacks;
         let mut ri = Vec::with_capacity(t.entries.len() + 3 * slacks);
         let mut ci = Vec::with_capacity(ri.capacity());
         let mut vi = Vec::with_capacity(ri.capacity());
@@ -95,7 +133,13 @@ impl<P: OptimalControlProblem> QpData<'_, P> {
             }
             q.extend(std::iter::repeat_n(rho, slacks));
         }
-        let a = CscMatrix::new_from_triplets(rows, total, ri, ci, vi);
+        let rows = m_eq + m_in + slacks;
+        let a = CscMatrix::new_from_triplets(rows, n + slacks, ri, ci, vi);
+        (a, b, q, slacks)
+    }
+
+    /// The Hessian as clarabel's upper-triangular `P`, of size `total` (slacks have none).
+    fn hessian_matrix(&self, total: usize) -> CscMatrix<f64> {
         let mut hr = Vec::with_capacity(self.hessian.len());
         let mut hc = Vec::with_capacity(self.hessian.len());
         let mut hv = Vec::with_capacity(self.hessian.len());
@@ -104,33 +148,7 @@ impl<P: OptimalControlProblem> QpData<'_, P> {
             hc.push(j);
             hv.push(x);
         }
-        let p = CscMatrix::new_from_triplets(total, total, hr, hc, hv);
-        let cones: Vec<SupportedConeT<f64>> =
-            vec![ZeroConeT(m_eq), NonnegativeConeT(m_in + slacks)];
-        let settings = DefaultSettings {
-            verbose: false,
-            max_iter: QP_MAX_ITERATIONS,
-            iterative_refinement_enable: self
-                .settings
-                .qp_refinement
-                .enabled(matches!(t.mesh.lengths, SegmentLengths::Free { .. })),
-            ..DefaultSettings::default()
-        };
-        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).ok()?;
-        solver.solve();
-        *qp_solves += 1;
-        match solver.solution.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => {
-                let step = solver.solution.x[..n].to_vec();
-                let duals = solver.solution.z[..m_eq + m_in].to_vec();
-                let slack = solver.solution.x[n..].iter().map(|v| v.max(0.0)).sum();
-                Some(QpOutcome::Solved { step, duals, slack })
-            }
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                Some(QpOutcome::Infeasible)
-            }
-            _ => None,
-        }
+        CscMatrix::new_from_triplets(total, total, hr, hc, hv)
     }
 
     /// The second-order correction step: the QP with the nonlinear constraints' values taken
