@@ -7,7 +7,7 @@
 use slew_swarm::{BasisTable, Bounds, ClampedCubic, Fitness, Objective};
 
 use crate::domain::attitude::{
-    angle_between, dot, norm, rotate, state_derivative, Quaternion, Vector3,
+    angle_between, dot, norm, rotate, state_derivative, Quaternion, State, Vector3,
 };
 use crate::domain::units::NormalisedSlew;
 use crate::stage_one::inverse::Weights;
@@ -135,10 +135,10 @@ impl Objective for DirectShooting {
                 x[i] += h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
             }
             if (step + 1) % self.steps_per_sample == 0 {
-                cone += self.cone_excess(&[x[3], x[4], x[5], x[6]]);
+                cone += self.cone_excess(&State::from_slice(&x).q);
             }
         }
-        let e = [x[3], x[4], x[5], x[6]];
+        let e = State::from_slice(&x).q;
         let n = norm(&e);
         let attitude_error =
             angle_between(&[e[0] / n, e[1] / n, e[2] / n, e[3] / n], &self.slew.target);

@@ -13,6 +13,7 @@ pub use settings::{Budget, IpsoSettings, Method};
 
 use slew_swarm::{minimise, Comparison, Objective, Observer};
 
+use crate::domain::attitude::State;
 use crate::domain::error::{Result, SlewError};
 use crate::domain::passage::passages;
 use crate::domain::scenario::Scenario;
@@ -146,10 +147,10 @@ fn run_direct(
             if knots.contains(t) {
                 continue;
             }
-            let e = [x[3], x[4], x[5], x[6]];
+            let State { rates, q: e } = State::from_slice(x);
             out.t.push(*t);
             out.quaternion.push(e);
-            out.rates.push([x[0], x[1], x[2]]);
+            out.rates.push(rates);
             out.torques.push(torque(*t));
             out.sensor
                 .push(crate::domain::attitude::rotate(&e, &slew.sensor_axis));

@@ -5,7 +5,9 @@
 
 use slew_lgl::{OptimalControlProblem, ProblemBounds};
 
-use crate::domain::attitude::{cross, dot, quaternion_rate, rate_derivative, Quaternion, Vector3};
+use crate::domain::attitude::{
+    cross, dot, quaternion_rate, rate_derivative, Quaternion, State, Vector3,
+};
 use crate::domain::units::NormalisedSlew;
 
 /// The slew as an optimal-control problem.
@@ -116,8 +118,7 @@ impl OptimalControlProblem for AttitudeProblem {
     }
 
     fn dynamics(&self, x: &[f64], u: &[f64], f: &mut [f64]) {
-        let w = [x[0], x[1], x[2]];
-        let e = [x[3], x[4], x[5], x[6]];
+        let State { rates: w, q: e } = State::from_slice(x);
         let wd = rate_derivative(&self.inertia, &w, &[u[0], u[1], u[2]]);
         let ed = quaternion_rate(&e, &w);
         f[..3].copy_from_slice(&wd);

@@ -224,7 +224,7 @@ fn end_residual(
     stops.dedup();
     let (states, _) = propagate(slew, torque, &stops, tolerance)?;
     let x = states.last().copied().unwrap_or([0.0; 7]);
-    let q = [x[3], x[4], x[5], x[6]];
+    let q = crate::domain::attitude::State::from_slice(&x).q;
     let e = multiply(&conjugate(&slew.target), &q);
     let sign = if e[3] >= 0.0 { 2.0 } else { -2.0 };
     Ok(DVector::from_vec(vec![
