@@ -82,9 +82,7 @@ impl BudgetArgs {
 
     pub fn checked(&self) -> Result<stage_one::Budget> {
         let budget = self.budget();
-        budget
-            .validate()
-            .map_err(|(flag, message)| SlewError::input(flag, "", message))?;
+        budget.validate()?;
         Ok(budget)
     }
 }

@@ -55,6 +55,11 @@ impl Scaling {
     pub fn to_torque(&self, normalised: &Vector3) -> Vector3 {
         normalised.map(|u| u * self.torque)
     }
+
+    /// A normalised torque from one in scenario units.
+    pub fn from_torque(&self, scenario: &Vector3) -> Vector3 {
+        scenario.map(|u| u / self.torque)
+    }
 }
 
 /// The slew in normalised units.

@@ -7,7 +7,7 @@ use slew_swarm::Comparison;
 
 use crate::domain::error::{Result, SlewError};
 use crate::domain::passage::Passage;
-use crate::domain::units::{NormalisedSlew, Trajectory, Violations};
+use crate::domain::units::{NormalisedSlew, Scaling, Trajectory, Violations};
 use crate::domain::verify::Verification;
 use crate::stage_one::inverse::{InverseDynamics, WeightSet};
 use crate::stage_one::settings::Method;
@@ -111,7 +111,7 @@ impl Guess {
     /// The inverse-dynamics particle (free control points of alpha, beta, theta, then the
     /// normalised tf) and the number of free points per angle, rebuilt from this file's
     /// control points; `path` names the file in errors.
-    pub fn inverse_particle(&self, path: &str, time_scale: f64) -> Result<(usize, Vec<f64>)> {
+    pub fn inverse_particle(&self, path: &str, scaling: &Scaling) -> Result<(usize, Vec<f64>)> {
         let cp = &self.control_points;
         let mut particle = Vec::new();
         let mut free = None;
@@ -147,7 +147,7 @@ impl Guess {
             free = Some(n);
             particle.extend_from_slice(&points[2..2 + n]);
         }
-        particle.push(self.tf / time_scale);
+        particle.push(scaling.from_time(self.tf));
         Ok((free.unwrap_or(0), particle))
     }
 
@@ -160,7 +160,7 @@ impl Guess {
         slew: &NormalisedSlew,
         weights: crate::stage_one::inverse::Weights,
     ) -> Result<(InverseDynamics, Vec<f64>)> {
-        let (free, particle) = self.inverse_particle(path, slew.scaling.time)?;
+        let (free, particle) = self.inverse_particle(path, &slew.scaling)?;
         let fitness = InverseDynamics::new(slew, free, 2, weights);
         let field = "control_points.axis_frame";
         let recorded = self.control_points.axis_frame.ok_or_else(|| {

@@ -30,9 +30,7 @@ pub fn run(
     settings: &IpsoSettings,
     observer: &mut dyn Observer,
 ) -> Result<Guess> {
-    settings.validate().map_err(|(field, message)| {
-        SlewError::input(&scenario.file, format!("ipso.{field}"), message)
-    })?;
+    settings.validate(&scenario.file)?;
     let slew = NormalisedSlew::new(scenario);
     match method {
         Method::Inverse => run_inverse(scenario, &slew, settings, observer),
@@ -219,7 +217,7 @@ fn assemble(
         particles: settings.swarm.particles,
         iterations: settings.swarm.iterations,
         time_unit: scenario.time_unit.clone(),
-        tf: samples.t.last().copied().unwrap_or(0.0) * scaling.time,
+        tf: scaling.to_time(samples.t.last().copied().unwrap_or(0.0)),
         cost: outcome.solution.fitness.merit(),
         feasible: sample_violations.feasible,
         feasible_dense: dense_violations.feasible,

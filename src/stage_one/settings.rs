@@ -57,11 +57,12 @@ pub struct Budget {
 }
 
 impl Budget {
-    /// Checks the values given: `Err((flag, message))`.
-    pub fn validate(&self) -> std::result::Result<(), (&'static str, String)> {
+    /// Checks the values given; the error names the command-line flag.
+    pub fn validate(&self) -> Result<()> {
+        let flag = |name: &str, message: String| Err(SlewError::input(name, "", message));
         match (self.particles, self.iterations) {
-            (Some(n), _) if n < 2 => Err(("--particles", format!("expected at least 2, got {n}"))),
-            (_, Some(0)) => Err(("--iterations", "expected at least 1, got 0".into())),
+            (Some(n), _) if n < 2 => flag("--particles", format!("expected at least 2, got {n}")),
+            (_, Some(0)) => flag("--iterations", "expected at least 1, got 0".into()),
             _ => Ok(()),
         }
     }
@@ -116,17 +117,17 @@ impl IpsoSettings {
                 )
             })?,
         };
-        settings.validate().map_err(|(field, message)| {
-            SlewError::input(&scenario.file, format!("ipso.{field}"), message)
-        })?;
+        settings.validate(&scenario.file)?;
         Ok(settings)
     }
 
-    /// Checks every field: `Err((field, message))`.
-    pub fn validate(&self) -> std::result::Result<(), (String, String)> {
-        let bad = |field: &str, message: String| Err((field.to_string(), message));
+    /// Checks every field; errors name `ipso.<field>` in `file`.
+    pub fn validate(&self, file: &str) -> Result<()> {
+        let bad = |field: &str, message: String| {
+            Err(SlewError::input(file, format!("ipso.{field}"), message))
+        };
         if let Err(e) = self.swarm.validate() {
-            return Err((format!("swarm.{}", e.field), e.message));
+            return bad(&format!("swarm.{}", e.field), e.message);
         }
         if let Some(w) = &self.custom_weights {
             for (field, v) in [("time", w.time), ("torque", w.torque), ("cone", w.cone)] {

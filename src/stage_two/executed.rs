@@ -176,17 +176,15 @@ impl ExecutedPlan {
                 slope,
                 joints,
             } => {
-                let (offset, slope) = (
-                    offset.map(|v| v / scaling.torque),
-                    slope.map(|v| v / scaling.torque),
-                );
+                let (offset, slope) = (scaling.from_torque(offset), scaling.from_torque(slope));
                 match joints {
                     None => {
                         let torque = move |t: f64| interpolant.at_ramped(t, &offset, &slope, tf);
                         (Box::new(torque), interpolant.joints())
                     }
                     Some(joints) => {
-                        let joints: Vec<f64> = joints.iter().map(|t| t / scaling.time).collect();
+                        let joints: Vec<f64> =
+                            joints.iter().map(|&t| scaling.from_time(t)).collect();
                         let retimed = interpolant.retimed(&joints, tf);
                         let breaks = retimed.joints();
                         let torque = move |t: f64| retimed.at_ramped(t, &offset, &slope, tf);
@@ -202,7 +200,7 @@ impl ExecutedPlan {
                     first_sign: *first_sign,
                     switches: switch_times
                         .clone()
-                        .map(|axis| axis.iter().map(|t| t / scaling.time).collect()),
+                        .map(|axis| axis.iter().map(|&t| scaling.from_time(t)).collect()),
                     limit,
                 };
                 let breaks = bang.breakpoints();

@@ -69,7 +69,7 @@ fn switch_plan(
         first_sign: corrected.first_sign,
         switch_times: corrected
             .switches
-            .map(|axis| axis.iter().map(|t| t * scaling.time).collect()),
+            .map(|axis| axis.iter().map(|&t| scaling.to_time(t)).collect()),
     }))
 }
 
@@ -118,14 +118,14 @@ fn shot_interpolant(
         SHOOTING_GOAL,
     )?;
     Ok(ExecutedPlan::Interpolant {
-        offset: [p[0], p[1], p[2]].map(|v| v * scaling.torque),
-        slope: [p[3], p[4], p[5]].map(|v| v * scaling.torque),
+        offset: scaling.to_torque(&[p[0], p[1], p[2]]),
+        slope: scaling.to_torque(&[p[3], p[4], p[5]]),
         joints: (p.len() > 6).then(|| {
             interpolant
                 .retimed(&p[6..], tf)
                 .joints()
                 .iter()
-                .map(|t| t * scaling.time)
+                .map(|&t| scaling.to_time(t))
                 .collect()
         }),
     })

@@ -34,11 +34,7 @@ impl Plan {
         let slew = NormalisedSlew::new(&scenario);
         self.check_sizes(path)?;
         let s = slew.scaling;
-        let torques: Vec<[f64; 3]> = self
-            .torques
-            .iter()
-            .map(|u| [u[0] / s.torque, u[1] / s.torque, u[2] / s.torque])
-            .collect();
+        let torques: Vec<[f64; 3]> = self.torques.iter().map(|u| s.from_torque(u)).collect();
         let durations: Vec<f64> = self
             .segment_durations
             .iter()
