@@ -63,7 +63,9 @@ fn an_unconverged_refinement_says_so_and_still_verifies() {
     let recorded = plan["verification"]["final_attitude_error_deg"]
         .as_f64()
         .unwrap();
-    let again = verified_attitude_error(&out);
+    let (again, code) = reverified(&out);
+    // `slew verify` says what the plan says: exit 0 for a verified plan, 3 for one that is not.
+    assert_eq!(code == 0, plan["verified"] == true, "exit {code}");
     // Same torques, same integrator and tolerance: the same error to a few digits.
     assert!(
         (again - recorded).abs() <= 1e-6 + 1e-3 * recorded,
@@ -157,17 +159,31 @@ fn executed_torque(plan: &serde_json::Value) -> impl Fn(f64) -> [f64; 3] {
     }
 }
 
-/// `slew verify FILE`'s final attitude error (deg), read from its output.
+/// `slew verify FILE`'s final attitude error (deg), read from its output; the file must verify.
 fn verified_attitude_error(file: &std::path::Path) -> f64 {
+    let (error, code) = reverified(file);
+    assert_eq!(code, 0, "slew verify: {error} deg");
+    error
+}
+
+/// `slew verify FILE`'s final attitude error (deg) and its exit code: 0 verified, 3 not.
+fn reverified(file: &std::path::Path) -> (f64, i32) {
     let o = run(&["verify", file.to_str().unwrap()]);
     let (stdout, stderr) = common::text(&o);
-    assert!(o.status.success(), "{stderr}");
-    stdout
+    let code = o.status.code().unwrap_or(-1);
+    assert!(code == 0 || code == 3, "{stderr}");
+    assert_eq!(
+        code == 3,
+        stderr.contains("not verified"),
+        "exit {code}: {stderr}"
+    );
+    let error = stdout
         .split("final attitude error ")
         .nth(1)
         .and_then(|s| s.split(' ').next())
         .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| panic!("no attitude error in {stdout}"))
+        .unwrap_or_else(|| panic!("no attitude error in {stdout}"));
+    (error, code)
 }
 
 /// `slew diff` on a fixture with `args` into a fresh folder: the folder and stdout.
@@ -656,4 +672,21 @@ fn pipeline_plans_a_queue_and_rejects_bad_arguments() {
     let o = run(&["pipeline", "no/such/scenario.json"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(common::text(&o).1.contains("no/such/scenario.json"));
+}
+
+#[test]
+fn verify_exits_3_for_a_plan_that_misses_its_target() {
+    let (out, plan) = refined_from_no_guess("verify-miss", "bw180", serde_json::json!({}));
+    assert_eq!(plan["verified"], true);
+    assert_eq!(reverified(&out).1, 0);
+    // Ten per cent longer segments: the same torques over a longer time overshoot the target.
+    let mut tampered = plan.clone();
+    for d in tampered["segment_durations"].as_array_mut().unwrap() {
+        *d = serde_json::json!(d.as_f64().unwrap() * 1.1);
+    }
+    let bad = out.with_file_name("stretched.json");
+    std::fs::write(&bad, tampered.to_string()).unwrap();
+    let (error, code) = reverified(&bad);
+    assert_eq!(code, 3, "{error} deg");
+    assert!(error > 0.1, "{error} deg");
 }

@@ -1,4 +1,5 @@
-//! `slew verify`: a guess or plan file read back and integrated forward again.
+//! `slew verify`: a guess or plan file read back and integrated forward again; exit 0 when it
+//! meets its target, 3 when it does not.
 
 use slew::domain::error::{Result, SlewError};
 use slew::stage_one::guess_file::guess_from_value;
@@ -17,14 +18,31 @@ pub fn run(file: &str, tolerance: f64) -> Result<()> {
         .map_err(|e| SlewError::input(file, "", format!("cannot read: {e}")))?;
     let value: serde_json::Value = serde_json::from_str(&text)
         .map_err(|e| SlewError::input(file, "", format!("not valid JSON: {e}")))?;
-    let v = if value.get("stage").and_then(|s| s.as_str()) == Some("lgl") {
+    let (v, met) = if value.get("stage").and_then(|s| s.as_str()) == Some("lgl") {
         plan_from_value(file, &value)?.reverify(file, tolerance)?
     } else {
         guess_from_value(file, &value)?.reverify(file, tolerance)?
     };
     println!(
-        "{file}: final attitude error {:.3e} deg, final rate error {:.3e} (tolerance {tolerance:e}, {} steps)",
-        v.final_attitude_error_deg, v.final_rate_error, v.steps
+        "{file}: final attitude error {:.3e} deg, final rate error {:.3e} (tolerance {tolerance:e}, {} steps): {}",
+        v.final_attitude_error_deg,
+        v.final_rate_error,
+        v.steps,
+        if met { "verified" } else { "NOT verified" }
     );
-    Ok(())
+    if met {
+        Ok(())
+    } else {
+        Err(SlewError::NotVerified {
+            file: file.to_string(),
+            message: format!(
+                "the integrated end misses the target by {:.3e} deg and {:.3e} in rate \
+                 (verified means within {} deg and {} normalised rate units)",
+                v.final_attitude_error_deg,
+                v.final_rate_error,
+                slew::domain::verify::TARGET_TOLERANCE_DEG,
+                slew::domain::verify::RATE_TOLERANCE
+            ),
+        })
+    }
 }

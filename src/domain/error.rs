@@ -22,6 +22,13 @@ pub enum SlewError {
         /// The operating system's reason.
         source: std::io::Error,
     },
+    /// A check of a file failed: `slew verify` integrated it and it misses its target.
+    NotVerified {
+        /// The file checked.
+        file: String,
+        /// What the check found.
+        message: String,
+    },
     /// A state the code believes impossible; reported rather than panicking.
     Bug(String),
 }
@@ -40,10 +47,12 @@ impl SlewError {
         }
     }
 
-    /// The process exit code: 2 for bad input (as clap uses for bad arguments), 1 otherwise.
+    /// The process exit code: 2 for bad input (as clap uses for bad arguments), 3 for a file
+    /// that fails its check, 1 otherwise (docs/scenario-format.md lists them).
     pub fn exit_code(&self) -> i32 {
         match self {
             Self::Input { .. } => 2,
+            Self::NotVerified { .. } => 3,
             Self::Io { .. } | Self::Bug(_) => 1,
         }
     }
@@ -64,6 +73,7 @@ impl fmt::Display for SlewError {
                 }
             }
             Self::Io { file, source } => write!(f, "{file}: {source}"),
+            Self::NotVerified { file, message } => write!(f, "{file}: not verified: {message}"),
             Self::Bug(m) => write!(f, "internal error (please report): {m}"),
         }
     }

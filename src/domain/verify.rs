@@ -7,10 +7,17 @@ use serde::{Deserialize, Serialize};
 use crate::domain::attitude::{angle_between, norm, state_derivative, Quaternion, Vector3};
 use crate::domain::error::{Result, SlewError};
 use crate::domain::integrate::{integrate, IntegrationStats, Tolerance};
-use crate::domain::units::NormalisedSlew;
+use crate::domain::units::{NormalisedSlew, Scaling};
 
 /// Default relative and absolute tolerance of a verification.
 pub const DEFAULT_TOLERANCE: f64 = 1e-10;
+
+/// A plan verifies when its integrated end is within this of the target attitude (degrees):
+/// far inside any sensor's field of view, far outside what the integrator's error can reach.
+pub const TARGET_TOLERANCE_DEG: f64 = 0.1;
+
+/// ... and within this of the target rates, in normalised units (rad per `sqrt(I/M)`).
+pub const RATE_TOLERANCE: f64 = 1e-3;
 
 /// What forward integration found at the final time.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -27,6 +34,15 @@ pub struct Verification {
     pub final_quaternion: Quaternion,
     /// The integrated final rates, scenario units.
     pub final_rates: Vector3,
+}
+
+impl Verification {
+    /// Whether the integrated end meets the target within [`TARGET_TOLERANCE_DEG`] and
+    /// [`RATE_TOLERANCE`]; `scaling` converts the rate error to normalised units.
+    pub fn meets_target(&self, scaling: &Scaling) -> bool {
+        self.final_attitude_error_deg <= TARGET_TOLERANCE_DEG
+            && self.final_rate_error * scaling.time <= RATE_TOLERANCE
+    }
 }
 
 /// The states `[w, e]` (normalised) at `stops` (normalised times from 0) under `torque(t)`,

@@ -33,8 +33,9 @@ pub fn load_guess(path: &str) -> Result<Guess> {
 
 impl Guess {
     /// Re-verifies this guess, read from `path`, by forward integration of its torque history
-    /// rebuilt from its control points and its embedded scenario.
-    pub fn reverify(&self, path: &str, tolerance: f64) -> Result<Verification> {
+    /// rebuilt from its control points and its embedded scenario: the verification, and
+    /// whether it meets the target ([`Verification::meets_target`]).
+    pub fn reverify(&self, path: &str, tolerance: f64) -> Result<(Verification, bool)> {
         let scenario = Scenario::parse(
             &format!("{path} (embedded scenario)"),
             &self.scenario.to_string(),
@@ -42,7 +43,7 @@ impl Guess {
         let weights = IpsoSettings::from_scenario(&scenario)?.penalty_weights();
         let slew = NormalisedSlew::new(&scenario);
         let tf = slew.scaling.from_time(self.tf);
-        match self.method {
+        let v = match self.method {
             Method::Inverse => {
                 let (f, particle) = self.inverse_dynamics(path, &slew, weights)?;
                 verify_in_u(
@@ -65,7 +66,9 @@ impl Guess {
                     tolerance,
                 )
             }
-        }
+        }?;
+        let met = v.meets_target(&slew.scaling);
+        Ok((v, met))
     }
 
     /// The direct method's torque control points, axis after axis, and their number per axis.

@@ -20,12 +20,6 @@ use crate::stage_two::settings::LglSettings;
 /// the accuracy to which the dense grid (ten points a node) resolves the path.
 pub const CONE_TOLERANCE_DEG: f64 = 0.05;
 
-/// The executed plan must end within this of the target attitude (degrees) to be verified.
-pub const TARGET_TOLERANCE_DEG: f64 = 0.1;
-
-/// ... and within this of the target rates, in normalised units (rad per `sqrt(I/M)`).
-pub const RATE_TOLERANCE: f64 = 1e-3;
-
 /// One solve of the refinement.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PassLog {
@@ -57,8 +51,7 @@ pub struct Plan {
     /// No cone entered by more than [`CONE_TOLERANCE_DEG`] on the dense grid (interpolated and executed), and
     /// verified: the plan flies. Whether it is optimal is `status`.
     pub feasible: bool,
-    /// The executed plan met the target within [`TARGET_TOLERANCE_DEG`] and its rates within
-    /// [`RATE_TOLERANCE`].
+    /// The executed plan met the target ([`Verification::meets_target`]).
     pub verified: bool,
     /// The scenario file.
     pub scenario_file: String,
@@ -161,8 +154,7 @@ pub(crate) fn assemble_plan(
     let clearance = Violations::measure(&interpolated, slew).cone_intrusion_deg;
     let clearance_executed = Violations::measure(&executed_path, slew).cone_intrusion_deg;
     let within = |c: &[ConeIntrusion]| c.iter().all(|c| c.worst_deg <= CONE_TOLERANCE_DEG);
-    let verified = verification.final_attitude_error_deg <= TARGET_TOLERANCE_DEG
-        && verification.final_rate_error * scaling.time <= RATE_TOLERANCE;
+    let verified = verification.meets_target(&scaling);
     let max_err = |h: &[f64]| h.iter().fold(0.0f64, |a, v| a.max((v + 1.0).abs()));
     let to7 = |v: &Vec<f64>| -> [f64; 7] { std::array::from_fn(|i| v[i]) };
     let quaternions: Vec<Quaternion> = s.states.iter().map(|x| State::from_slice(x).q).collect();

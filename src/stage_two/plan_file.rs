@@ -24,8 +24,8 @@ pub fn plan_from_value(path: &str, value: &Value) -> Result<Plan> {
 
 impl Plan {
     /// Re-verifies this plan, read from `path`: its executable torque rebuilt from its nodes,
-    /// integrated forward.
-    pub fn reverify(&self, path: &str, tolerance: f64) -> Result<Verification> {
+    /// integrated forward; the verification, and whether it meets the target.
+    pub fn reverify(&self, path: &str, tolerance: f64) -> Result<(Verification, bool)> {
         let scenario = Scenario::parse(
             &format!("{path} (embedded scenario)"),
             &self.scenario.to_string(),
@@ -48,7 +48,9 @@ impl Plan {
         );
         let tf: f64 = durations.iter().sum();
         let (torque, breaks) = self.executed.torque(&executed, slew.torque_limit, s, tf);
-        verify(&slew, tf, &torque, &breaks, tolerance)
+        let v = verify(&slew, tf, &torque, &breaks, tolerance)?;
+        let met = v.meets_target(&s);
+        Ok((v, met))
     }
 
     /// The nodes, segments and executed joints must agree in number.
