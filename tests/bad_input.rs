@@ -256,3 +256,151 @@ fn missing_files_and_bad_arguments_exit_2() {
     let o = run(&["verify", "no/such/guess.json"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn strict_json_duplicate_keys_positional_objects_and_impossible_bodies() {
+    // serde_json alone keeps the last of two equal keys: the first, bad value must not hide.
+    let duplicated = GOOD.replace(
+        r#""inertia": [1, 1, 1],"#,
+        r#""inertia": [-1, 1, 1], "inertia": [1, 1, 1],"#,
+    );
+    rejects("duplicate", &duplicated, &["duplicate key `inertia`"]);
+    let positional = GOOD.replace(r#"{"min": 1, "max": 5}"#, "[1, 5]");
+    rejects(
+        "positional",
+        &positional,
+        &["`final_time`", "expected an object"],
+    );
+    // A principal moment above the sum of the other two: no rigid body (Basilisk refuses it).
+    let impossible = GOOD.replace("[1, 1, 1]", "[100, 10, 1]");
+    rejects("not-rigid", &impossible, &["`inertia`", "no rigid body"]);
+    // A flat plate (I3 = I1 + I2) is a rigid body.
+    let plate = GOOD.replace("[1, 1, 1]", "[0.3, 0.7, 1.0]");
+    let dir = scratch("plate");
+    let file = dir.join("plate.json");
+    std::fs::write(&file, plate).unwrap();
+    let o = run(&[
+        "pso",
+        file.to_str().unwrap(),
+        "--particles",
+        "4",
+        "--iterations",
+        "2",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    let long_name = GOOD.replace(
+        r#""name": "t""#,
+        &format!(r#""name": "{}""#, "n".repeat(300)),
+    );
+    rejects(
+        "long-name",
+        &long_name,
+        &["`name`", "at most 100 characters"],
+    );
+}
+
+#[test]
+fn a_syntax_error_on_a_huge_line_is_reported_short() {
+    let huge = format!(
+        r#"{{"name": "t", "reference": [{}], "inertia": [1, 1, 1],, }}"#,
+        "1.5, ".repeat(200_000)
+    );
+    let dir = scratch("huge-line");
+    let file = dir.join("scenario.json");
+    std::fs::write(&file, huge).unwrap();
+    let o = run(&["pso", file.to_str().unwrap(), "--quiet"]);
+    let (_, stderr) = common::text(&o);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        &stderr[..stderr.len().min(300)]
+    );
+    assert!(stderr.len() < 500, "{} bytes of error", stderr.len());
+}
+
+/// Every file below `root`, recursively.
+fn files_below(root: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    let mut todo = vec![root.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                todo.push(p);
+            } else {
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn hostile_names_write_nothing_outside_the_output_folder() {
+    let dir = scratch("hostile-names");
+    let inputs = dir.join("in");
+    std::fs::create_dir_all(&inputs).unwrap();
+    for (i, name) in ["../../escaped", "a/b", ".", "../..", ".hidden"]
+        .iter()
+        .enumerate()
+    {
+        let text = GOOD.replace(r#""name": "t""#, &format!(r#""name": {name:?}"#));
+        std::fs::write(inputs.join(format!("s{i}.json")), text).unwrap();
+    }
+    let out = dir.join("pipe");
+    let o = run(&[
+        "pipeline",
+        inputs.to_str().unwrap(),
+        "--particles",
+        "10",
+        "--iterations",
+        "5",
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    for f in files_below(&dir) {
+        assert!(
+            f.starts_with(&inputs) || f.starts_with(&out),
+            "{} is outside the output folder",
+            f.display()
+        );
+    }
+    // Five scenarios, five folders (none hidden), and the summary.
+    let folders: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n != "summary.json")
+        .collect();
+    assert_eq!(folders.len(), 5, "{folders:?}");
+    assert!(folders.iter().all(|n| !n.starts_with('.')), "{folders:?}");
+    assert!(!dir.parent().unwrap().join("escaped").exists());
+}
+
+#[test]
+fn two_scenarios_with_one_folder_are_refused_before_any_work() {
+    let dir = scratch("same-names");
+    let inputs = dir.join("in");
+    std::fs::create_dir_all(&inputs).unwrap();
+    // "a b" and "a/b" both make the folder "a_b".
+    for (i, name) in ["a b", "a/b"].iter().enumerate() {
+        let text = GOOD.replace(r#""name": "t""#, &format!(r#""name": {name:?}"#));
+        std::fs::write(inputs.join(format!("s{i}.json")), text).unwrap();
+    }
+    let out = dir.join("pipe");
+    let o = run(&[
+        "pipeline",
+        inputs.to_str().unwrap(),
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    let (_, stderr) = common::text(&o);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("`name`") && stderr.contains("same output folder"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "something was written");
+}

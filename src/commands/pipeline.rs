@@ -73,6 +73,22 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
         .iter()
         .map(|f| crate::commands::load::load(f))
         .collect::<Result<_>>()?;
+    // Each scenario's folder is named after it: two that would share one are refused before
+    // anything is planned or written.
+    let mut taken = std::collections::HashMap::new();
+    for loaded in &scenarios {
+        let s = &loaded.scenario;
+        if let Some(first) = taken.insert(folder_name(&s.name), s.file.clone()) {
+            return Err(SlewError::input(
+                &s.file,
+                "name",
+                format!(
+                    "'{}' names the same output folder as {first}; expected a different name",
+                    s.name
+                ),
+            ));
+        }
+    }
     let mut rows = Vec::new();
     for loaded in &scenarios {
         rows.push(plan_one(loaded, seed, budget, out_dir)?);
@@ -90,7 +106,7 @@ fn plan_one(
     out_dir: &str,
 ) -> Result<Row> {
     let (scenario, lgl) = (&loaded.scenario, loaded.lgl.clone());
-    let folder = format!("{out_dir}/{}", scenario.name);
+    let folder = format!("{out_dir}/{}", folder_name(&scenario.name));
     std::fs::create_dir_all(&folder).map_err(|e| SlewError::Io {
         file: folder.clone(),
         source: e,
@@ -154,6 +170,28 @@ fn plan_one(
         attitude_error_deg: plan.verification.final_attitude_error_deg,
         total_s: guess.elapsed_s + refine_s,
     })
+}
+
+/// The folder a scenario's outputs go to, below `--out-dir`: its name with every character
+/// but letters, digits, `-`, `_` and `.` replaced by `_`, and no leading dot, so that no name
+/// (`../x`, `a/b`, `.`) can reach outside `--out-dir` or hide its folder.
+pub fn folder_name(name: &str) -> String {
+    let safe: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "-_.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let safe = safe.trim_start_matches('.');
+    if safe.is_empty() {
+        "scenario".to_string()
+    } else {
+        safe.to_string()
+    }
 }
 
 /// The summary table as Markdown.

@@ -14,10 +14,7 @@ pub fn run(file: &str, tolerance: f64) -> Result<()> {
             format!("expected a number in (0, 1e-3), got {tolerance}"),
         ));
     }
-    let text = std::fs::read_to_string(file)
-        .map_err(|e| SlewError::input(file, "", format!("cannot read: {e}")))?;
-    let value: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| SlewError::input(file, "", format!("not valid JSON: {e}")))?;
+    let value = slew::domain::json::read_strict(file, "guess or plan")?;
     let (v, met) = if value.get("stage").and_then(|s| s.as_str()) == Some("lgl") {
         plan_from_value(file, &value)?.reverify(file, tolerance)?
     } else {

@@ -5,6 +5,7 @@
 pub mod attitude;
 pub mod error;
 pub mod integrate;
+pub mod json;
 pub mod keep_out;
 pub mod passage;
 pub mod scenario;

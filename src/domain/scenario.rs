@@ -13,7 +13,11 @@ use crate::domain::attitude::{
     angle_between, from_axis_angle, norm, rotate, unit, Quaternion, Vector3,
 };
 use crate::domain::error::{Result, SlewError};
+use crate::domain::json::{parse_strict, read_strict};
 use crate::domain::keep_out::KeepOut;
+
+/// The longest scenario name: it names folders and files.
+pub const MAX_NAME_CHARS: usize = 100;
 
 /// A quaternion whose norm is within this of 1 is accepted and normalised.
 pub const QUATERNION_NORM_TOLERANCE: f64 = 1e-6;
@@ -113,14 +117,17 @@ pub struct Scenario {
 impl Scenario {
     /// Reads and validates a scenario file.
     pub fn load(path: &str) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SlewError::input(path, "", format!("cannot read the scenario: {e}")))?;
-        Self::parse(path, &text)
+        Self::from_value(path, read_strict(path, "scenario")?)
     }
 
     /// Parses and validates scenario text; `file` names it in errors.
     pub fn parse(file: &str, text: &str) -> Result<Self> {
-        let raw: Value = serde_json::from_str(text).map_err(|e| json_error(file, text, &e))?;
+        Self::from_value(file, parse_strict(file, text)?)
+    }
+
+    /// Validates a scenario already read as JSON (embedded in a guess or plan, say).
+    pub fn from_value(file: &str, raw: Value) -> Result<Self> {
+        require_objects(file, &raw)?;
         let parsed: ScenarioFile = serde_path_to_error::deserialize(&raw).map_err(|e| {
             let field = e.path().to_string();
             SlewError::input(file, field, e.into_inner().to_string())
@@ -139,26 +146,34 @@ impl Scenario {
     }
 }
 
-/// A JSON syntax error, with the offending line quoted so that the field is named even where
-/// the parser stops before it knows the field (a number such as 1e999 that overflows to
-/// infinity is rejected by the tokenizer).
-fn json_error(file: &str, text: &str, e: &serde_json::Error) -> SlewError {
-    let line = text
-        .lines()
-        .nth(e.line().saturating_sub(1))
-        .unwrap_or("")
-        .trim();
-    let quoted = if line.is_empty() {
-        String::new()
-    } else {
-        format!(" (line {}: `{line}`)", e.line())
+/// The fields that are objects must be written as objects: serde would read `"final_time":
+/// [1, 5]` as `min` and `max` by position, which no user means.
+fn require_objects(file: &str, raw: &Value) -> Result<()> {
+    let object = |field: String, v: &Value| {
+        if v.is_object() {
+            Ok(())
+        } else {
+            Err(SlewError::input(
+                file,
+                field,
+                format!("expected an object with named fields, got {v}"),
+            ))
+        }
     };
-    let hint = if e.to_string().contains("out of range") {
-        "; numbers must be finite"
-    } else {
-        ""
-    };
-    SlewError::input(file, "", format!("not valid JSON: {e}{quoted}{hint}"))
+    if !raw.is_object() {
+        return Err(SlewError::input(file, "", "expected a JSON object"));
+    }
+    for key in ["initial", "target", "final_time"] {
+        if let Some(v) = raw.get(key) {
+            object(key.to_string(), v)?;
+        }
+    }
+    if let Some(cones) = raw.get("keep_out").and_then(Value::as_array) {
+        for (i, c) in cones.iter().enumerate() {
+            object(format!("keep_out[{i}]"), c)?;
+        }
+    }
+    Ok(())
 }
 
 fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
@@ -166,7 +181,14 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
     if f.name.trim().is_empty() {
         return Err(err("name", "expected a non-empty name".into()));
     }
+    if f.name.chars().count() > MAX_NAME_CHARS || f.name.chars().any(char::is_control) {
+        return Err(err(
+            "name",
+            format!("expected at most {MAX_NAME_CHARS} characters and no control characters"),
+        ));
+    }
     let inertia = positive_vector(file, "inertia", f.inertia)?;
+    rigid_body(file, &inertia)?;
     let torque_limit = torque_limit(file, &f.torque_limit)?;
     let (initial, initial_rates) = attitude(file, "initial", &f.initial)?;
     let (target, final_rates) = attitude(file, "target", &f.target)?;
@@ -250,6 +272,27 @@ fn cones(file: &str, cones: &[ConeFile]) -> Result<Vec<KeepOut>> {
         keep_out.push(KeepOut::new(&cone.name, d, a.to_radians()));
     }
     Ok(keep_out)
+}
+
+/// Principal moments of inertia a rigid body can have: each at most the sum of the other two
+/// (the triangle inequality of `I_i = sum_{j != i} int x_j^2 dm`), equality being a flat plate.
+fn rigid_body(file: &str, inertia: &Vector3) -> Result<()> {
+    for i in 0..3 {
+        let others = inertia[(i + 1) % 3] + inertia[(i + 2) % 3];
+        // A relative 1e-12 lets a flat plate written in decimals through.
+        if inertia[i] > others * (1.0 + 1e-12) {
+            return Err(SlewError::input(
+                file,
+                "inertia",
+                format!(
+                    "no rigid body has these principal moments: {} exceeds the sum of the \
+                     other two ({others}); expected each at most the sum of the others",
+                    inertia[i]
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn positive_vector(file: &str, field: &str, v: [f64; 3]) -> Result<Vector3> {

@@ -4,6 +4,7 @@
 use serde_json::Value;
 
 use crate::domain::error::{Result, SlewError};
+use crate::domain::json::read_strict;
 use crate::domain::scenario::Scenario;
 use crate::domain::units::NormalisedSlew;
 use crate::domain::verify::{verify_in_u, Verification};
@@ -24,11 +25,7 @@ pub fn guess_from_value(path: &str, value: &Value) -> Result<Guess> {
 
 /// Reads a guess file written by `slew pso`.
 pub fn load_guess(path: &str) -> Result<Guess> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| SlewError::input(path, "", format!("cannot read the guess: {e}")))?;
-    let value: Value = serde_json::from_str(&text)
-        .map_err(|e| SlewError::input(path, "", format!("not valid JSON: {e}")))?;
-    guess_from_value(path, &value)
+    guess_from_value(path, &read_strict(path, "guess")?)
 }
 
 impl Guess {
@@ -36,9 +33,9 @@ impl Guess {
     /// rebuilt from its control points and its embedded scenario: the verification, and
     /// whether it meets the target ([`Verification::meets_target`]).
     pub fn reverify(&self, path: &str, tolerance: f64) -> Result<(Verification, bool)> {
-        let scenario = Scenario::parse(
+        let scenario = Scenario::from_value(
             &format!("{path} (embedded scenario)"),
-            &self.scenario.to_string(),
+            self.scenario.clone(),
         )?;
         let weights = IpsoSettings::from_scenario(&scenario)?.penalty_weights();
         let slew = NormalisedSlew::new(&scenario);

@@ -26,9 +26,9 @@ impl Plan {
     /// Re-verifies this plan, read from `path`: its executable torque rebuilt from its nodes,
     /// integrated forward; the verification, and whether it meets the target.
     pub fn reverify(&self, path: &str, tolerance: f64) -> Result<(Verification, bool)> {
-        let scenario = Scenario::parse(
+        let scenario = Scenario::from_value(
             &format!("{path} (embedded scenario)"),
-            &self.scenario.to_string(),
+            self.scenario.clone(),
         )?;
         LglSettings::from_scenario(&scenario)?;
         let slew = NormalisedSlew::new(&scenario);
