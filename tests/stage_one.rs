@@ -214,7 +214,7 @@ fn inverse_dynamics_torques_reproduce_the_whole_path_when_integrated() {
     // torques forward (tolerance 1e-10, so agreement to ~1e-8 is the integrator's error).
     let scenario = Scenario::parse(
         "asym.json",
-        r#"{"name": "asym", "inertia": [2.0, 1.0, 0.6], "torque_limit": [1, 0.7, 0.5],
+        r#"{"name": "asym", "inertia": [1.5, 1.0, 0.6], "torque_limit": [1, 0.7, 0.5],
             "initial": {"axis": [0.3, 0.2, 1], "angle_deg": 25},
             "target": {"axis": [1, -1, 0.4], "angle_deg": 160}, "final_time": {"min": 1, "max": 9}}"#,
     )

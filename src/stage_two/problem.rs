@@ -199,7 +199,7 @@ mod tests {
     fn problem() -> AttitudeProblem {
         let s = Scenario::parse(
             "t.json",
-            r#"{"name": "t", "inertia": [1.0, 2.0, 3.5], "torque_limit": [1, 0.8, 1.2],
+            r#"{"name": "t", "inertia": [1.5, 2.0, 3.2], "torque_limit": [1, 0.8, 1.2],
             "initial": {"quaternion": [0, 0, 0, 1]}, "target": {"axis": [0, 0, 1], "angle_deg": 135},
             "sensor_axis": [0.6, 0.8, 0],
             "keep_out": [{"name": "sun", "direction": [-0.5, 0.866, 0.3], "half_angle_deg": 20},

@@ -7,7 +7,7 @@ use crate::domain::scenario::Scenario;
 
 fn slew(target: &str, initial: &str) -> NormalisedSlew {
     let text = format!(
-        r#"{{"name": "t", "inertia": [1.0, 2.0, 3.5], "torque_limit": [1, 0.8, 1.2],
+        r#"{{"name": "t", "inertia": [1.5, 2.0, 3.2], "torque_limit": [1, 0.8, 1.2],
         "initial": {initial}, "target": {target}, "final_time": {{"min": 1, "max": 9}}}}"#
     );
     NormalisedSlew::new(&Scenario::parse("t.json", &text).unwrap())
