@@ -404,3 +404,122 @@ fn two_scenarios_with_one_folder_are_refused_before_any_work() {
     );
     assert!(!out.exists(), "something was written");
 }
+
+#[test]
+fn every_subcommand_refuses_a_bad_settings_section_and_bounds_its_numbers() {
+    // `slew pso` does not use the `lgl` section, but refuses it malformed all the same.
+    let with_lgl = GOOD.replace(
+        r#""final_time": {"min": 1, "max": 5}"#,
+        r#""final_time": {"min": 1, "max": 5}, "lgl": "fast""#,
+    );
+    rejects("lgl-in-pso", &with_lgl, &["`lgl`"]);
+    for (args, flag) in [
+        (
+            vec![
+                "stats",
+                "fixtures/cases/bw180.json",
+                "--runs",
+                "18446744073709551615",
+            ],
+            "--runs",
+        ),
+        (
+            vec!["stats", "fixtures/cases/bw180.json", "--particles", "1"],
+            "--particles",
+        ),
+        (vec!["bench", "--seconds", "0"], "--seconds"),
+        (vec!["bench", "--seconds", "NaN"], "--seconds"),
+        (vec!["bench", "--seconds", "inf"], "--seconds"),
+    ] {
+        let o = run(&args);
+        let (_, stderr) = common::text(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(flag), "{args:?}: {stderr}");
+    }
+}
+
+#[test]
+fn the_writer_refuses_to_replace_a_folder_or_a_link() {
+    let dir = scratch("special-targets");
+    let kept = dir.join("kept.txt");
+    std::fs::write(&kept, "keep me").unwrap();
+    let link = dir.join("link.json");
+    std::os::unix::fs::symlink(&kept, &link).unwrap();
+    let folder = dir.join("folder.json");
+    std::fs::create_dir_all(&folder).unwrap();
+    for target in [&link, &folder] {
+        let o = run(&[
+            "pso",
+            "fixtures/cases/bw180.json",
+            "--particles",
+            "10",
+            "--iterations",
+            "3",
+            "--quiet",
+            "--out",
+            target.to_str().unwrap(),
+        ]);
+        let (_, stderr) = common::text(&o);
+        assert_eq!(o.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains("not a regular file"), "{stderr}");
+    }
+    assert_eq!(std::fs::read_to_string(&kept).unwrap(), "keep me");
+    assert!(folder.is_dir() && std::fs::read_link(&link).is_ok());
+    // Nothing but the three was left behind (no temporary file).
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 3);
+}
+
+#[test]
+fn a_plan_with_impossible_sizes_is_refused_by_verify_not_panicked_on() {
+    let dir = scratch("plan-sizes");
+    let plan = dir.join("plan.json");
+    let o = run(&[
+        "refine",
+        "fixtures/cases/bw180.json",
+        "--out",
+        plan.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    let good = read_json(&plan);
+    let cases: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>)> = vec![
+        (
+            "segment_degrees",
+            Box::new(|p| p["segment_degrees"] = serde_json::json!([0])),
+        ),
+        (
+            "segment_degrees",
+            Box::new(|p| p["segment_degrees"] = serde_json::json!([50000])),
+        ),
+        (
+            "segment_degrees",
+            Box::new(|p| p["segment_degrees"] = serde_json::json!(vec![1; 5000])),
+        ),
+        (
+            "segment_durations",
+            Box::new(|p| {
+                p["segment_durations"].as_array_mut().unwrap().pop();
+            }),
+        ),
+        (
+            "segment_durations",
+            Box::new(|p| p["segment_durations"][0] = serde_json::json!(-1.0)),
+        ),
+        (
+            "torques",
+            Box::new(|p| {
+                p["torques"].as_array_mut().unwrap().pop();
+            }),
+        ),
+    ];
+    for (field, tamper) in cases {
+        let mut p = good.clone();
+        tamper(&mut p);
+        let bad = dir.join("bad.json");
+        std::fs::write(&bad, p.to_string()).unwrap();
+        let o = run(&["verify", bad.to_str().unwrap()]);
+        let (_, stderr) = common::text(&o);
+        assert_eq!(o.status.code(), Some(2), "{field}: {stderr}");
+        assert!(stderr.contains(&format!("`{field}`")), "{field}: {stderr}");
+    }
+}

@@ -9,6 +9,9 @@ use slew::domain::units::NormalisedSlew;
 use slew::stage_one::inverse::InverseDynamics;
 use slew::stage_one::{self, evaluation_rate, Method};
 
+/// The longest kernel measurement `--seconds` may ask for.
+const MAX_SECONDS: f64 = 600.0;
+
 /// Stage two's wall time on case FG and case B, from stage one's guess and from none, at 50
 /// nodes in one segment (without switch refinement) and at the default settings.
 pub fn stage_two() -> Result<()> {
@@ -43,6 +46,13 @@ pub fn stage_two() -> Result<()> {
 
 /// Runs the benchmark and prints its figures as Markdown.
 pub fn run(scenario_path: &str, seconds: f64, full_run: bool) -> Result<()> {
+    if !(seconds > 0.0 && seconds <= MAX_SECONDS) {
+        return Err(SlewError::input(
+            "--seconds",
+            "",
+            format!("expected a number of seconds in (0, {MAX_SECONDS}], got {seconds}"),
+        ));
+    }
     let loaded = crate::commands::load::load(scenario_path)?;
     let (scenario, settings) = (loaded.scenario, loaded.ipso);
     let slew = NormalisedSlew::new(&scenario);

@@ -224,6 +224,11 @@ fn summarise(particles: usize, runs: Vec<RunRecord>) -> StatsRow {
     }
 }
 
+/// The most runs per swarm size `slew stats` makes (the dissertation's table has 20).
+const MAX_RUNS: u64 = 1000;
+/// The largest swarm `slew stats` runs.
+const MAX_PARTICLES: usize = 100_000;
+
 /// `slew stats`: the table for the scenario and options given, printed and written.
 pub fn command(a: &crate::commands::args::StatsArgs) -> Result<()> {
     use crate::commands::args::{apply_scheme, apply_weights};
@@ -233,11 +238,28 @@ pub fn command(a: &crate::commands::args::StatsArgs) -> Result<()> {
     settings.swarm.iterations = a.iterations;
     apply_scheme(&mut settings, a.scheme);
     apply_weights(&mut settings, a.weights, a.comparison);
-    if a.particles.is_empty() || a.particles.contains(&0) || a.runs == 0 {
+    if a.particles.is_empty()
+        || a.particles
+            .iter()
+            .any(|&n| !(2..=MAX_PARTICLES).contains(&n))
+    {
         return Err(slew::SlewError::input(
-            "--particles/--runs",
+            "--particles",
             "",
-            "expected swarm sizes of at least 2 and at least one run",
+            format!(
+                "expected swarm sizes from 2 to {MAX_PARTICLES}, got {:?}",
+                a.particles
+            ),
+        ));
+    }
+    if !(1..=MAX_RUNS).contains(&a.runs) || a.first_seed.checked_add(a.runs).is_none() {
+        return Err(slew::SlewError::input(
+            "--runs",
+            "",
+            format!(
+                "expected 1 to {MAX_RUNS} runs whose seeds fit in 64 bits, got {} from seed {}",
+                a.runs, a.first_seed
+            ),
         ));
     }
     let table = run_statistics(

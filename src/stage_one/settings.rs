@@ -110,11 +110,14 @@ impl IpsoSettings {
         let settings: Self = match &scenario.ipso {
             None => Self::default(),
             Some(v) => serde_path_to_error::deserialize(v).map_err(|e| {
-                SlewError::input(
-                    &scenario.file,
-                    format!("ipso.{}", e.path()),
-                    e.inner().to_string(),
-                )
+                // The section itself (not one of its fields) is the path ".".
+                let path = e.path().to_string();
+                let field = if path == "." {
+                    "ipso".to_string()
+                } else {
+                    format!("ipso.{path}")
+                };
+                SlewError::input(&scenario.file, field, e.inner().to_string())
             })?,
         };
         settings.validate(&scenario.file)?;

@@ -10,6 +10,12 @@ use crate::domain::verify::{verify, Verification};
 use crate::stage_two::executed::{ExecutedPlan, ExecutedTorque};
 use crate::stage_two::plan::Plan;
 use crate::stage_two::settings::LglSettings;
+use slew_lgl::settings::MAX_DEGREE;
+
+/// The most segments a plan file may have: stage two's meshes have at most a few dozen.
+const MAX_SEGMENTS: usize = 1000;
+/// The most switches per axis an executed plan may have.
+const MAX_SWITCHES: usize = 1000;
 
 /// The plan in `value`, read from the file `path` (named in errors).
 pub fn plan_from_value(path: &str, value: &Value) -> Result<Plan> {
@@ -53,11 +59,54 @@ impl Plan {
         Ok((v, met))
     }
 
-    /// The nodes, segments and executed joints must agree in number.
+    /// The nodes, segments and executed joints must agree in number, each segment's degree be
+    /// one the LGL rule takes, and every duration and torque be finite.
     fn check_sizes(&self, path: &str) -> Result<()> {
-        let nodes: usize = self.segment_degrees.iter().map(|d| d + 1).sum();
-        if self.torques.len() != nodes || self.segment_durations.len() != self.segment_degrees.len()
+        let bad = |field: &str, message: String| Err(SlewError::input(path, field, message));
+        if self.segment_degrees.is_empty() || self.segment_degrees.len() > MAX_SEGMENTS {
+            return bad(
+                "segment_degrees",
+                format!(
+                    "expected 1 to {MAX_SEGMENTS} segments, got {}",
+                    self.segment_degrees.len()
+                ),
+            );
+        }
+        if let Some(d) = self
+            .segment_degrees
+            .iter()
+            .find(|&&d| !(1..=MAX_DEGREE).contains(&d))
         {
+            return bad(
+                "segment_degrees",
+                format!("expected degrees from 1 to {MAX_DEGREE}, got {d}"),
+            );
+        }
+        if self.segment_durations.len() != self.segment_degrees.len() {
+            return bad(
+                "segment_durations",
+                format!(
+                    "expected one duration per segment ({}), got {}",
+                    self.segment_degrees.len(),
+                    self.segment_durations.len()
+                ),
+            );
+        }
+        if let Some(d) = self
+            .segment_durations
+            .iter()
+            .find(|d| !(d.is_finite() && **d > 0.0))
+        {
+            return bad(
+                "segment_durations",
+                format!("expected finite durations > 0, got {d}"),
+            );
+        }
+        if self.torques.iter().flatten().any(|u| !u.is_finite()) {
+            return bad("torques", "expected finite torques".into());
+        }
+        let nodes: usize = self.segment_degrees.iter().map(|d| d + 1).sum();
+        if self.torques.len() != nodes {
             return Err(SlewError::input(
                 path,
                 "torques",
@@ -66,6 +115,31 @@ impl Plan {
                     self.torques.len()
                 ),
             ));
+        }
+        match &self.executed {
+            ExecutedPlan::Switches {
+                switch_times,
+                first_sign,
+            } => {
+                let finite = switch_times.iter().flatten().all(|t| t.is_finite());
+                if !finite || switch_times.iter().any(|axis| axis.len() > MAX_SWITCHES) {
+                    return bad(
+                        "executed.switch_times",
+                        format!("expected at most {MAX_SWITCHES} finite times per axis"),
+                    );
+                }
+                if first_sign.iter().any(|s| s.abs() != 1.0) {
+                    return bad(
+                        "executed.first_sign",
+                        format!("expected 1 or -1 per axis, got {first_sign:?}"),
+                    );
+                }
+            }
+            ExecutedPlan::Interpolant { offset, slope, .. } => {
+                if offset.iter().chain(slope).any(|v| !v.is_finite()) {
+                    return bad("executed", "expected a finite offset and slope".into());
+                }
+            }
         }
         if let ExecutedPlan::Interpolant {
             joints: Some(joints),

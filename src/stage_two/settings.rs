@@ -76,11 +76,14 @@ impl LglSettings {
         let settings: Self = match &scenario.lgl {
             None => Self::default(),
             Some(v) => serde_path_to_error::deserialize(v).map_err(|e| {
-                SlewError::input(
-                    &scenario.file,
-                    format!("lgl.{}", e.path()),
-                    e.inner().to_string(),
-                )
+                // The section itself (not one of its fields) is the path ".".
+                let path = e.path().to_string();
+                let field = if path == "." {
+                    "lgl".to_string()
+                } else {
+                    format!("lgl.{path}")
+                };
+                SlewError::input(&scenario.file, field, e.inner().to_string())
             })?,
         };
         settings.validate(&scenario.file)?;
