@@ -469,6 +469,9 @@ fn the_writer_refuses_to_replace_a_folder_or_a_link() {
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 3);
 }
 
+/// A change made to a plan file.
+type Tamper = fn(&mut serde_json::Value);
+
 #[test]
 fn a_plan_with_impossible_sizes_is_refused_by_verify_not_panicked_on() {
     let dir = scratch("plan-sizes");
@@ -482,35 +485,25 @@ fn a_plan_with_impossible_sizes_is_refused_by_verify_not_panicked_on() {
     ]);
     assert!(o.status.success(), "{:?}", common::text(&o));
     let good = read_json(&plan);
-    let cases: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>)> = vec![
-        (
-            "segment_degrees",
-            Box::new(|p| p["segment_degrees"] = serde_json::json!([0])),
-        ),
-        (
-            "segment_degrees",
-            Box::new(|p| p["segment_degrees"] = serde_json::json!([50000])),
-        ),
-        (
-            "segment_degrees",
-            Box::new(|p| p["segment_degrees"] = serde_json::json!(vec![1; 5000])),
-        ),
-        (
-            "segment_durations",
-            Box::new(|p| {
-                p["segment_durations"].as_array_mut().unwrap().pop();
-            }),
-        ),
-        (
-            "segment_durations",
-            Box::new(|p| p["segment_durations"][0] = serde_json::json!(-1.0)),
-        ),
-        (
-            "torques",
-            Box::new(|p| {
-                p["torques"].as_array_mut().unwrap().pop();
-            }),
-        ),
+    let cases: Vec<(&str, Tamper)> = vec![
+        ("segment_degrees", |p| {
+            p["segment_degrees"] = serde_json::json!([0])
+        }),
+        ("segment_degrees", |p| {
+            p["segment_degrees"] = serde_json::json!([50000])
+        }),
+        ("segment_degrees", |p| {
+            p["segment_degrees"] = serde_json::json!(vec![1; 5000])
+        }),
+        ("segment_durations", |p| {
+            p["segment_durations"].as_array_mut().unwrap().pop();
+        }),
+        ("segment_durations", |p| {
+            p["segment_durations"][0] = serde_json::json!(-1.0)
+        }),
+        ("torques", |p| {
+            p["torques"].as_array_mut().unwrap().pop();
+        }),
     ];
     for (field, tamper) in cases {
         let mut p = good.clone();
