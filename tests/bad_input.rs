@@ -516,3 +516,143 @@ fn a_plan_with_impossible_sizes_is_refused_by_verify_not_panicked_on() {
         assert!(stderr.contains(&format!("`{field}`")), "{field}: {stderr}");
     }
 }
+
+#[test]
+fn badly_scaled_physics_and_unbounded_sizes_are_refused_with_the_field() {
+    let cases = [
+        (
+            "tiny-inertia",
+            GOOD.replace("[1, 1, 1]", "[1e-300, 1e-300, 1e-300]"),
+            "final_time.min",
+        ),
+        (
+            "inertia-spread",
+            GOOD.replace("[1, 1, 1]", "[1e7, 1e7, 1]"),
+            "`inertia`",
+        ),
+        (
+            "huge-torque",
+            GOOD.replace(r#""torque_limit": 1"#, r#""torque_limit": 1e300"#),
+            "final_time",
+        ),
+        (
+            "torque-spread",
+            GOOD.replace(r#""torque_limit": 1"#, r#""torque_limit": [1, 1, 1e-9]"#),
+            "`torque_limit`",
+        ),
+        (
+            "tf-max",
+            GOOD.replace(r#""max": 5"#, r#""max": 1.7e308"#),
+            "final_time.max",
+        ),
+        (
+            "rates",
+            GOOD.replace(
+                r#""initial": {"quaternion": [0, 0, 0, 1]}"#,
+                r#""initial": {"quaternion": [0, 0, 0, 1], "rates": [1e300, 0, 0]}"#,
+            ),
+            "initial.rates",
+        ),
+    ];
+    for (label, text, field) in cases {
+        rejects(label, &text, &[field]);
+    }
+    let with = |section: &str| {
+        GOOD.replace(
+            r#""final_time": {"min": 1, "max": 5}"#,
+            &format!(r#""final_time": {{"min": 1, "max": 5}}, {section}"#),
+        )
+    };
+    for (label, section, field) in [
+        (
+            "dense",
+            r#""ipso": {"dense_factor": 100000000}"#,
+            "ipso.dense_factor",
+        ),
+        (
+            "samples",
+            r#""ipso": {"samples": 100000000}"#,
+            "ipso.samples",
+        ),
+        (
+            "tolerance",
+            r#""ipso": {"verify_tolerance": 1e-300}"#,
+            "ipso.verify_tolerance",
+        ),
+        (
+            "mesh",
+            r#""lgl": {"nodes": 200, "segments": 50}"#,
+            "lgl.nodes",
+        ),
+        (
+            "lgl-tolerance",
+            r#""lgl": {"verify_tolerance": 1e-300}"#,
+            "lgl.verify_tolerance",
+        ),
+    ] {
+        rejects(label, &with(section), &[field]);
+    }
+}
+
+#[test]
+fn refine_refuses_a_guess_for_another_slew_or_of_the_wrong_shape() {
+    let dir = scratch("foreign-guess");
+    let guess = dir.join("guess.json");
+    let o = run(&[
+        "pso",
+        &fixture("case_fg"),
+        "--particles",
+        "10",
+        "--iterations",
+        "3",
+        "--quiet",
+        "--out",
+        guess.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    // Case B has case FG's rotation (and so its eigenaxis frame) but other cones.
+    let o = run(&[
+        "refine",
+        &fixture("case_b"),
+        "--guess",
+        guess.to_str().unwrap(),
+    ]);
+    let (_, stderr) = common::text(&o);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("`scenario`") && stderr.contains("another slew"),
+        "{stderr}"
+    );
+    let g = read_json(&guess);
+    let tampers: [(&str, Tamper); 3] = [
+        ("`stage`", |g| g["stage"] = serde_json::json!("lgl")),
+        ("`control_points`", |g| {
+            g["control_points"]["torque_1"] = serde_json::json!([0.1, 0.2, 0.3, 0.4])
+        }),
+        ("`scenario`", |g| {
+            g["scenario"] = serde_json::json!("case_fg")
+        }),
+    ];
+    for (field, tamper) in tampers {
+        let mut bad = g.clone();
+        tamper(&mut bad);
+        let file = dir.join("bad.json");
+        std::fs::write(&file, bad.to_string()).unwrap();
+        for command in ["refine", "verify"] {
+            let args: Vec<&str> = if command == "refine" {
+                vec![
+                    "refine",
+                    "fixtures/cases/case_fg.json",
+                    "--guess",
+                    file.to_str().unwrap(),
+                ]
+            } else {
+                vec!["verify", file.to_str().unwrap()]
+            };
+            let o = run(&args);
+            let (_, stderr) = common::text(&o);
+            assert_eq!(o.status.code(), Some(2), "{command} {field}: {stderr}");
+            assert!(stderr.contains("bad.json"), "{command} {field}: {stderr}");
+        }
+    }
+}

@@ -40,7 +40,11 @@ pub fn run(a: &RefineArgs) -> Result<()> {
     }
     settings.validate("command line")?;
     let start = match a.guess {
-        Some(path) => Some(load_guess(path)?.start(&NormalisedSlew::new(&scenario), path)?),
+        Some(path) => {
+            let guess = load_guess(path)?;
+            guess.check_planned_for(path, &scenario)?;
+            Some(guess.start(&NormalisedSlew::new(&scenario), path)?)
+        }
         None => None,
     };
     let plan = if a.verbose {

@@ -16,6 +16,27 @@ use crate::domain::error::{Result, SlewError};
 use crate::domain::json::{parse_strict, read_strict};
 use crate::domain::keep_out::KeepOut;
 
+/// The widest spread of the principal inertias, and of the torque limits, as a ratio of the
+/// largest to the smallest: past it the normalised problem is so badly scaled that its
+/// smallest axis is lost in rounding.
+pub const MAX_RATIO: f64 = 1e6;
+
+/// The range of the normalised final-time bounds (time in `sqrt(I_ref / M_ref)`) and the
+/// largest normalised end rate: outside them the solvers' numbers leave the range in which
+/// they are accurate (a slew of 1e-300 or 1e300 time units is a mistake in the file).
+pub const NORMALISED_TIME_RANGE: (f64, f64) = (1e-6, 1e6);
+/// See [`NORMALISED_TIME_RANGE`].
+pub const MAX_NORMALISED_RATE: f64 = 1e3;
+
+/// The reference inertia and torque of the normalisation (docs/method.md, section 1): the
+/// largest principal inertia and the largest torque limit.
+pub fn reference_scales(inertia: &Vector3, torque_limit: &Vector3) -> (f64, f64) {
+    (
+        inertia.iter().cloned().fold(0.0, f64::max),
+        torque_limit.iter().cloned().fold(0.0, f64::max),
+    )
+}
+
 /// The longest scenario name: it names folders and files.
 pub const MAX_NAME_CHARS: usize = 100;
 
@@ -209,6 +230,13 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
             format!("expected min < max, got min {lo} and max {hi}"),
         ));
     }
+    well_scaled(
+        file,
+        &inertia,
+        &torque_limit,
+        (lo, hi),
+        [&initial_rates, &final_rates],
+    )?;
 
     let scenario = Scenario {
         file: file.to_string(),
@@ -272,6 +300,61 @@ fn cones(file: &str, cones: &[ConeFile]) -> Result<Vec<KeepOut>> {
         keep_out.push(KeepOut::new(&cone.name, d, a.to_radians()));
     }
     Ok(keep_out)
+}
+
+/// The problem in normalised units stays within the ranges the solvers are accurate in:
+/// inertias and torque limits each within [`MAX_RATIO`] of their largest, the final-time
+/// bounds within [`NORMALISED_TIME_RANGE`] and the end rates below [`MAX_NORMALISED_RATE`].
+fn well_scaled(
+    file: &str,
+    inertia: &Vector3,
+    torque_limit: &Vector3,
+    (lo, hi): (f64, f64),
+    rates: [&Vector3; 2],
+) -> Result<()> {
+    let err = |field: &str, message: String| Err(SlewError::input(file, field, message));
+    for (field, v) in [("inertia", inertia), ("torque_limit", torque_limit)] {
+        let (small, large) = (
+            v.iter().cloned().fold(f64::INFINITY, f64::min),
+            v.iter().cloned().fold(0.0, f64::max),
+        );
+        // Written so that a NaN ratio is refused too.
+        if large / small > MAX_RATIO || (large / small).is_nan() {
+            return err(
+                field,
+                format!("expected the largest within {MAX_RATIO:e} times the smallest, got {v:?}"),
+            );
+        }
+    }
+    let (i_ref, m_ref) = reference_scales(inertia, torque_limit);
+    let time = (i_ref / m_ref).sqrt();
+    let (min, max) = NORMALISED_TIME_RANGE;
+    for (field, t) in [("final_time.min", lo), ("final_time.max", hi)] {
+        let normalised = t / time;
+        if !(normalised >= min && normalised <= max) {
+            return err(
+                field,
+                format!(
+                    "{t} is {normalised:e} in the time unit sqrt(I/M) = {time:e} of this body; \
+                     expected {min:e} to {max:e} of them"
+                ),
+            );
+        }
+    }
+    for (field, w) in ["initial.rates", "target.rates"].iter().zip(rates) {
+        let normalised = w.iter().map(|v| v * v).sum::<f64>().sqrt() * time;
+        if normalised > MAX_NORMALISED_RATE || normalised.is_nan() {
+            return err(
+                field,
+                format!(
+                    "expected a rate of at most {MAX_NORMALISED_RATE:e} rad per sqrt(I/M) \
+                     ({:e} rad per time unit), got {w:?}",
+                    MAX_NORMALISED_RATE / time
+                ),
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Principal moments of inertia a rigid body can have: each at most the sum of the other two

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::domain::attitude::{Quaternion, Vector3};
 use crate::domain::keep_out::KeepOut;
-use crate::domain::scenario::Scenario;
+use crate::domain::scenario::{reference_scales, Scenario};
 
 /// Conversion between the scenario's units and the solvers' normalised ones.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,8 +22,7 @@ impl Scaling {
     /// The normalisation of `scenario`: `I_ref` its largest principal inertia, `M_ref` its
     /// largest torque limit (docs/method.md, section 1).
     pub fn of(scenario: &Scenario) -> Self {
-        let inertia = scenario.inertia.iter().cloned().fold(0.0, f64::max);
-        let torque = scenario.torque_limit.iter().cloned().fold(0.0, f64::max);
+        let (inertia, torque) = reference_scales(&scenario.inertia, &scenario.torque_limit);
         Self {
             time: (inertia / torque).sqrt(),
             torque,

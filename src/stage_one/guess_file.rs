@@ -33,6 +33,7 @@ impl Guess {
     /// rebuilt from its control points and its embedded scenario: the verification, and
     /// whether it meets the target ([`Verification::meets_target`]).
     pub fn reverify(&self, path: &str, tolerance: f64) -> Result<(Verification, bool)> {
+        self.check_shape(path)?;
         let scenario = Scenario::from_value(
             &format!("{path} (embedded scenario)"),
             self.scenario.clone(),
@@ -97,5 +98,112 @@ impl Guess {
             particle.extend_from_slice(points);
         }
         Ok((n.unwrap_or(4), particle))
+    }
+}
+
+impl Guess {
+    /// The guess's own consistency: its stage matches its method, and its control points are
+    /// those of its method (`alpha`, `beta`, `theta` for inverse dynamics, `torque_1..3` for
+    /// the direct method, never both).
+    pub fn check_shape(&self, path: &str) -> Result<()> {
+        let expected = match self.method {
+            Method::Inverse => "ipso",
+            Method::Direct => "direct-pso",
+        };
+        if self.stage != expected {
+            return Err(SlewError::input(
+                path,
+                "stage",
+                format!(
+                    "expected \"{expected}\" for a {:?} guess, got \"{}\"",
+                    self.method, self.stage
+                ),
+            ));
+        }
+        let cp = &self.control_points;
+        let angles = [&cp.alpha, &cp.beta, &cp.theta].map(Option::is_some);
+        let torques = [&cp.torque_1, &cp.torque_2, &cp.torque_3].map(Option::is_some);
+        let (own, other) = match self.method {
+            Method::Inverse => (angles, torques),
+            Method::Direct => (torques, angles),
+        };
+        if own.iter().any(|present| !present) || other.iter().any(|present| *present) {
+            return Err(SlewError::input(
+                path,
+                "control_points",
+                format!(
+                    "expected the {:?} method's control points and no others",
+                    self.method
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The guess was planned for `scenario`: the same body, limits, ends, sensor, cones and
+    /// time bounds as its embedded scenario (a guess for another slew would start stage two
+    /// from a path that ends somewhere else).
+    pub fn check_planned_for(&self, path: &str, scenario: &Scenario) -> Result<()> {
+        let own = Scenario::from_value(
+            &format!("{path} (embedded scenario)"),
+            self.scenario.clone(),
+        )?;
+        let close = |a: &[f64], b: &[f64]| {
+            a.len() == b.len()
+                && a.iter()
+                    .zip(b)
+                    .all(|(x, y)| (x - y).abs() <= 1e-12 * x.abs().max(1.0))
+        };
+        let same_attitude = |a: &[f64; 4], b: &[f64; 4]| {
+            let d: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+            (d.abs() - 1.0).abs() <= 1e-12
+        };
+        let differs = [
+            ("inertia", !close(&own.inertia, &scenario.inertia)),
+            (
+                "torque_limit",
+                !close(&own.torque_limit, &scenario.torque_limit),
+            ),
+            ("initial", !same_attitude(&own.initial, &scenario.initial)),
+            ("target", !same_attitude(&own.target, &scenario.target)),
+            (
+                "initial.rates",
+                !close(&own.initial_rates, &scenario.initial_rates),
+            ),
+            (
+                "target.rates",
+                !close(&own.final_rates, &scenario.final_rates),
+            ),
+            (
+                "sensor_axis",
+                !close(&own.sensor_axis, &scenario.sensor_axis),
+            ),
+            (
+                "final_time",
+                !close(
+                    &[own.final_time.0, own.final_time.1],
+                    &[scenario.final_time.0, scenario.final_time.1],
+                ),
+            ),
+            (
+                "keep_out",
+                own.keep_out.len() != scenario.keep_out.len()
+                    || own.keep_out.iter().zip(&scenario.keep_out).any(|(a, b)| {
+                        !close(&a.direction, &b.direction)
+                            || !close(&[a.half_angle], &[b.half_angle])
+                    }),
+            ),
+        ];
+        match differs.iter().find(|(_, d)| *d) {
+            Some((field, _)) => Err(SlewError::input(
+                path,
+                "scenario",
+                format!(
+                    "the guess was planned for another slew: its `{field}` differs from {}'s",
+                    scenario.file
+                ),
+            )),
+            None => Ok(()),
+        }
     }
 }

@@ -9,6 +9,27 @@ use crate::domain::scenario::Scenario;
 use crate::domain::verify::DEFAULT_TOLERANCE;
 use crate::stage_one::inverse::{WeightSet, Weights, MAX_FREE_CONTROL_POINTS};
 
+/// The limits of the sizes in `ipso`: each costs memory or time in proportion, and past these
+/// a run is a mistake in the file rather than a plan (the dense grid has up to
+/// `(MAX_SAMPLES - 1) MAX_DENSE_FACTOR + 1` points, a swarm `MAX_PARTICLES x MAX_ITERATIONS`
+/// evaluations).
+pub const MAX_SAMPLES: usize = 1000;
+/// See [`MAX_SAMPLES`].
+pub const MAX_DENSE_FACTOR: usize = 100;
+/// See [`MAX_SAMPLES`].
+pub const MAX_DIRECT_POINTS: usize = 100;
+/// See [`MAX_SAMPLES`].
+pub const MAX_DIRECT_STEPS: usize = 100;
+/// See [`MAX_SAMPLES`].
+pub const MAX_PARTICLES: usize = 100_000;
+/// See [`MAX_SAMPLES`].
+pub const MAX_ITERATIONS: usize = 1_000_000;
+/// See [`MAX_SAMPLES`].
+pub const MAX_ISLANDS: usize = 10_000;
+/// The tightest integrator tolerance: 100 times the unit roundoff; an adaptive step below it
+/// cannot meet its own error estimate.
+pub const MIN_TOLERANCE: f64 = 1e-14;
+
 /// Which stage-one method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
@@ -142,35 +163,35 @@ impl IpsoSettings {
                 }
             }
         }
-        if self.samples < 2 {
-            return bad(
-                "samples",
-                format!("expected at least 2, got {}", self.samples),
-            );
-        }
-        if !(1..=MAX_FREE_CONTROL_POINTS).contains(&self.free_control_points) {
-            return bad(
+        let sizes = [
+            ("samples", self.samples, 2, MAX_SAMPLES),
+            (
                 "free_control_points",
-                format!(
-                    "expected 1 to {MAX_FREE_CONTROL_POINTS}, got {}",
-                    self.free_control_points
-                ),
-            );
-        }
-        if self.dense_factor < 1 {
-            return bad("dense_factor", "expected at least 1, got 0".into());
-        }
-        if self.direct_control_points < 4 {
-            return bad(
+                self.free_control_points,
+                1,
+                MAX_FREE_CONTROL_POINTS,
+            ),
+            ("dense_factor", self.dense_factor, 1, MAX_DENSE_FACTOR),
+            (
                 "direct_control_points",
-                format!("expected at least 4, got {}", self.direct_control_points),
-            );
-        }
-        if self.direct_steps_per_sample < 1 {
-            return bad(
+                self.direct_control_points,
+                4,
+                MAX_DIRECT_POINTS,
+            ),
+            (
                 "direct_steps_per_sample",
-                "expected at least 1, got 0".into(),
-            );
+                self.direct_steps_per_sample,
+                1,
+                MAX_DIRECT_STEPS,
+            ),
+            ("swarm.particles", self.swarm.particles, 2, MAX_PARTICLES),
+            ("swarm.iterations", self.swarm.iterations, 1, MAX_ITERATIONS),
+            ("swarm.islands", self.swarm.islands, 1, MAX_ISLANDS),
+        ];
+        for (field, value, low, high) in sizes {
+            if !(low..=high).contains(&value) {
+                return bad(field, format!("expected {low} to {high}, got {value}"));
+            }
         }
         if !(self.direct_end_weight.is_finite() && self.direct_end_weight > 0.0) {
             return bad(
@@ -181,11 +202,11 @@ impl IpsoSettings {
                 ),
             );
         }
-        if !(self.verify_tolerance > 0.0 && self.verify_tolerance < 1e-3) {
+        if !(self.verify_tolerance >= MIN_TOLERANCE && self.verify_tolerance < 1e-3) {
             return bad(
                 "verify_tolerance",
                 format!(
-                    "expected a number in (0, 1e-3), got {}",
+                    "expected a number in [{MIN_TOLERANCE:e}, 1e-3), got {}",
                     self.verify_tolerance
                 ),
             );

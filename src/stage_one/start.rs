@@ -12,6 +12,7 @@ impl Guess {
     /// This guess as a start for stage two on `slew` (its scenario, normalised); `path` names
     /// the file in errors and in the plan. The torques are clipped to the box.
     pub fn start(&self, slew: &NormalisedSlew, path: &str) -> Result<Start> {
+        self.check_shape(path)?;
         let tf = slew.scaling.from_time(self.tf);
         let cp = &self.control_points;
         if cp.alpha.is_some() {

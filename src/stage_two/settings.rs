@@ -6,6 +6,10 @@ use slew_lgl::SqpSettings;
 use crate::domain::error::{Result, SlewError};
 use crate::domain::scenario::Scenario;
 
+/// The most nodes of the first mesh (`nodes x segments`): each SQP iteration factors a KKT
+/// system that grows with them, and 200 x 50 ran for more than five minutes.
+pub const MAX_FIRST_MESH_NODES: usize = 400;
+
 /// Stage-two settings: the scenario's `lgl` object.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -129,10 +133,19 @@ impl LglSettings {
         if self.dense_factor < 1 {
             return bad("dense_factor", "expected at least 1".into());
         }
-        if !(self.verify_tolerance > 0.0 && self.verify_tolerance < 1e-3) {
+        if !(self.verify_tolerance >= 1e-14 && self.verify_tolerance < 1e-3) {
             return bad(
                 "verify_tolerance",
-                format!("expected (0, 1e-3), got {}", self.verify_tolerance),
+                format!("expected [1e-14, 1e-3), got {}", self.verify_tolerance),
+            );
+        }
+        if self.nodes * self.segments > MAX_FIRST_MESH_NODES {
+            return bad(
+                "nodes",
+                format!(
+                    "expected nodes x segments at most {MAX_FIRST_MESH_NODES}, got {} x {}",
+                    self.nodes, self.segments
+                ),
             );
         }
         self.sqp
