@@ -5,7 +5,7 @@ CARGO ?= cargo
 SLEW := target/release/slew
 OUT ?= out
 
-.PHONY: all build test rooms regression regression-run regression-record bench pipeline fmt clippy clean
+.PHONY: all build test fuzz rooms regression regression-run regression-record bench pipeline fmt clippy clean
 
 all: build
 
@@ -22,6 +22,12 @@ test: rooms
 	$(CARGO) run --release --locked -q -p slew-swarm --example rosenbrock
 	$(CARGO) doc --workspace --no-deps --locked -q
 	$(MAKE) regression
+
+# The scenario fuzz (tests/fuzz.rs) at length: FUZZ_CASES mutated fixtures, each refused as bad
+# input or planned to finite outputs.
+FUZZ_CASES ?= 100000
+fuzz:
+	PROPTEST_CASES=$(FUZZ_CASES) $(CARGO) test --release --locked --test fuzz
 
 # No import circles in src/ and no arrow from a lower room to a higher one (docs/architecture.md).
 rooms:
