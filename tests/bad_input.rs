@@ -656,3 +656,33 @@ fn refine_refuses_a_guess_for_another_slew_or_of_the_wrong_shape() {
         }
     }
 }
+
+#[test]
+fn a_queue_with_a_scenario_the_pipeline_cannot_plan_is_refused_before_any_work() {
+    let dir = scratch("queue-rates");
+    let inputs = dir.join("in");
+    std::fs::create_dir_all(&inputs).unwrap();
+    std::fs::write(inputs.join("a.json"), GOOD).unwrap();
+    // The pipeline's swarm plans rest-to-rest slews; a moving start is found before planning.
+    let moving = GOOD
+        .replace(r#""name": "t""#, r#""name": "moving""#)
+        .replace(
+            r#""initial": {"quaternion": [0, 0, 0, 1]}"#,
+            r#""initial": {"quaternion": [0, 0, 0, 1], "rates": [0.01, 0, 0]}"#,
+        );
+    std::fs::write(inputs.join("b.json"), moving).unwrap();
+    let out = dir.join("pipe");
+    let o = run(&[
+        "pipeline",
+        inputs.to_str().unwrap(),
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    let (_, stderr) = common::text(&o);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("`initial.rates`") && stderr.contains("b.json"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "something was written");
+}

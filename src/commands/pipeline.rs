@@ -78,6 +78,7 @@ pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result
     let mut taken = std::collections::HashMap::new();
     for loaded in &scenarios {
         let s = &loaded.scenario;
+        stage_one::check_method(s, Method::Inverse)?;
         if let Some(first) = taken.insert(folder_name(&s.name), s.file.clone()) {
             return Err(SlewError::input(
                 &s.file,
@@ -107,10 +108,6 @@ fn plan_one(
 ) -> Result<Row> {
     let (scenario, lgl) = (&loaded.scenario, loaded.lgl.clone());
     let folder = format!("{out_dir}/{}", folder_name(&scenario.name));
-    std::fs::create_dir_all(&folder).map_err(|e| SlewError::Io {
-        file: folder.clone(),
-        source: e,
-    })?;
     let ipso = budget.run_settings(&loaded.ipso, seed);
     eprintln!(
         "{}: stage one (seed {seed}, {} particles x {} iterations)",
@@ -118,7 +115,6 @@ fn plan_one(
     );
     let guess = stage_one::run(scenario, Method::Inverse, &ipso, &mut ())?;
     let guess_path = format!("{folder}/guess.json");
-    write_json_atomic(&guess_path, &guess)?;
     eprintln!(
         "{}: stage two from the guess (tf {:.4})",
         scenario.name, guess.tf
@@ -148,6 +144,12 @@ fn plan_one(
             plan = from_none;
         }
     }
+    // Written only now, so that a scenario whose planning fails leaves nothing of itself.
+    std::fs::create_dir_all(&folder).map_err(|e| SlewError::Io {
+        file: folder.clone(),
+        source: e,
+    })?;
+    write_json_atomic(&guess_path, &guess)?;
     write_json_atomic(&format!("{folder}/plan.json"), &plan)?;
     crate::report::figures::write_figures(&folder, scenario, &guess, &plan)?;
     let report =

@@ -53,15 +53,15 @@ fn run_swarm<O: Objective>(
     Ok((outcome, elapsed))
 }
 
-fn run_inverse(
-    scenario: &Scenario,
-    slew: &NormalisedSlew,
-    settings: &IpsoSettings,
-    observer: &mut dyn Observer,
-) -> Result<Guess> {
+/// Whether `method` can plan `scenario`: the inverse-dynamics swarm plans rest-to-rest slews
+/// only (its clamped splines fix zero end rates). A queue checks this before planning any.
+pub fn check_method(scenario: &Scenario, method: Method) -> Result<()> {
+    if method == Method::Direct {
+        return Ok(());
+    }
     for (field, rates) in [
-        ("initial.rates", slew.initial_rates),
-        ("target.rates", slew.final_rates),
+        ("initial.rates", scenario.initial_rates),
+        ("target.rates", scenario.final_rates),
     ] {
         if rates.iter().any(|&w| w != 0.0) {
             return Err(SlewError::input(
@@ -74,6 +74,16 @@ fn run_inverse(
             ));
         }
     }
+    Ok(())
+}
+
+fn run_inverse(
+    scenario: &Scenario,
+    slew: &NormalisedSlew,
+    settings: &IpsoSettings,
+    observer: &mut dyn Observer,
+) -> Result<Guess> {
+    check_method(scenario, Method::Inverse)?;
     let fitness = InverseDynamics::new(
         slew,
         settings.free_control_points,
