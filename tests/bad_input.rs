@@ -379,15 +379,14 @@ fn hostile_names_write_nothing_outside_the_output_folder() {
     assert!(!dir.parent().unwrap().join("escaped").exists());
 }
 
-#[test]
-fn two_scenarios_with_one_folder_are_refused_before_any_work() {
-    let dir = scratch("same-names");
+/// `slew pipeline` on a folder of `files` (name, text) must exit 2 with every `expected`
+/// text in its message, before writing anything.
+fn refuses_queue(label: &str, files: &[(&str, String)], expected: &[&str]) {
+    let dir = scratch(label);
     let inputs = dir.join("in");
     std::fs::create_dir_all(&inputs).unwrap();
-    // "a b" and "a/b" both make the folder "a_b".
-    for (i, name) in ["a b", "a/b"].iter().enumerate() {
-        let text = GOOD.replace(r#""name": "t""#, &format!(r#""name": {name:?}"#));
-        std::fs::write(inputs.join(format!("s{i}.json")), text).unwrap();
+    for (name, text) in files {
+        std::fs::write(inputs.join(name), text).unwrap();
     }
     let out = dir.join("pipe");
     let o = run(&[
@@ -397,12 +396,22 @@ fn two_scenarios_with_one_folder_are_refused_before_any_work() {
         out.to_str().unwrap(),
     ]);
     let (_, stderr) = common::text(&o);
-    assert_eq!(o.status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains("`name`") && stderr.contains("same output folder"),
-        "{stderr}"
+    assert_eq!(o.status.code(), Some(2), "{label}: {stderr}");
+    for e in expected {
+        assert!(stderr.contains(e), "{label}: `{e}` not in {stderr}");
+    }
+    assert!(!out.exists(), "{label}: something was written");
+}
+
+#[test]
+fn two_scenarios_with_one_folder_are_refused_before_any_work() {
+    // "a b" and "a/b" both make the folder "a_b".
+    let named = |name: &str| GOOD.replace(r#""name": "t""#, &format!(r#""name": {name:?}"#));
+    refuses_queue(
+        "same-names",
+        &[("s0.json", named("a b")), ("s1.json", named("a/b"))],
+        &["`name`", "same output folder"],
     );
-    assert!(!out.exists(), "something was written");
 }
 
 #[test]
@@ -659,10 +668,6 @@ fn refine_refuses_a_guess_for_another_slew_or_of_the_wrong_shape() {
 
 #[test]
 fn a_queue_with_a_scenario_the_pipeline_cannot_plan_is_refused_before_any_work() {
-    let dir = scratch("queue-rates");
-    let inputs = dir.join("in");
-    std::fs::create_dir_all(&inputs).unwrap();
-    std::fs::write(inputs.join("a.json"), GOOD).unwrap();
     // The pipeline's swarm plans rest-to-rest slews; a moving start is found before planning.
     let moving = GOOD
         .replace(r#""name": "t""#, r#""name": "moving""#)
@@ -670,19 +675,9 @@ fn a_queue_with_a_scenario_the_pipeline_cannot_plan_is_refused_before_any_work()
             r#""initial": {"quaternion": [0, 0, 0, 1]}"#,
             r#""initial": {"quaternion": [0, 0, 0, 1], "rates": [0.01, 0, 0]}"#,
         );
-    std::fs::write(inputs.join("b.json"), moving).unwrap();
-    let out = dir.join("pipe");
-    let o = run(&[
-        "pipeline",
-        inputs.to_str().unwrap(),
-        "--out-dir",
-        out.to_str().unwrap(),
-    ]);
-    let (_, stderr) = common::text(&o);
-    assert_eq!(o.status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains("`initial.rates`") && stderr.contains("b.json"),
-        "{stderr}"
+    refuses_queue(
+        "queue-rates",
+        &[("a.json", GOOD.to_string()), ("b.json", moving)],
+        &["`initial.rates`", "b.json"],
     );
-    assert!(!out.exists(), "something was written");
 }
