@@ -690,3 +690,33 @@ fn verify_exits_3_for_a_plan_that_misses_its_target() {
     assert_eq!(code, 3, "{error} deg");
     assert!(error > 0.1, "{error} deg");
 }
+
+#[test]
+fn a_deadline_keeps_the_best_plan_made_and_says_so() {
+    let dir = scratch("deadline");
+    let out = dir.join("plan.json");
+    let o = run(&[
+        "refine",
+        &fixture("case_b"),
+        "--deadline",
+        "0.000001",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    let plan = read_json(&out);
+    // No time for a single iteration: the plan is the start, honestly labelled, and its flags
+    // are what integration says of it.
+    assert_eq!(plan["status"], "deadline");
+    assert_eq!(plan["passes"].as_array().unwrap().len(), 1);
+    let (_, code) = reverified(&out);
+    assert_eq!(code == 0, plan["verified"] == true);
+    for bad in ["0", "-1", "NaN", "1e9"] {
+        let flag = format!("--deadline={bad}");
+        let o = run(&["refine", &fixture("bw180"), &flag]);
+        let (_, stderr) = common::text(&o);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {stderr}");
+        assert!(stderr.contains("deadline"), "{bad}: {stderr}");
+    }
+}

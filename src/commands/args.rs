@@ -121,6 +121,10 @@ pub enum Command {
         /// Write the plan JSON here (whole or not at all).
         #[arg(long)]
         out: Option<String>,
+        /// Stage two's wall-clock budget, seconds (over the scenario's `lgl.deadline_s`): the
+        /// best plan made by then is kept, a cut solve says `deadline` in its status.
+        #[arg(long)]
+        deadline: Option<f64>,
         /// Print the SQP's iteration log to stderr.
         #[arg(long)]
         verbose: bool,
@@ -141,6 +145,10 @@ pub enum Command {
         out_dir: String,
         #[command(flatten)]
         budget: BudgetArgs,
+        /// Stage two's wall-clock budget, seconds (over the scenario's `lgl.deadline_s`): the
+        /// best plan made by then is kept, a cut solve says `deadline` in its status.
+        #[arg(long)]
+        deadline: Option<f64>,
     },
     /// Case F against case G: refine from no guess and from the stage-one guess, side by side.
     Diff {
@@ -158,6 +166,10 @@ pub enum Command {
         out_dir: String,
         #[command(flatten)]
         budget: BudgetArgs,
+        /// Stage two's wall-clock budget, seconds (over the scenario's `lgl.deadline_s`): the
+        /// best plan made by then is kept, a cut solve says `deadline` in its status.
+        #[arg(long)]
+        deadline: Option<f64>,
     },
     /// Integrate a guess's or plan's torques forward and compare the end with its target.
     Verify {

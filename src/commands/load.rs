@@ -21,6 +21,16 @@ pub fn load(path: &str) -> Result<Loaded> {
     with_settings(Scenario::load(path)?)
 }
 
+/// [`load`], with stage two's deadline set from the command line (`--deadline`) if given.
+pub fn load_with_deadline(path: &str, deadline: Option<f64>) -> Result<Loaded> {
+    let mut loaded = load(path)?;
+    if deadline.is_some() {
+        loaded.lgl.deadline_s = deadline;
+        loaded.lgl.validate("--deadline")?;
+    }
+    Ok(loaded)
+}
+
 fn with_settings(scenario: Scenario) -> Result<Loaded> {
     let ipso = IpsoSettings::from_scenario(&scenario)?;
     let lgl = LglSettings::from_scenario(&scenario)?;

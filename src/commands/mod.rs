@@ -33,6 +33,7 @@ pub fn run() -> Result<()> {
             nodes,
             segments,
             out,
+            deadline,
             verbose,
             quiet,
         } => refine::run(&refine::RefineArgs {
@@ -41,6 +42,7 @@ pub fn run() -> Result<()> {
             nodes,
             segments,
             out: out.as_deref(),
+            deadline,
             verbose,
             quiet,
         }),
@@ -49,9 +51,10 @@ pub fn run() -> Result<()> {
             seed,
             out_dir,
             budget,
+            deadline,
         } => {
             let files = pipeline::scenario_files(&scenarios)?;
-            let rows = pipeline::run(&files, seed, budget.checked()?, &out_dir)?;
+            let rows = pipeline::run(&files, seed, budget.checked()?, deadline, &out_dir)?;
             print!("{}", pipeline::summary_markdown(&rows));
             Ok(())
         }
@@ -61,12 +64,14 @@ pub fn run() -> Result<()> {
             seeds,
             out_dir,
             budget,
+            deadline,
         } => diff::command(
             &scenario,
             seed,
             seeds.as_deref(),
             &out_dir,
             budget.checked()?,
+            deadline,
         ),
         Command::Verify { file, tolerance } => verify::run(&file, tolerance),
         Command::Stats(a) => stats::command(&a),

@@ -66,12 +66,18 @@ pub fn scenario_files(args: &[String]) -> Result<Vec<String>> {
 }
 
 /// Plans every scenario in turn into `out_dir/<name>/` and returns the summary rows.
-pub fn run(files: &[String], seed: u64, budget: Budget, out_dir: &str) -> Result<Vec<Row>> {
+pub fn run(
+    files: &[String],
+    seed: u64,
+    budget: Budget,
+    deadline: Option<f64>,
+    out_dir: &str,
+) -> Result<Vec<Row>> {
     // Read and validate every scenario before planning any, so a bad file in the queue is
     // reported at once and nothing is half done.
     let scenarios: Vec<crate::commands::load::Loaded> = files
         .iter()
-        .map(|f| crate::commands::load::load(f))
+        .map(|f| crate::commands::load::load_with_deadline(f, deadline))
         .collect::<Result<_>>()?;
     // Each scenario's folder is named after it: two that would share one are refused before
     // anything is planned or written.

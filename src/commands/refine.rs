@@ -5,7 +5,7 @@ use slew::domain::units::NormalisedSlew;
 use slew::stage_one::guess_file::load_guess;
 use slew::stage_two::refine;
 
-use crate::commands::load::load;
+use crate::commands::load::load_with_deadline;
 use crate::report::progress::SqpLog;
 use crate::report::summary::plan_summary;
 use crate::report::write::write_json_atomic;
@@ -22,6 +22,8 @@ pub struct RefineArgs<'a> {
     pub segments: Option<usize>,
     /// Plan file to write.
     pub out: Option<&'a str>,
+    /// Stage two's wall-clock budget, seconds.
+    pub deadline: Option<f64>,
     /// Print the SQP's iterations.
     pub verbose: bool,
     /// No summary.
@@ -30,7 +32,7 @@ pub struct RefineArgs<'a> {
 
 /// Refines the scenario; writes the plan and a summary.
 pub fn run(a: &RefineArgs) -> Result<()> {
-    let loaded = load(a.scenario)?;
+    let loaded = load_with_deadline(a.scenario, a.deadline)?;
     let (scenario, mut settings) = (loaded.scenario, loaded.lgl);
     if let Some(n) = a.nodes {
         settings.nodes = n;

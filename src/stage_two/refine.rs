@@ -39,6 +39,9 @@ pub fn refine(
         }
     };
     let mut passes = Passes {
+        deadline: settings
+            .deadline_s
+            .map(|s| clock + std::time::Duration::from_secs_f64(s)),
         slew: &slew,
         file: &scenario.file,
         end_hint: start.end,
@@ -80,6 +83,8 @@ struct Attempt {
 
 /// The solves of one refinement, counted and logged.
 struct Passes<'a> {
+    /// When the refinement must end, if ever.
+    deadline: Option<std::time::Instant>,
     slew: &'a NormalisedSlew,
     file: &'a str,
     end_hint: Quaternion,
@@ -101,11 +106,12 @@ impl Passes<'_> {
         at: &dyn Fn(f64) -> (Vec<f64>, Vec<f64>),
     ) -> Result<SqpOutcome> {
         let problem = AttitudeProblem::new(self.slew, margin, &self.end_hint);
+        let sqp = self.within_deadline(sqp);
         let outcome = solve(
             &problem,
             mesh,
             &InitialGuess { tf, at },
-            sqp,
+            &sqp,
             &mut *self.observer,
         )
         .map_err(|e| {
@@ -131,6 +137,30 @@ impl Passes<'_> {
         Ok(outcome)
     }
 
+    /// `sqp` with the time left before the deadline as its limit (the smallest positive time
+    /// once it has passed, so the solve ends at once with status `deadline`).
+    fn within_deadline(&self, sqp: &SqpSettings) -> SqpSettings {
+        match self.deadline {
+            None => sqp.clone(),
+            Some(deadline) => {
+                let left = deadline
+                    .saturating_duration_since(std::time::Instant::now())
+                    .as_secs_f64()
+                    .max(f64::MIN_POSITIVE);
+                SqpSettings {
+                    time_limit: Some(sqp.time_limit.map_or(left, |t| t.min(left))),
+                    ..sqp.clone()
+                }
+            }
+        }
+    }
+
+    /// The deadline has passed: no further pass starts.
+    fn late(&self) -> bool {
+        self.deadline
+            .is_some_and(|d| std::time::Instant::now() >= d)
+    }
+
     /// Solves on switch meshes. A switch mesh that does not converge is re-read from where it
     /// got to: a switch that the first mesh placed inside an arc shows there as a ramp, and
     /// the next mesh puts a joint on it.
@@ -147,7 +177,7 @@ impl Passes<'_> {
         };
         let mut from = best.outcome.solution.clone();
         for pass in 1..=settings.switch_passes {
-            if !settings.switch_refinement || from.status == SqpStatus::Infeasible {
+            if !settings.switch_refinement || from.status == SqpStatus::Infeasible || self.late() {
                 break;
             }
             let mesh = arc_mesh(&switch_times(&from), from.tf, settings.nodes_per_arc);
@@ -189,7 +219,10 @@ impl Passes<'_> {
         for _ in 0..settings.tightening_passes {
             let previous = &best.outcome.solution;
             let intrusion = worst_intrusion(self.slew, previous, settings.dense_factor);
-            if intrusion <= CONE_TOLERANCE_DEG || previous.status != SqpStatus::Converged {
+            if intrusion <= CONE_TOLERANCE_DEG
+                || previous.status != SqpStatus::Converged
+                || self.late()
+            {
                 break;
             }
             let margin = best.margin + intrusion + TIGHTENING_EXTRA_DEG;

@@ -10,6 +10,9 @@ use crate::domain::scenario::Scenario;
 /// system that grows with them, and 200 x 50 ran for more than five minutes.
 pub const MAX_FIRST_MESH_NODES: usize = 400;
 
+/// The longest deadline: a day.
+pub const MAX_DEADLINE_S: f64 = 86_400.0;
+
 /// Stage-two settings: the scenario's `lgl` object.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -51,6 +54,11 @@ pub struct LglSettings {
     pub dense_factor: usize,
     /// Verification tolerance. Default 1e-10.
     pub verify_tolerance: f64,
+    /// A wall-clock budget for the whole refinement, seconds: every solve gets what is left as
+    /// its time limit, no pass starts after it, and the plan kept is the best of those made
+    /// (a solve cut short says `deadline` in its status). No deadline unless set; with one,
+    /// the plan depends on the machine's speed.
+    pub deadline_s: Option<f64>,
     /// The SQP's settings (`slew_lgl::SqpSettings`, whose fields give their defaults).
     pub sqp: SqpSettings,
 }
@@ -69,6 +77,7 @@ impl Default for LglSettings {
             tightening_passes: 3,
             dense_factor: 10,
             verify_tolerance: 1e-10,
+            deadline_s: None,
             sqp: SqpSettings::default(),
         }
     }
@@ -138,6 +147,14 @@ impl LglSettings {
                 "verify_tolerance",
                 format!("expected [1e-14, 1e-3), got {}", self.verify_tolerance),
             );
+        }
+        if let Some(d) = self.deadline_s {
+            if !(d.is_finite() && d > 0.0 && d <= MAX_DEADLINE_S) {
+                return bad(
+                    "deadline_s",
+                    format!("expected seconds in (0, {MAX_DEADLINE_S}], got {d}"),
+                );
+            }
         }
         if self.nodes * self.segments > MAX_FIRST_MESH_NODES {
             return bad(

@@ -181,12 +181,18 @@ fn attitude_at(plan: &Plan, s: f64) -> Quaternion {
 }
 
 /// Runs F and G (and the unconstrained bound) and writes `diff.json` and `diff.md` to `out_dir`.
-pub fn run(scenario_path: &str, seed: u64, budget: Budget, out_dir: &str) -> Result<Diff> {
+pub fn run(
+    scenario_path: &str,
+    seed: u64,
+    budget: Budget,
+    deadline: Option<f64>,
+    out_dir: &str,
+) -> Result<Diff> {
     let crate::commands::load::Loaded {
         scenario,
         ipso: base,
         lgl,
-    } = crate::commands::load::load(scenario_path)?;
+    } = crate::commands::load::load_with_deadline(scenario_path, deadline)?;
     std::fs::create_dir_all(out_dir).map_err(|e| SlewError::Io {
         file: out_dir.into(),
         source: e,
@@ -259,16 +265,17 @@ pub fn command(
     seeds: Option<&str>,
     out_dir: &str,
     budget: Budget,
+    deadline: Option<f64>,
 ) -> Result<()> {
     let range = match seeds {
         Some(text) => Some(crate::commands::args::parse_seed_range(text)?),
         None => None,
     };
     let first = range.as_ref().map_or(seed, |r| *r.start());
-    let d = run(scenario, first, budget, out_dir)?;
+    let d = run(scenario, first, budget, deadline, out_dir)?;
     print!("{}", markdown(&d));
     if let Some(range) = range {
-        let table = across_seeds(scenario, range, budget, &d, out_dir)?;
+        let table = across_seeds(scenario, range, budget, deadline, &d, out_dir)?;
         print!("{}", seeds_markdown(&table));
     }
     Ok(())

@@ -52,6 +52,7 @@ pub fn across_seeds(
     scenario_path: &str,
     seeds: std::ops::RangeInclusive<u64>,
     budget: Budget,
+    deadline: Option<f64>,
     first: &Diff,
     out_dir: &str,
 ) -> Result<SeedTable> {
@@ -59,7 +60,7 @@ pub fn across_seeds(
         scenario,
         ipso: base,
         lgl,
-    } = crate::commands::load::load(scenario_path)?;
+    } = crate::commands::load::load_with_deadline(scenario_path, deadline)?;
     let mut records = Vec::new();
     for seed in seeds {
         eprintln!("{}: seed {seed}", scenario.name);

@@ -159,6 +159,10 @@ pub struct SqpSettings {
     /// `curvature_weight` 1 the free-length meshes need it, which `auto` gives
     /// (docs/tuning.md).
     pub qp_refinement: QpRefinement,
+    /// A wall-clock limit on the solve, seconds: checked before each iteration, after which
+    /// the solve ends with status `deadline` and its current iterate. None unless set; a
+    /// solve with a limit is no longer the same on every machine.
+    pub time_limit: Option<f64>,
 }
 
 /// When the QP solver refines its linear solves.
@@ -208,6 +212,7 @@ impl Default for SqpSettings {
             merit_memory: 4,
             stall_iterations: 30,
             qp_refinement: QpRefinement::Never,
+            time_limit: None,
         }
     }
 }
@@ -238,6 +243,9 @@ impl SqpSettings {
             ));
         }
         positive("elastic_penalty", self.elastic_penalty)?;
+        if let Some(t) = self.time_limit {
+            positive("time_limit", t)?;
+        }
         if !(self.armijo > 0.0 && self.armijo < 0.5) {
             return Err(SettingsError::new(
                 "armijo",

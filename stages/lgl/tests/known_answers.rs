@@ -277,3 +277,33 @@ fn the_observer_sees_every_iteration_and_can_stop_the_solve() {
     assert_eq!(out.info.iterations, 2);
     assert_eq!(out.info.log.len(), 2);
 }
+
+#[test]
+fn a_time_limit_ends_the_solve_with_status_deadline() {
+    let (p, guess) = (rest_to_rest_over_two(), linear_guess(2.0));
+    let g = InitialGuess {
+        tf: 4.0,
+        at: &guess,
+    };
+    // A limit that has passed before the first iteration: the starting point comes back.
+    let settings = SqpSettings {
+        time_limit: Some(1e-12),
+        ..SqpSettings::default()
+    };
+    let out = solve(&p, &free(2, 8), &g, &settings, &mut ()).unwrap();
+    assert_eq!(out.solution.status, SqpStatus::Deadline);
+    assert_eq!(out.info.iterations, 0);
+    // A generous limit changes nothing.
+    let settings = SqpSettings {
+        time_limit: Some(60.0),
+        ..SqpSettings::default()
+    };
+    let (s, _) = run(&p, &free(2, 8), &g, &settings);
+    assert_eq!(s.status, SqpStatus::Converged);
+    let bad = SqpSettings {
+        time_limit: Some(-1.0),
+        ..SqpSettings::default()
+    };
+    let e = solve(&p, &free(2, 8), &g, &bad, &mut ()).unwrap_err();
+    assert_eq!(e.field, "time_limit");
+}

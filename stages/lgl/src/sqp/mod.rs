@@ -84,13 +84,13 @@ pub fn solve<P: OptimalControlProblem>(
     let gradient: Vec<f64> = (0..t.variables())
         .map(|i| if i >= first_duration { 1.0 } else { 0.0 })
         .collect();
-    let mut sqp = Sqp::new(&t, guess, &gradient, settings);
+    let mut sqp = Sqp::new(&t, guess, &gradient, settings, start);
     let status = loop {
         if let Some(status) = sqp.step(observer) {
             break status;
         }
     };
-    Ok(sqp.finish(status, start))
+    Ok(sqp.finish(status))
 }
 
 /// Where in an iteration a stopping test is asked, with what it needs.
@@ -146,6 +146,8 @@ pub struct Sqp<'a, P: OptimalControlProblem> {
     qp_solves: usize,
     kkt: f64,
     log: Vec<IterationLog>,
+    /// When the solve began, for the time limit and the info.
+    start: Instant,
 }
 
 impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
@@ -154,6 +156,7 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
         guess: &InitialGuess,
         gradient: &'a [f64],
         settings: &'a SqpSettings,
+        start: Instant,
     ) -> Self {
         Self {
             t,
@@ -172,6 +175,7 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
             qp_solves: 0,
             kkt: f64::INFINITY,
             log: Vec::new(),
+            start,
         }
     }
 
@@ -181,7 +185,16 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
         let feasible = |violation: f64| violation <= s.feasibility_tolerance;
         match *at {
             Checkpoint::Begin => {
-                (self.iteration >= s.max_iterations).then_some(SqpStatus::MaxIterations)
+                let late = s
+                    .time_limit
+                    .is_some_and(|limit| self.start.elapsed().as_secs_f64() >= limit);
+                if self.iteration >= s.max_iterations {
+                    Some(SqpStatus::MaxIterations)
+                } else if late {
+                    Some(SqpStatus::Deadline)
+                } else {
+                    None
+                }
             }
             Checkpoint::Evaluated {
                 violation,
@@ -424,10 +437,16 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
     }
 
     /// The outcome at the last iterate.
-    fn finish(mut self, status: SqpStatus, start: Instant) -> SqpOutcome {
+    fn finish(mut self, status: SqpStatus) -> SqpOutcome {
         let t = self.t;
         t.assemble(&self.z, &mut self.eval, &mut |_| {});
         let max_violation = max_violation(&self.eval, t.path_rows);
+        // A solve that ended before its first QP (a deadline, a failed first QP) has no QP
+        // estimate of stationarity: report the residual at the point with the multipliers it
+        // has, a finite number, rather than infinity.
+        if !self.kkt.is_finite() {
+            self.kkt = kkt_residual(t, &self.eval, self.gradient, &self.multipliers);
+        }
         let solution = solution::extract(t, &self.z, &self.multipliers, status);
         SqpOutcome {
             solution,
@@ -437,7 +456,7 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
                 kkt_residual: self.kkt,
                 max_violation,
                 log: self.log,
-                elapsed_s: start.elapsed().as_secs_f64(),
+                elapsed_s: self.start.elapsed().as_secs_f64(),
             },
         }
     }

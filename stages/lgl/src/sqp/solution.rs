@@ -31,6 +31,8 @@ pub enum SqpStatus {
     Stalled,
     /// The observer asked the solve to stop.
     Stopped,
+    /// The wall-clock limit ([`crate::SqpSettings::time_limit`]) passed first.
+    Deadline,
 }
 
 impl SqpStatus {
@@ -44,6 +46,7 @@ impl SqpStatus {
             Self::LineSearchFailed => "line_search_failed",
             Self::Stalled => "stalled",
             Self::Stopped => "stopped",
+            Self::Deadline => "deadline",
         }
     }
 }
