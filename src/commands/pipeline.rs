@@ -155,8 +155,12 @@ fn plan_one(
         file: folder.clone(),
         source: e,
     })?;
-    write_json_atomic(&guess_path, &guess)?;
-    write_json_atomic(&format!("{folder}/plan.json"), &plan)?;
+    crate::report::write::write_result_atomic(&guess_path, &guess, "stage one's guess")?;
+    crate::report::write::write_result_atomic(
+        &format!("{folder}/plan.json"),
+        &plan,
+        "stage two's plan",
+    )?;
     crate::report::figures::write_figures(&folder, scenario, &guess, &plan)?;
     let report =
         crate::report::figures::plan_report(scenario, &guess, &plan, refine_s, &fallback_note);

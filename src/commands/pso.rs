@@ -9,7 +9,6 @@ use crate::commands::args::{apply_swarm_args, SwarmArgs};
 use crate::commands::load::load;
 use crate::report::progress::SwarmBar;
 use crate::report::summary::guess_summary;
-use crate::report::write::write_json_atomic;
 
 /// Plans `scenario` with the swarm; writes the guess to `out` and a summary unless `quiet`.
 pub fn run(
@@ -40,7 +39,7 @@ pub fn run(
         bar.finish_and_clear();
     }
     if let Some(path) = out {
-        write_json_atomic(path, &guess)?;
+        crate::report::write::write_result_atomic(path, &guess, "stage one's guess")?;
     }
     if !quiet {
         print!("{}", guess_summary(&guess));

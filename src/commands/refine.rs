@@ -8,7 +8,6 @@ use slew::stage_two::refine;
 use crate::commands::load::load_with_deadline;
 use crate::report::progress::SqpLog;
 use crate::report::summary::plan_summary;
-use crate::report::write::write_json_atomic;
 
 /// The options of `slew refine`.
 pub struct RefineArgs<'a> {
@@ -55,7 +54,7 @@ pub fn run(a: &RefineArgs) -> Result<()> {
         refine(&scenario, start.as_ref(), &settings, &mut ())?
     };
     if let Some(path) = a.out {
-        write_json_atomic(path, &plan)?;
+        crate::report::write::write_result_atomic(path, &plan, "stage two's plan")?;
     }
     if !a.quiet {
         print!("{}", plan_summary(&plan));

@@ -45,3 +45,66 @@ pub fn write_json_atomic<T: Serialize>(path: &str, value: &T) -> Result<()> {
         .map_err(|e| SlewError::Bug(format!("cannot serialise {path}: {e}")))?;
     write_atomic(path, &(text + "\n"))
 }
+
+/// Writes a guess or plan file (`what` names it) atomically, after checking that every number
+/// in it is finite: serde_json writes a NaN or an infinity as `null`, which would make the file
+/// lie and fail to read back. The embedded `scenario` is the input as given and is not checked.
+pub fn write_result_atomic<T: Serialize>(path: &str, value: &T, what: &str) -> Result<()> {
+    let tree = serde_json::to_value(value)
+        .map_err(|e| SlewError::Bug(format!("cannot serialise {path}: {e}")))?;
+    if let Some(at) = first_null(&tree, String::new()) {
+        return Err(SlewError::Bug(format!(
+            "{what} for {path}: a number at `{at}` is not finite; nothing was written"
+        )));
+    }
+    write_json_atomic(path, value)
+}
+
+/// The pointer path of the first `null` in `v` outside a `scenario` key.
+fn first_null(v: &serde_json::Value, at: String) -> Option<String> {
+    match v {
+        serde_json::Value::Null => Some(if at.is_empty() { "/".into() } else { at }),
+        serde_json::Value::Object(m) => m
+            .iter()
+            .filter(|(k, _)| k.as_str() != "scenario")
+            .find_map(|(k, x)| first_null(x, format!("{at}/{k}"))),
+        serde_json::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| first_null(x, format!("{at}/{i}"))),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_non_finite_number_is_refused_and_nothing_is_written() {
+        #[derive(Serialize)]
+        struct Out {
+            tf: f64,
+            scenario: serde_json::Value,
+        }
+        let dir = std::env::temp_dir().join(format!("slew-write-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("plan.json");
+        let path = path.to_str().unwrap();
+        let bad = Out {
+            tf: f64::NAN,
+            scenario: serde_json::Value::Null,
+        };
+        let e = write_result_atomic(path, &bad, "stage two's plan").unwrap_err();
+        assert!(e.to_string().contains("`/tf`"), "{e}");
+        assert!(!std::path::Path::new(path).exists());
+        // A null inside the embedded scenario is the user's and passes.
+        let good = Out {
+            tf: 2.5,
+            scenario: serde_json::json!({"lgl": null}),
+        };
+        write_result_atomic(path, &good, "stage two's plan").unwrap();
+        assert!(std::path::Path::new(path).exists());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

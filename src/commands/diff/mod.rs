@@ -201,7 +201,7 @@ pub fn run(
     eprintln!("{}: stage one (seed {seed})", scenario.name);
     let guess = stage_one::run(&scenario, Method::Inverse, &ipso, &mut ())?;
     let guess_path = format!("{out_dir}/guess.json");
-    write_json_atomic(&guess_path, &guess)?;
+    crate::report::write::write_result_atomic(&guess_path, &guess, "stage one's guess")?;
     eprintln!("{}: stage two from the guess (G)", scenario.name);
     let slew = NormalisedSlew::new(&scenario);
     let g_plan = refine(
@@ -210,10 +210,18 @@ pub fn run(
         &lgl,
         &mut (),
     )?;
-    write_json_atomic(&format!("{out_dir}/plan_g.json"), &g_plan)?;
+    crate::report::write::write_result_atomic(
+        &format!("{out_dir}/plan_g.json"),
+        &g_plan,
+        "stage two's plan",
+    )?;
     eprintln!("{}: stage two from no guess (F)", scenario.name);
     let f_plan = refine(&scenario, None, &lgl, &mut ())?;
-    write_json_atomic(&format!("{out_dir}/plan_f.json"), &f_plan)?;
+    crate::report::write::write_result_atomic(
+        &format!("{out_dir}/plan_f.json"),
+        &f_plan,
+        "stage two's plan",
+    )?;
     let unconstrained_tf = unconstrained_bound(&scenario, &ipso, &lgl)?;
     let max_difference = (0..=400)
         .map(|i| {
