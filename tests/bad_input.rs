@@ -681,3 +681,60 @@ fn a_queue_with_a_scenario_the_pipeline_cannot_plan_is_refused_before_any_work()
         &["`initial.rates`", "b.json"],
     );
 }
+
+#[test]
+fn guesses_and_plans_are_read_strictly() {
+    let dir = scratch("strict-files");
+    let guess = dir.join("guess.json");
+    let plan = dir.join("plan.json");
+    let o = run(&[
+        "pso",
+        &fixture("bw180"),
+        "--particles",
+        "10",
+        "--iterations",
+        "3",
+        "--quiet",
+        "--out",
+        guess.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    let o = run(&[
+        "refine",
+        &fixture("bw180"),
+        "--quiet",
+        "--out",
+        plan.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    let cases: [(&std::path::Path, &str, Tamper); 4] = [
+        (&guess, "surprise", |g| g["surprise"] = serde_json::json!(1)),
+        (&guess, "tf", |g| g["tf"] = serde_json::json!(1e300)),
+        (&plan, "surprise", |p| {
+            p["verification"]["surprise"] = serde_json::json!(1)
+        }),
+        (&plan, "kind", |p| {
+            p["executed"]["kind"] = serde_json::json!("wishful")
+        }),
+    ];
+    for (file, field, tamper) in cases {
+        let mut v = read_json(file);
+        tamper(&mut v);
+        let bad = dir.join("bad.json");
+        std::fs::write(&bad, v.to_string()).unwrap();
+        let args: Vec<&str> = if file == guess.as_path() && field == "tf" {
+            vec![
+                "refine",
+                "fixtures/cases/bw180.json",
+                "--guess",
+                bad.to_str().unwrap(),
+            ]
+        } else {
+            vec!["verify", bad.to_str().unwrap()]
+        };
+        let o = run(&args);
+        let (_, stderr) = common::text(&o);
+        assert_eq!(o.status.code(), Some(2), "{field}: {stderr}");
+        assert!(stderr.contains(field), "{field}: {stderr}");
+    }
+}

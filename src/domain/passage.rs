@@ -8,6 +8,7 @@ use crate::domain::keep_out::KeepOut;
 
 /// How a path passed one cone.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct Passage {
     /// The cone's name.
     pub cone: String,

@@ -111,6 +111,7 @@ impl NormalisedSlew {
 
 /// A trajectory sampled at times `t` (normalised units unless said otherwise).
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Trajectory {
     /// Sample times.
     pub t: Vec<f64>,
@@ -148,6 +149,7 @@ impl Trajectory {
 
 /// How far one cone was entered.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct ConeIntrusion {
     /// The cone's name.
     pub name: String,
@@ -157,6 +159,7 @@ pub struct ConeIntrusion {
 
 /// Constraint measures of a trajectory at its samples (Basu's penalty terms and worst cases).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct Violations {
     /// Samples measured.
     pub samples: usize,

@@ -21,6 +21,7 @@ pub const RATE_TOLERANCE: f64 = 1e-3;
 
 /// What forward integration found at the final time.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct Verification {
     /// Angle between the integrated and the target attitude, degrees.
     pub final_attitude_error_deg: f64,

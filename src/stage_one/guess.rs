@@ -15,6 +15,7 @@ use crate::stage_one::settings::Method;
 /// The B-spline control points of the best particle: the attitude angles (inverse method) or
 /// the torques (direct method), each with its repeated end points.
 #[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct ControlPoints {
     /// The eigenaxis frame in which alpha and beta are measured: its three columns, in the
     /// initial attitude's body frame, the eigenaxis first (inverse method).
@@ -42,6 +43,7 @@ pub struct ControlPoints {
 
 /// Constraint measures at the fitness's samples and on the grid ten times denser.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct ViolationPair {
     /// At the sample times the fitness saw.
     pub samples: Violations,
@@ -51,6 +53,7 @@ pub struct ViolationPair {
 
 /// Stage one's output.
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Guess {
     /// "ipso" or "direct-pso".
     pub stage: String,

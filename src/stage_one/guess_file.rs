@@ -194,6 +194,17 @@ impl Guess {
                     }),
             ),
         ];
+        let (lo, hi) = scenario.final_time;
+        if !(self.tf >= lo && self.tf <= hi) {
+            return Err(SlewError::input(
+                path,
+                "tf",
+                format!(
+                    "expected a final time within the scenario's bounds [{lo}, {hi}], got {}",
+                    self.tf
+                ),
+            ));
+        }
         match differs.iter().find(|(_, d)| *d) {
             Some((field, _)) => Err(SlewError::input(
                 path,

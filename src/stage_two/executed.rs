@@ -127,7 +127,7 @@ impl ExecutedTorque {
 /// How a plan's torques are executed, as written in the plan file, so that `slew verify`
 /// integrates exactly what a controller would run. Times and torques in scenario units.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ExecutedPlan {
     /// Per segment: constant at the limit on bang arcs, else the interpolant of the nodal
     /// torques plus `offset + slope (2 t / tf - 1)` per axis, clipped to the limit.

@@ -22,6 +22,7 @@ pub const CONE_TOLERANCE_DEG: f64 = 0.05;
 
 /// One solve of the refinement.
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct PassLog {
     /// "uniform", "switches", "switches again" or "tightened".
     pub mesh: String,
@@ -43,6 +44,7 @@ pub struct PassLog {
 
 /// Stage two's output.
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Plan {
     /// "lgl".
     pub stage: String,
