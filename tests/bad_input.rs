@@ -738,3 +738,12 @@ fn guesses_and_plans_are_read_strictly() {
         assert!(stderr.contains(field), "{field}: {stderr}");
     }
 }
+
+#[test]
+fn a_target_equal_to_the_start_is_no_slew() {
+    let same = GOOD.replace(
+        r#""target": {"axis": [0, 0, 1], "angle_deg": 135}"#,
+        r#""target": {"quaternion": [0, 0, 0, 1]}"#,
+    );
+    rejects("zero-rotation", &same, &["`target`", "no slew"]);
+}

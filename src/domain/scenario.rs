@@ -37,6 +37,10 @@ pub fn reference_scales(inertia: &Vector3, torque_limit: &Vector3) -> (f64, f64)
     )
 }
 
+/// A target closer than this to the initial attitude (radians), at the same rates, is no
+/// slew: its minimum time is zero, below any final-time bound.
+pub const ZERO_ROTATION_RAD: f64 = 1e-9;
+
 /// The longest scenario name: it names folders and files.
 pub const MAX_NAME_CHARS: usize = 100;
 
@@ -237,6 +241,12 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
         (lo, hi),
         [&initial_rates, &final_rates],
     )?;
+    if angle_between(&initial, &target) < ZERO_ROTATION_RAD && initial_rates == final_rates {
+        return Err(err(
+            "target",
+            "the target is the initial state: there is no slew to plan".into(),
+        ));
+    }
 
     let scenario = Scenario {
         file: file.to_string(),
