@@ -194,6 +194,17 @@ impl Guess {
                     }),
             ),
         ];
+        match differs.iter().find(|(_, d)| *d) {
+            Some((field, _)) => Err(SlewError::input(
+                path,
+                "scenario",
+                format!(
+                    "the guess was planned for another slew: its `{field}` differs from {}'s",
+                    scenario.file
+                ),
+            )),
+            None => Ok(()),
+        }?;
         let (lo, hi) = scenario.final_time;
         if !(self.tf >= lo && self.tf <= hi) {
             return Err(SlewError::input(
@@ -205,16 +216,6 @@ impl Guess {
                 ),
             ));
         }
-        match differs.iter().find(|(_, d)| *d) {
-            Some((field, _)) => Err(SlewError::input(
-                path,
-                "scenario",
-                format!(
-                    "the guess was planned for another slew: its `{field}` differs from {}'s",
-                    scenario.file
-                ),
-            )),
-            None => Ok(()),
-        }
+        Ok(())
     }
 }
