@@ -35,7 +35,8 @@ rooms:
 
 # The plans of every fixture (`slew pipeline` on fixtures/cases and fixtures/random, and `make
 # pipeline`) against the recorded fingerprints: tf, status, switch times, segments, executed
-# plan, to 1e-12. After a change that is meant to change plans, `make regression-record` and
+# plan, to 1e-12 on the processor they were recorded on (1e-6 elsewhere, as the tool says).
+# After a change that is meant to change plans, `make regression-record` and
 # say why in the commit.
 REGRESSION := $(OUT)/regression
 regression: regression-run
