@@ -26,8 +26,9 @@ test: rooms
 # The scenario fuzz (tests/fuzz.rs) at length: FUZZ_CASES mutated fixtures, each refused as bad
 # input or planned to finite outputs.
 FUZZ_CASES ?= 100000
+FUZZ_SEED ?= $(shell date +%s)
 fuzz:
-	PROPTEST_CASES=$(FUZZ_CASES) $(CARGO) test --release --locked --test fuzz
+	PROPTEST_CASES=$(FUZZ_CASES) FUZZ_SEED=$(FUZZ_SEED) $(CARGO) test --release --locked --test fuzz
 
 # No import circles in src/ and no arrow from a lower room to a higher one (docs/architecture.md).
 rooms:

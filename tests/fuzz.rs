@@ -5,7 +5,7 @@
 //! `null` standing for a NaN.
 //!
 //! `cargo test --release --test fuzz` runs 2000 cases (CI, about 40 s); `make fuzz` runs
-//! `FUZZ_CASES` (100,000 by default). Measured on 500 cases: 81 % refused as bad input, 19 %
+//! `FUZZ_CASES` (100,000 by default) with a new `FUZZ_SEED` each time. Measured on 500 cases: 81 % refused as bad input, 19 %
 //! planned through both stages.
 
 use proptest::prelude::*;
@@ -156,6 +156,11 @@ proptest! {
     #![proptest_config(ProptestConfig {
         cases: std::env::var("PROPTEST_CASES").ok().and_then(|c| c.parse().ok()).unwrap_or(2000),
         failure_persistence: None,
+        // The same cases on every run (CI must not pass or fail by chance): FUZZ_SEED picks
+        // another draw, as `make fuzz` does.
+        rng_seed: proptest::test_runner::RngSeed::Fixed(
+            std::env::var("FUZZ_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(1),
+        ),
         ..ProptestConfig::default()
     })]
 
