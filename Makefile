@@ -33,6 +33,8 @@ fuzz:
 # No import circles in src/ and no arrow from a lower room to a higher one (docs/architecture.md).
 rooms:
 	python3 tools/check_rooms.py src
+	python3 tools/check_rooms.py stages/lgl/src
+	python3 tools/check_rooms.py stages/swarm/src
 
 # The plans of every fixture (`slew pipeline` on fixtures/cases and fixtures/random, and `make
 # pipeline`) against the recorded fingerprints: tf, status, switch times, segments, executed

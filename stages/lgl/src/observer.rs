@@ -2,7 +2,28 @@
 //! observer may ask it to stop ([`crate::SqpStatus::Stopped`]). The engine itself never writes
 //! to stderr; a caller that wants a log attaches one, throttled by [`Every`].
 
-use crate::sqp::IterationLog;
+use serde::{Deserialize, Serialize};
+
+/// One line of the iteration log, as the observer is told it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct IterationLog {
+    /// Iteration number (from 1).
+    pub iteration: usize,
+    /// Final time after the step.
+    pub tf: f64,
+    /// Largest constraint violation before the step.
+    pub violation: f64,
+    /// KKT stationarity residual before the step.
+    pub kkt: f64,
+    /// Step length taken.
+    pub step: f64,
+    /// Infinity norm of the QP step.
+    pub step_norm: f64,
+    /// The proximal weight for the next QP.
+    pub proximal: f64,
+    /// The QP needed elastic slacks.
+    pub elastic: bool,
+}
 
 /// What an observer asks of the solver.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

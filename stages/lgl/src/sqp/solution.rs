@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::costate::{fitted_costates, raw_costates};
 use crate::nodes::LglRule;
+pub use crate::observer::IterationLog;
 use crate::problem::OptimalControlProblem;
 use crate::settings::Mesh;
 use crate::transcription::Transcription;
@@ -55,27 +56,6 @@ impl std::fmt::Display for SqpStatus {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())
     }
-}
-
-/// One line of the iteration log, as the observer is told it.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct IterationLog {
-    /// Iteration number (from 1).
-    pub iteration: usize,
-    /// Final time after the step.
-    pub tf: f64,
-    /// Largest constraint violation before the step.
-    pub violation: f64,
-    /// KKT stationarity residual before the step.
-    pub kkt: f64,
-    /// Step length taken.
-    pub step: f64,
-    /// Infinity norm of the QP step.
-    pub step_norm: f64,
-    /// The proximal weight for the next QP.
-    pub proximal: f64,
-    /// The QP needed elastic slacks.
-    pub elastic: bool,
 }
 
 /// The solution of a solve.
