@@ -747,3 +747,51 @@ fn a_target_equal_to_the_start_is_no_slew() {
     );
     rejects("zero-rotation", &same, &["`target`", "no slew"]);
 }
+
+#[test]
+fn an_interrupt_leaves_finished_files_and_no_partial_one() {
+    let dir = scratch("interrupt");
+    let mut child = common::slew()
+        .args([
+            "pipeline",
+            "fixtures/random",
+            "--out-dir",
+            dir.to_str().unwrap(),
+        ])
+        .stderr(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Into the queue's second or third scenario (each takes about a second), then Ctrl-C.
+    std::thread::sleep(std::time::Duration::from_millis(2500));
+    let killed = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{status:?}");
+    let mut files = Vec::new();
+    let mut folders = vec![dir.clone()];
+    while let Some(d) = folders.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                folders.push(p);
+            } else {
+                files.push(p);
+            }
+        }
+    }
+    for f in &files {
+        let name = f.file_name().unwrap().to_string_lossy();
+        assert!(!name.ends_with(".partial"), "{f:?} left behind");
+        if name.ends_with(".json") {
+            let text = std::fs::read_to_string(f).unwrap();
+            assert!(
+                serde_json::from_str::<serde_json::Value>(&text).is_ok(),
+                "{f:?} is half"
+            );
+        }
+    }
+}

@@ -53,6 +53,7 @@ fn check(file: &str, name: &str, defaults: Value) {
                     .unwrap_or_else(|_| panic!("{name}.{field}: '{doc}' is not a number"));
                 assert_eq!(documented, n.as_f64().unwrap(), "{name}.{field}");
             }
+            (Some(doc), Value::Null) if doc == "none" => {}
             (Some(doc), Value::Bool(b)) => assert_eq!(doc, b.to_string(), "{name}.{field}"),
             (Some(doc), Value::String(s)) => assert_eq!(&doc, s, "{name}.{field}"),
             (Some(doc), other) => panic!("{name}.{field}: documented {doc}, default {other}"),

@@ -182,3 +182,25 @@ proptest! {
         prop_assert!(result.is_ok(), "{target} (kind {kind}, {}): {}", HOSTILE[number], result.unwrap_err());
     }
 }
+
+/// Cases a long run once found (which, place, kind, number), checked on every run.
+const FOUND: [(usize, usize, usize, usize); 1] = [(216, 31898, 0, 6)];
+
+#[test]
+fn cases_found_by_long_runs_stay_fixed() {
+    let all = fixtures();
+    for (which, place, kind, number) in FOUND {
+        let mut v = all[which % all.len()].clone();
+        let mut at = Vec::new();
+        places(&v, String::new(), &mut at);
+        let target = at[place % at.len()].clone();
+        mutate(&mut v, &target, kind, HOSTILE[number]);
+        let result = plan(&v.to_string());
+        assert!(
+            result.is_ok(),
+            "{target} (kind {kind}, {}): {}",
+            HOSTILE[number],
+            result.unwrap_err()
+        );
+    }
+}

@@ -720,3 +720,43 @@ fn a_deadline_keeps_the_best_plan_made_and_says_so() {
         assert!(stderr.contains("deadline"), "{bad}: {stderr}");
     }
 }
+
+#[test]
+fn a_pipeline_deadline_bounds_both_stages_and_each_says_so() {
+    let dir = scratch("pipeline-deadline");
+    let o = run(&[
+        "pipeline",
+        &fixture("case_b"),
+        "--deadline",
+        "0.000001",
+        "--out-dir",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    // No time for an iteration of either stage: the swarm's initial best and the plan from it
+    // are kept, both labelled, and the plan's flags are what integration says of it.
+    let guess = read_json(&dir.join("case_b/guess.json"));
+    assert_eq!(guess["status"], "deadline");
+    assert_eq!(guess["history"].as_array().unwrap().len(), 1);
+    let plan = read_json(&dir.join("case_b/plan.json"));
+    assert_eq!(plan["status"], "deadline");
+    let (_, code) = reverified(&dir.join("case_b/plan.json"));
+    assert_eq!(code == 0, plan["verified"] == true);
+    let summary = read_json(&dir.join("summary.json"));
+    assert_eq!(summary[0]["guess_status"], "deadline");
+    // Without a deadline the swarm runs every iteration and says so.
+    let quick = scratch("pso-no-deadline").join("guess.json");
+    let o = run(&[
+        "pso",
+        &fixture("bw180"),
+        "--iterations",
+        "5",
+        "--particles",
+        "20",
+        "--quiet",
+        "--out",
+        quick.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    assert_eq!(read_json(&quick)["status"], "iteration_limit");
+}

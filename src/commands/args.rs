@@ -101,6 +101,10 @@ pub enum Command {
         /// Write the guess JSON here (whole or not at all).
         #[arg(long)]
         out: Option<String>,
+        /// Wall-clock budget, seconds (over the scenario's `ipso.swarm.time_limit`): the swarm
+        /// stops after the iteration that passes it, keeps its best, and says `deadline`.
+        #[arg(long)]
+        deadline: Option<f64>,
         /// No summary and no progress bar.
         #[arg(long)]
         quiet: bool,
@@ -145,8 +149,9 @@ pub enum Command {
         out_dir: String,
         #[command(flatten)]
         budget: BudgetArgs,
-        /// Stage two's wall-clock budget, seconds (over the scenario's `lgl.deadline_s`): the
-        /// best plan made by then is kept, a cut solve says `deadline` in its status.
+        /// Wall-clock budget per scenario, seconds: stage one stops at half of it, stage two
+        /// (from the guess, then from no guess if needed) has what is left; each keeps its best
+        /// so far and says `deadline` in its status. Files are written after it.
         #[arg(long)]
         deadline: Option<f64>,
     },
@@ -166,8 +171,8 @@ pub enum Command {
         out_dir: String,
         #[command(flatten)]
         budget: BudgetArgs,
-        /// Stage two's wall-clock budget, seconds (over the scenario's `lgl.deadline_s`): the
-        /// best plan made by then is kept, a cut solve says `deadline` in its status.
+        /// Wall-clock budget, seconds, of G (stage one stops at half of it, G's stage two has
+        /// what is left) and, separately, of F; each keeps its best and says `deadline`.
         #[arg(long)]
         deadline: Option<f64>,
     },

@@ -31,6 +31,29 @@ pub fn load_with_deadline(path: &str, deadline: Option<f64>) -> Result<Loaded> {
     Ok(loaded)
 }
 
+/// The share of a whole-run `--deadline` stage one may use; stage two has what it leaves.
+/// Half: on the default budget the two stages take about as long as each other.
+pub const STAGE_ONE_SHARE: f64 = 0.5;
+
+/// [`load`] for a command that runs both stages (`pipeline`, `diff`) within `deadline`
+/// seconds: stage one's swarm stops at [`STAGE_ONE_SHARE`] of it, and stage two is given the
+/// whole (the caller cuts it to what stage one left, [`remaining`]).
+pub fn load_with_budget(path: &str, deadline: Option<f64>) -> Result<Loaded> {
+    let mut loaded = load_with_deadline(path, deadline)?;
+    if let Some(d) = deadline {
+        loaded.ipso.swarm.time_limit = Some(d * STAGE_ONE_SHARE);
+        loaded.ipso.validate("--deadline")?;
+    }
+    Ok(loaded)
+}
+
+/// What is left of `deadline` after `spent` seconds, for the next stage: never less than a
+/// millisecond, so a stage started late still ends at once with status `deadline` and keeps
+/// its start, rather than being refused a budget of zero.
+pub fn remaining(deadline: Option<f64>, spent: f64) -> Option<f64> {
+    deadline.map(|d| (d - spent).max(1e-3))
+}
+
 fn with_settings(scenario: Scenario) -> Result<Loaded> {
     let ipso = IpsoSettings::from_scenario(&scenario)?;
     let lgl = LglSettings::from_scenario(&scenario)?;

@@ -25,8 +25,9 @@ pub fn run() -> Result<()> {
             swarm,
             seed,
             out,
+            deadline,
             quiet,
-        } => pso::run(&scenario, &swarm, seed, out.as_deref(), quiet),
+        } => pso::run(&scenario, &swarm, seed, deadline, out.as_deref(), quiet),
         Command::Refine {
             scenario,
             guess,

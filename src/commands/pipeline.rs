@@ -3,6 +3,7 @@
 
 use serde::Serialize;
 
+use crate::commands::load::remaining;
 use crate::report::write::write_json_atomic;
 use slew::domain::error::{Result, SlewError};
 use slew::domain::units::NormalisedSlew;
@@ -20,6 +21,8 @@ pub struct Row {
     pub guess_tf: f64,
     /// See `guess_tf`.
     pub guess_feasible: bool,
+    /// How the swarm ended (`iteration_limit`, or `deadline` under `--deadline`).
+    pub guess_status: String,
     /// Where stage two's plan started: `"guess"`, or `"none"` when the plan from the guess was
     /// not feasible and the one from no guess was.
     pub start: String,
@@ -77,7 +80,7 @@ pub fn run(
     // reported at once and nothing is half done.
     let scenarios: Vec<crate::commands::load::Loaded> = files
         .iter()
-        .map(|f| crate::commands::load::load_with_deadline(f, deadline))
+        .map(|f| crate::commands::load::load_with_budget(f, deadline))
         .collect::<Result<_>>()?;
     // Each scenario's folder is named after it: two that would share one are refused before
     // anything is planned or written.
@@ -98,21 +101,29 @@ pub fn run(
     }
     let mut rows = Vec::new();
     for loaded in &scenarios {
-        rows.push(plan_one(loaded, seed, budget, out_dir)?);
+        rows.push(plan_one(loaded, seed, budget, deadline, out_dir)?);
     }
     write_json_atomic(&format!("{out_dir}/summary.json"), &rows)?;
     Ok(rows)
 }
 
 /// Plans one scenario into `out_dir/<name>/`: stage one, stage two from its guess (from no
-/// guess if that plan does not fly), the plan, figures and report.
+/// guess if that plan does not fly), the plan, figures and report; all within `deadline`
+/// seconds if given (each stage keeps its best so far, with status `deadline`).
 fn plan_one(
     loaded: &crate::commands::load::Loaded,
     seed: u64,
     budget: Budget,
+    deadline: Option<f64>,
     out_dir: &str,
 ) -> Result<Row> {
-    let (scenario, lgl) = (&loaded.scenario, loaded.lgl.clone());
+    let (scenario, mut lgl) = (&loaded.scenario, loaded.lgl.clone());
+    let clock = std::time::Instant::now();
+    let cut = |lgl: &mut slew::stage_two::LglSettings| {
+        if deadline.is_some() {
+            lgl.deadline_s = remaining(deadline, clock.elapsed().as_secs_f64());
+        }
+    };
     let folder = format!("{out_dir}/{}", folder_name(&scenario.name));
     let ipso = budget.run_settings(&loaded.ipso, seed);
     eprintln!(
@@ -126,6 +137,7 @@ fn plan_one(
         scenario.name, guess.tf
     );
     let start = guess.start(&NormalisedSlew::new(scenario), &guess_path)?;
+    cut(&mut lgl);
     let mut plan = refine(scenario, Some(&start), &lgl, &mut ())?;
     let mut refine_s = plan.elapsed_s;
     // A guess in the wrong basin (case B's corridor above the Sun, say) can leave stage two
@@ -138,6 +150,7 @@ fn plan_one(
             scenario.name,
             plan.status_name()
         );
+        cut(&mut lgl);
         let from_none = refine(scenario, None, &lgl, &mut ())?;
         refine_s += from_none.elapsed_s;
         if from_none.feasible {
@@ -171,6 +184,7 @@ fn plan_one(
         folder,
         guess_tf: guess.tf,
         guess_feasible: guess.feasible,
+        guess_status: guess.status.clone(),
         start: if fallback_note.is_empty() {
             "guess".into()
         } else {

@@ -10,11 +10,13 @@ use crate::commands::load::load;
 use crate::report::progress::SwarmBar;
 use crate::report::summary::guess_summary;
 
-/// Plans `scenario` with the swarm; writes the guess to `out` and a summary unless `quiet`.
+/// Plans `scenario` with the swarm (within `deadline` seconds if given); writes the guess to
+/// `out` and a summary unless `quiet`.
 pub fn run(
     scenario: &str,
     swarm: &SwarmArgs,
     seed: Option<u64>,
+    deadline: Option<f64>,
     out: Option<&str>,
     quiet: bool,
 ) -> Result<()> {
@@ -23,6 +25,10 @@ pub fn run(
     apply_swarm_args(&mut settings, swarm);
     if let Some(seed) = seed {
         settings.swarm.seed = seed;
+    }
+    if deadline.is_some() {
+        settings.swarm.time_limit = deadline;
+        settings.validate("--deadline")?;
     }
     let bar = progress_bar(settings.swarm.iterations, quiet);
     let guess = match &bar {

@@ -247,6 +247,14 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
             "the target is the initial state: there is no slew to plan".into(),
         ));
     }
+    reachable(
+        file,
+        &inertia,
+        &torque_limit,
+        angle_between(&initial, &target),
+        [&initial_rates, &final_rates],
+        hi,
+    )?;
 
     let scenario = Scenario {
         file: file.to_string(),
@@ -365,6 +373,69 @@ fn well_scaled(
         }
     }
     Ok(())
+}
+
+/// The largest rotation (radians) any torque within the box `torque_limit` can make in `tf`,
+/// starting and ending at angular momenta of magnitude `h0` and `hf`: the momentum's magnitude
+/// changes no faster than `|M|` (Euler's law, `dH/dt = M` inertially), so at time `t` it is at
+/// most `min(h0 + |M| t, hf + |M| (tf - t))`, the rate at most that over the smallest inertia,
+/// and the rotation angle at most the integral of the rate. Rest to rest this is
+/// `|M| tf^2 / (4 I_min)`.
+pub fn largest_rotation(inertia: &Vector3, torque_limit: &Vector3, h: (f64, f64), tf: f64) -> f64 {
+    let m = torque_limit.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let i_min = inertia.iter().cloned().fold(f64::INFINITY, f64::min);
+    let (h0, hf) = h;
+    // Where the two bounds cross, kept inside [0, tf].
+    let cross = ((hf - h0 + m * tf) / (2.0 * m)).clamp(0.0, tf);
+    let rest = tf - cross;
+    (h0 * cross + 0.5 * m * cross * cross + hf * rest + 0.5 * m * rest * rest) / i_min
+}
+
+/// Refuses a `final_time.max` in which no torque within the limits can make the rotation: a
+/// proven lower bound on the minimum time ([`largest_rotation`]) lies above it, so every
+/// plan would be infeasible, and the solvers would only be asked for the impossible.
+fn reachable(
+    file: &str,
+    inertia: &Vector3,
+    torque_limit: &Vector3,
+    angle: f64,
+    rates: [&Vector3; 2],
+    tf_max: f64,
+) -> Result<()> {
+    let momentum = |w: &Vector3| {
+        (0..3)
+            .map(|i| (inertia[i] * w[i]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let h = (momentum(rates[0]), momentum(rates[1]));
+    let reach = |tf: f64| largest_rotation(inertia, torque_limit, h, tf);
+    // A relative 1e-9 keeps rounding from refusing a bound that is met exactly.
+    if reach(tf_max) >= angle * (1.0 - 1e-9) {
+        return Ok(());
+    }
+    // The bound itself, for the message: `reach` grows with tf, so bisect above tf_max.
+    let (mut lo, mut hi) = (tf_max, tf_max * 2.0);
+    while reach(hi) < angle && hi.is_finite() {
+        (lo, hi) = (hi, hi * 2.0);
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if reach(mid) < angle {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Err(SlewError::input(
+        file,
+        "final_time.max",
+        format!(
+            "expected at least {hi:.6e}, the least time in which torques within the limits can \
+             turn this body by {:.4} deg (|M| t^2 / (4 I_min) rest to rest), got {tf_max}",
+            angle.to_degrees()
+        ),
+    ))
 }
 
 /// Principal moments of inertia a rigid body can have: each at most the sum of the other two
@@ -540,7 +611,8 @@ mod tests {
     fn physical_units_scale_time_by_sqrt_inertia_over_torque() {
         let text = CASE_B
             .replace("[1, 1, 1]", "[400, 300, 250]")
-            .replace("\"torque_limit\": 1", "\"torque_limit\": [0.25, 0.2, 0.1]");
+            .replace("\"torque_limit\": 1", "\"torque_limit\": [0.25, 0.2, 0.1]")
+            .replace("\"max\": 5", "\"max\": 500");
         let s = Scenario::parse("b.json", &text).unwrap();
         assert!(
             (crate::domain::units::Scaling::of(&s).time - (400.0f64 / 0.25).sqrt()).abs() < 1e-12
@@ -588,5 +660,73 @@ mod tests {
         let text = CASE_B.replace("[0.5, 0.8660254037844386, 0]", "[1, 0.1, 0]");
         let e = Scenario::parse("b.json", &text).unwrap_err().to_string();
         assert!(e.contains("sun") && e.contains("initial"), "{e}");
+    }
+
+    #[test]
+    fn a_final_time_too_short_for_the_torque_is_refused_with_the_bound() {
+        // bw180 rest to rest: |M| = sqrt 3, I = 1, 180 deg: the bound is 2 sqrt(pi / sqrt 3)
+        // = 2.6935, below the optimum 3.2438 (Bilimoria and Wie) as a lower bound must be.
+        let bw = CASE_B.replace("\"angle_deg\": 135", "\"angle_deg\": 180");
+        let bound = 2.0 * (std::f64::consts::PI / 3f64.sqrt()).sqrt();
+        assert!(bound < 3.2438);
+        let just_above = bw.replace("\"max\": 5", &format!("\"max\": {}", bound * 1.001));
+        assert!(Scenario::parse("b.json", &just_above).is_ok());
+        let below = bw.replace("\"max\": 5", &format!("\"max\": {}", bound * 0.999));
+        let e = Scenario::parse("b.json", &below).unwrap_err().to_string();
+        assert!(e.contains("final_time.max") && e.contains("2.6935"), "{e}");
+        // A torque a million times smaller needs a thousand times longer.
+        let weak = CASE_B.replace("\"torque_limit\": 1", "\"torque_limit\": 1e-6");
+        let e = Scenario::parse("b.json", &weak).unwrap_err().to_string();
+        assert!(e.contains("final_time.max"), "{e}");
+    }
+
+    #[test]
+    fn no_torque_history_within_the_limits_turns_further_than_the_bound() {
+        // Independent truth: integrate bang-bang histories with random signs (the vertices of
+        // the torque box, the histories that turn fastest) and compare the angle reached at
+        // every stop with the bound for the momentum actually reached there.
+        use crate::domain::attitude::state_derivative;
+        use crate::domain::integrate::{integrate, Tolerance};
+        let mut seed = 12345u64;
+        let mut sign = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            if seed >> 63 == 0 {
+                1.0
+            } else {
+                -1.0
+            }
+        };
+        for (inertia, limit) in [
+            ([1.0f64, 1.0, 1.0], [1.0f64, 1.0, 1.0]),
+            ([400.0, 300.0, 250.0], [0.25, 0.2, 0.1]),
+            ([10.0, 10.0, 1.0], [1.0, 0.1, 2.0]),
+        ] {
+            let tf = 4.0 * (inertia[0] / limit[0]).sqrt();
+            let pieces: Vec<Vector3> = (0..8)
+                .map(|_| [0, 1, 2].map(|j| sign() * limit[j]))
+                .collect();
+            let mut rhs = |t: f64, x: &[f64; 7]| {
+                let k = ((t / tf * 8.0) as usize).min(7);
+                state_derivative(&inertia, x, &pieces[k])
+            };
+            let stops: Vec<f64> = (0..=64).map(|i| tf * i as f64 / 64.0).collect();
+            let x0 = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+            let (states, _) = integrate(&mut rhs, x0, &stops, Tolerance::both(1e-11)).unwrap();
+            for (t, x) in stops.iter().zip(&states) {
+                let q = [x[3], x[4], x[5], x[6]];
+                let turned = angle_between(&[0.0, 0.0, 0.0, 1.0], &q);
+                let h = (0..3)
+                    .map(|i| (inertia[i] * x[i]).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                let bound = largest_rotation(&inertia, &limit, (0.0, h), *t);
+                assert!(
+                    turned <= bound + 1e-9,
+                    "{inertia:?} t {t}: {turned} > {bound}"
+                );
+            }
+        }
     }
 }

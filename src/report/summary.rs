@@ -20,6 +20,14 @@ pub fn guess_summary(g: &Guess) -> String {
         g.weights.name(),
         stage_one::comparison_name(g.comparison)
     );
+    if g.status != slew_swarm::SwarmStatus::IterationLimit.name() {
+        let _ = writeln!(
+            s,
+            "  status {}: the swarm ended after {} of its iterations",
+            g.status,
+            g.history.len().saturating_sub(1)
+        );
+    }
     let yes = |b: bool| if b { "yes" } else { "NO" };
     let _ = writeln!(
         s,

@@ -6,10 +6,22 @@ use serde::Serialize;
 
 use slew::domain::error::{Result, SlewError};
 
+/// Held while a file is written and renamed into place; the interrupt handler takes it
+/// before ending the process ([`exclusive_writes`]).
+static WRITING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// Waits for the file being written, if any, to be complete and renamed, and keeps any other
+/// from starting: called from the interrupt handler (`main`) before it ends the process, so a
+/// run stopped by Ctrl-C or SIGTERM leaves finished files and no `.NAME.partial`.
+pub fn exclusive_writes() -> std::sync::MutexGuard<'static, ()> {
+    // A writer that panicked with the lock held wrote nothing that needs it.
+    WRITING.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 /// Writes `text` to `path` atomically. The target must be a new path or a regular file: a
 /// device, a folder or a link is refused, since renaming over it would replace it. The
-/// temporary is named after the target alone, so a run interrupted while writing leaves a
-/// `.NAME.partial` that the next write of the same file replaces.
+/// temporary `.NAME.partial` beside it is never left by an interrupt ([`exclusive_writes`]);
+/// one left by a killed run (SIGKILL, a power cut) is replaced by the next write of the file.
 pub fn write_atomic(path: &str, text: &str) -> Result<()> {
     let target = std::path::Path::new(path);
     if let Ok(meta) = std::fs::symlink_metadata(target) {
@@ -32,11 +44,13 @@ pub fn write_atomic(path: &str, text: &str) -> Result<()> {
         file: path.to_string(),
         source,
     };
-    std::fs::write(&temporary, text).map_err(io)?;
-    std::fs::rename(&temporary, target).map_err(|e| {
+    let _writing = exclusive_writes();
+    let written =
+        std::fs::write(&temporary, text).and_then(|()| std::fs::rename(&temporary, target));
+    if written.is_err() {
         let _ = std::fs::remove_file(&temporary);
-        io(e)
-    })
+    }
+    written.map_err(io)
 }
 
 /// Writes `value` as pretty JSON (and a final newline) to `path` atomically.

@@ -71,8 +71,12 @@ pub struct Guess {
     pub seed: u64,
     /// Swarm size.
     pub particles: usize,
-    /// Iterations.
+    /// Iterations asked for.
     pub iterations: usize,
+    /// How the swarm ended: `iteration_limit` (every iteration run), `stopped` (by its
+    /// observer) or `deadline` (its `time_limit` passed first; `history` tells how far it got).
+    #[serde(default = "iteration_limit")]
+    pub status: String,
     /// Label of the time unit of every time in this file.
     pub time_unit: String,
     /// Final time, scenario units.
@@ -185,4 +189,8 @@ impl Guess {
         }
         Ok((fitness, particle))
     }
+}
+
+fn iteration_limit() -> String {
+    slew_swarm::SwarmStatus::IterationLimit.name().to_string()
 }

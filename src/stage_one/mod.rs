@@ -46,7 +46,17 @@ fn run_swarm<O: Objective>(
     settings: &IpsoSettings,
     observer: &mut dyn Observer,
 ) -> Result<(slew_swarm::SwarmOutcome, f64)> {
-    let outcome = minimise(fitness, &bounds, &settings.swarm, observer).map_err(|e| {
+    // Never unbounded: without a time limit of its own the swarm has the default deadline.
+    let swarm = slew_swarm::SwarmSettings {
+        time_limit: Some(
+            settings
+                .swarm
+                .time_limit
+                .unwrap_or(crate::domain::DEFAULT_DEADLINE_S),
+        ),
+        ..settings.swarm.clone()
+    };
+    let outcome = minimise(fitness, &bounds, &swarm, observer).map_err(|e| {
         SlewError::input(&scenario.file, format!("ipso.swarm.{}", e.field), e.message)
     })?;
     let elapsed = outcome.info.elapsed_s;
@@ -226,6 +236,7 @@ fn assemble(
         seed: settings.swarm.seed,
         particles: settings.swarm.particles,
         iterations: settings.swarm.iterations,
+        status: outcome.solution.status.name().to_string(),
         time_unit: scenario.time_unit.clone(),
         tf: scaling.to_time(samples.t.last().copied().unwrap_or(0.0)),
         cost: outcome.solution.fitness.merit(),

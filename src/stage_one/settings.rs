@@ -153,6 +153,19 @@ impl IpsoSettings {
         if let Err(e) = self.swarm.validate() {
             return bad(&format!("swarm.{}", e.field), e.message);
         }
+        if let Some(t) = self
+            .swarm
+            .time_limit
+            .filter(|&t| t > crate::domain::MAX_DEADLINE_S)
+        {
+            return bad(
+                "swarm.time_limit",
+                format!(
+                    "expected seconds in (0, {}], got {t}",
+                    crate::domain::MAX_DEADLINE_S
+                ),
+            );
+        }
         if let Some(w) = &self.custom_weights {
             for (field, v) in [("time", w.time), ("torque", w.torque), ("cone", w.cone)] {
                 if !(v.is_finite() && v > 0.0) {

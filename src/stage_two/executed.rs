@@ -114,8 +114,17 @@ impl ExecutedTorque {
     }
 
     fn at_shifted(&self, t: f64, shift: &Vector3) -> Vector3 {
-        let k = self.starts.iter().rposition(|&s| t >= s).unwrap_or(0);
-        let tau = (2.0 * (t - self.starts[k]) / self.durations[k] - 1.0).clamp(-1.0, 1.0);
+        // A segment of zero duration (an unconverged solve can shrink one to nothing) holds no
+        // instant: the segment that runs up to it is used, and no division by zero is made.
+        let k = (0..self.starts.len())
+            .rev()
+            .find(|&k| t >= self.starts[k] && self.durations[k] > 0.0)
+            .unwrap_or(0);
+        let tau = if self.durations[k] > 0.0 {
+            (2.0 * (t - self.starts[k]) / self.durations[k] - 1.0).clamp(-1.0, 1.0)
+        } else {
+            0.0
+        };
         [0, 1, 2].map(|j| match &self.arcs[k][j] {
             Arc::Bang(v) => *v,
             Arc::Interpolated(values) => (self.rules[k].interpolate(values, tau) + shift[j])
@@ -243,6 +252,19 @@ mod tests {
         assert!(squeezed.joints()[0] < 2.0);
         for t in [0.0, 1.0, 1.999999, 2.0] {
             assert!(squeezed.at(t).iter().all(|u| u.abs() <= 1.0), "t {t}");
+        }
+    }
+
+    #[test]
+    fn a_segment_shrunk_to_nothing_holds_no_instant_and_gives_no_nan() {
+        // An unconverged solve can end with segments of zero duration (the fuzz found
+        // [0, d, 0]): the torque is the middle arc's everywhere, the ends included.
+        let torques = [[0.5, -0.5, 1.0]; 9];
+        let plan = ExecutedTorque::new(&[2, 2, 2], &[0.0, 2.0, 0.0], &torques, [1.0; 3]);
+        for t in [0.0, 1e-12, 1.0, 2.0 - 1e-12, 2.0] {
+            let u = plan.at(t);
+            assert!(u.iter().all(|v| v.is_finite()), "t {t}: {u:?}");
+            assert_eq!(u, [0.5, -0.5, 1.0], "t {t}");
         }
     }
 }

@@ -95,11 +95,19 @@ impl Plan {
         if let Some(d) = self
             .segment_durations
             .iter()
-            .find(|d| !(d.is_finite() && **d > 0.0))
+            .find(|d| !(d.is_finite() && **d >= 0.0))
         {
             return bad(
                 "segment_durations",
-                format!("expected finite durations > 0, got {d}"),
+                format!("expected finite durations >= 0, got {d}"),
+            );
+        }
+        // A segment an unconverged solve shrank to nothing is written as it is; the plan as a
+        // whole must still take time.
+        if self.segment_durations.iter().sum::<f64>() <= 0.0 {
+            return bad(
+                "segment_durations",
+                "expected a positive total, got 0".to_string(),
             );
         }
         if self.torques.iter().flatten().any(|u| !u.is_finite()) {

@@ -39,9 +39,12 @@ pub fn refine(
         }
     };
     let mut passes = Passes {
-        deadline: settings
-            .deadline_s
-            .map(|s| clock + std::time::Duration::from_secs_f64(s)),
+        deadline: clock
+            + std::time::Duration::from_secs_f64(
+                settings
+                    .deadline_s
+                    .unwrap_or(crate::domain::DEFAULT_DEADLINE_S),
+            ),
         slew: &slew,
         file: &scenario.file,
         end_hint: start.end,
@@ -83,8 +86,8 @@ struct Attempt {
 
 /// The solves of one refinement, counted and logged.
 struct Passes<'a> {
-    /// When the refinement must end, if ever.
-    deadline: Option<std::time::Instant>,
+    /// When the refinement must end (`lgl.deadline_s`, else the default deadline).
+    deadline: std::time::Instant,
     slew: &'a NormalisedSlew,
     file: &'a str,
     end_hint: Quaternion,
@@ -140,25 +143,20 @@ impl Passes<'_> {
     /// `sqp` with the time left before the deadline as its limit (the smallest positive time
     /// once it has passed, so the solve ends at once with status `deadline`).
     fn within_deadline(&self, sqp: &SqpSettings) -> SqpSettings {
-        match self.deadline {
-            None => sqp.clone(),
-            Some(deadline) => {
-                let left = deadline
-                    .saturating_duration_since(std::time::Instant::now())
-                    .as_secs_f64()
-                    .max(f64::MIN_POSITIVE);
-                SqpSettings {
-                    time_limit: Some(sqp.time_limit.map_or(left, |t| t.min(left))),
-                    ..sqp.clone()
-                }
-            }
+        let left = self
+            .deadline
+            .saturating_duration_since(std::time::Instant::now())
+            .as_secs_f64()
+            .max(f64::MIN_POSITIVE);
+        SqpSettings {
+            time_limit: Some(sqp.time_limit.map_or(left, |t| t.min(left))),
+            ..sqp.clone()
         }
     }
 
     /// The deadline has passed: no further pass starts.
     fn late(&self) -> bool {
-        self.deadline
-            .is_some_and(|d| std::time::Instant::now() >= d)
+        std::time::Instant::now() >= self.deadline
     }
 
     /// Solves on switch meshes. A switch mesh that does not converge is re-read from where it

@@ -10,8 +10,7 @@ use crate::domain::scenario::Scenario;
 /// system that grows with them, and 200 x 50 ran for more than five minutes.
 pub const MAX_FIRST_MESH_NODES: usize = 400;
 
-/// The longest deadline: a day.
-pub const MAX_DEADLINE_S: f64 = 86_400.0;
+pub use crate::domain::MAX_DEADLINE_S;
 
 /// Stage-two settings: the scenario's `lgl` object.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -56,8 +55,9 @@ pub struct LglSettings {
     pub verify_tolerance: f64,
     /// A wall-clock budget for the whole refinement, seconds: every solve gets what is left as
     /// its time limit, no pass starts after it, and the plan kept is the best of those made
-    /// (a solve cut short says `deadline` in its status). No deadline unless set; with one,
-    /// the plan depends on the machine's speed.
+    /// (a solve cut short says `deadline` in its status). Default none, which is
+    /// `domain::DEFAULT_DEADLINE_S` (600 s), so that no run is unbounded; where a deadline
+    /// cuts a run, the plan depends on the machine's speed.
     pub deadline_s: Option<f64>,
     /// The SQP's settings (`slew_lgl::SqpSettings`, whose fields give their defaults).
     pub sqp: SqpSettings,

@@ -191,8 +191,9 @@ pub fn run(
     let crate::commands::load::Loaded {
         scenario,
         ipso: base,
-        lgl,
-    } = crate::commands::load::load_with_deadline(scenario_path, deadline)?;
+        mut lgl,
+    } = crate::commands::load::load_with_budget(scenario_path, deadline)?;
+    let clock = std::time::Instant::now();
     std::fs::create_dir_all(out_dir).map_err(|e| SlewError::Io {
         file: out_dir.into(),
         source: e,
@@ -204,6 +205,12 @@ pub fn run(
     crate::report::write::write_result_atomic(&guess_path, &guess, "stage one's guess")?;
     eprintln!("{}: stage two from the guess (G)", scenario.name);
     let slew = NormalisedSlew::new(&scenario);
+    // G, stage one and two, within the deadline; F, stage two alone, within a deadline of its
+    // own, so that the two are compared on equal budgets.
+    let f_lgl = lgl.clone();
+    if deadline.is_some() {
+        lgl.deadline_s = crate::commands::load::remaining(deadline, clock.elapsed().as_secs_f64());
+    }
     let g_plan = refine(
         &scenario,
         Some(&guess.start(&slew, &guess_path)?),
@@ -216,13 +223,13 @@ pub fn run(
         "stage two's plan",
     )?;
     eprintln!("{}: stage two from no guess (F)", scenario.name);
-    let f_plan = refine(&scenario, None, &lgl, &mut ())?;
+    let f_plan = refine(&scenario, None, &f_lgl, &mut ())?;
     crate::report::write::write_result_atomic(
         &format!("{out_dir}/plan_f.json"),
         &f_plan,
         "stage two's plan",
     )?;
-    let unconstrained_tf = unconstrained_bound(&scenario, &ipso, &lgl)?;
+    let unconstrained_tf = unconstrained_bound(&scenario, &ipso, &f_lgl)?;
     let max_difference = (0..=400)
         .map(|i| {
             let s = i as f64 / 400.0;

@@ -59,13 +59,20 @@ pub fn across_seeds(
     let crate::commands::load::Loaded {
         scenario,
         ipso: base,
-        lgl,
-    } = crate::commands::load::load_with_deadline(scenario_path, deadline)?;
+        lgl: base_lgl,
+    } = crate::commands::load::load_with_budget(scenario_path, deadline)?;
     let mut records = Vec::new();
     for seed in seeds {
         eprintln!("{}: seed {seed}", scenario.name);
+        // Each seed's G within the deadline, as in `run`.
+        let clock = std::time::Instant::now();
         let ipso = budget.run_settings(&base, seed);
         let guess = stage_one::run(&scenario, Method::Inverse, &ipso, &mut ())?;
+        let mut lgl = base_lgl.clone();
+        if deadline.is_some() {
+            lgl.deadline_s =
+                crate::commands::load::remaining(deadline, clock.elapsed().as_secs_f64());
+        }
         let plan = refine(
             &scenario,
             Some(&guess.start(&NormalisedSlew::new(&scenario), &format!("seed {seed}"))?),

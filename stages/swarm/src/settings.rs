@@ -60,6 +60,10 @@ pub struct SwarmSettings {
     /// keep the best (the two-basin test; docs/tuning.md in the slew repository for the
     /// spacecraft measurements).
     pub islands: usize,
+    /// Wall-clock limit of the run, seconds, checked after every iteration: past it the best
+    /// so far is returned with status `deadline` (the one setting whose answer depends on the
+    /// machine, so it is off unless asked for). Default none.
+    pub time_limit: Option<f64>,
 }
 
 /// The smallest island: fewer particles than this do not make a swarm of their own.
@@ -92,6 +96,7 @@ impl Default for SwarmSettings {
             reset_fraction: 0.5,
             comparison: Comparison::FeasibilityFirst,
             islands: 8,
+            time_limit: None,
         }
     }
 }
@@ -158,6 +163,14 @@ impl SwarmSettings {
         }
         if self.stagnation_window < 1 {
             return bad("stagnation_window", "expected at least 1, got 0".into());
+        }
+        if let Some(t) = self.time_limit {
+            if !(t.is_finite() && t > 0.0) {
+                return bad(
+                    "time_limit",
+                    format!("expected a finite number > 0, got {t}"),
+                );
+            }
         }
         Ok(())
     }

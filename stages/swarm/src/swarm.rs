@@ -29,6 +29,19 @@ pub enum SwarmStatus {
     IterationLimit,
     /// The observer asked the run to stop.
     Stopped,
+    /// The wall-clock limit ([`crate::SwarmSettings::time_limit`]) passed.
+    Deadline,
+}
+
+impl SwarmStatus {
+    /// The status as written in files: `iteration_limit`, `stopped`, `deadline`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::IterationLimit => "iteration_limit",
+            Self::Stopped => "stopped",
+            Self::Deadline => "deadline",
+        }
+    }
 }
 
 /// The answer of a run.
@@ -81,7 +94,7 @@ pub fn minimise<O: Objective>(
     let mut swarm = Swarm::new(objective, bounds, settings);
     let mut control = Control::Continue;
     let status = loop {
-        if let Some(status) = swarm.terminate(control) {
+        if let Some(status) = swarm.terminate(control, start.elapsed().as_secs_f64()) {
             break status;
         }
         swarm.step();
@@ -223,11 +236,17 @@ impl<'a, O: Objective> Swarm<'a, O> {
     }
 
     /// The stopping tests: every iteration run, or the observer's stop.
-    fn terminate(&self, control: Control) -> Option<SwarmStatus> {
+    fn terminate(&self, control: Control, elapsed_s: f64) -> Option<SwarmStatus> {
         if self.iteration >= self.settings.iterations {
             Some(SwarmStatus::IterationLimit)
         } else if control == Control::Stop {
             Some(SwarmStatus::Stopped)
+        } else if self
+            .settings
+            .time_limit
+            .is_some_and(|limit| elapsed_s >= limit)
+        {
+            Some(SwarmStatus::Deadline)
         } else {
             None
         }

@@ -277,6 +277,18 @@ fn the_observer_sees_every_iteration_and_can_stop_the_run() {
     assert_eq!(stopped.solution.status, SwarmStatus::Stopped);
     assert_eq!(stopped.info.iterations, 10);
     assert_eq!(stopped.info.history[..], full.info.history[..11]);
+    // A time limit that has passed once the swarm is initialised: one look, no iteration,
+    // the status says `deadline`, and the answer is the initial swarm's best (the same as
+    // the full run's first entry, the streams being the same).
+    let limited = SwarmSettings {
+        time_limit: Some(1e-9),
+        ..s.clone()
+    };
+    let cut = minimise(&Sphere(3), &bounds, &limited, &mut ()).unwrap();
+    assert_eq!(cut.solution.status, SwarmStatus::Deadline);
+    assert_eq!(cut.solution.status.name(), "deadline");
+    assert_eq!(cut.info.iterations, 0);
+    assert_eq!(cut.info.history[..], full.info.history[..1]);
 }
 
 #[test]
@@ -286,6 +298,13 @@ fn a_bad_setting_names_its_field() {
         upper: vec![1.0; 2],
     };
     for (field, s) in [
+        (
+            "time_limit",
+            SwarmSettings {
+                time_limit: Some(0.0),
+                ..SwarmSettings::default()
+            },
+        ),
         (
             "stagnation_window",
             SwarmSettings {
