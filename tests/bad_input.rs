@@ -562,10 +562,54 @@ fn badly_scaled_physics_and_unbounded_sizes_are_refused_with_the_field() {
             ),
             "initial.rates",
         ),
+        // The issue's findings, one each: a heavy body with ordinary torques, a torque limit
+        // of 1.8e19, inertia 1e300 over torque 1e-300 (once blamed on `initial.rates` with
+        // NaN), a final-time window from 1e-300 to 1e300, and a torque far too weak for the
+        // window (the 100,000-case fuzz's crash).
+        (
+            "heavy",
+            GOOD.replace("[1, 1, 1]", "[1e18, 1e18, 1e18]"),
+            "final_time.min",
+        ),
+        (
+            "torque-1.8e19",
+            GOOD.replace(r#""torque_limit": 1"#, r#""torque_limit": 1.8e19"#),
+            "final_time.min",
+        ),
+        (
+            "inf-time-unit",
+            GOOD.replace("[1, 1, 1]", "[1e300, 1e300, 1e300]")
+                .replace(r#""torque_limit": 1"#, r#""torque_limit": 1e-300"#),
+            "`torque_limit`",
+        ),
+        (
+            "window-1e-300",
+            GOOD.replace(r#""min": 1, "max": 5"#, r#""min": 1e-300, "max": 1e300"#),
+            "final_time.min",
+        ),
+        (
+            "too-weak",
+            GOOD.replace(r#""torque_limit": 1"#, r#""torque_limit": 1e-6"#),
+            "final_time.max",
+        ),
     ];
     for (label, text, field) in cases {
         rejects(label, &text, &[field]);
     }
+    // Messages quote hostile numbers short, and never a NaN the file does not hold.
+    let window = GOOD.replace(r#""min": 1, "max": 5"#, r#""min": 1e-300, "max": 1e300"#);
+    rejects("window-short", &window, &["1e-300"]);
+    let dir = scratch("no-nan-message");
+    let file = dir.join("s.json");
+    let text = GOOD
+        .replace("[1, 1, 1]", "[1e300, 1e300, 1e300]")
+        .replace(r#""torque_limit": 1"#, r#""torque_limit": 1e-300"#);
+    std::fs::write(&file, text).unwrap();
+    let (_, stderr) = common::text(&run(&["pso", file.to_str().unwrap()]));
+    assert!(!stderr.contains("NaN") && stderr.len() < 300, "{stderr}");
+    // A number out of range inside a multi-line array names its field path, not only a line.
+    let multi = GOOD.replace("[1, 1, 1]", "[\n    1,\n    1e400,\n    1\n  ]");
+    rejects("multi-line-1e400", &multi, &["`inertia[1]`", "line"]);
     let with = |section: &str| {
         GOOD.replace(
             r#""final_time": {"min": 1, "max": 5}"#,

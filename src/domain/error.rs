@@ -43,7 +43,7 @@ impl SlewError {
         Self::Input {
             file: file.into(),
             field: field.into(),
-            message: message.into(),
+            message: short_numbers(&message.into()),
         }
     }
 
@@ -83,3 +83,55 @@ impl std::error::Error for SlewError {}
 
 /// Result with a [`SlewError`].
 pub type Result<T> = std::result::Result<T, SlewError>;
+
+/// `message` with every number that an `f64` wrote in decimals in exponent form where that is
+/// shorter by at least four characters: Rust writes an `f64` in full decimals (`1e-300` as 302 characters), and a
+/// message quotes what it was given, so the tiny and huge numbers hostile files hold are
+/// written `1e-300`, `1.8e19`. An integer an `f64` cannot hold (`18446744073709551615`) was
+/// not written by one and stays as it is.
+fn short_numbers(message: &str) -> String {
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
+        let (before, from) = rest.split_at(start);
+        out.push_str(before);
+        let end = from
+            .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .unwrap_or(from.len());
+        let (number, after) = from.split_at(end);
+        match number.parse::<f64>() {
+            Ok(x) if format!("{x}") == number && format!("{x:e}").len() + 4 <= number.len() => {
+                out.push_str(&format!("{x:e}"))
+            }
+            _ => out.push_str(number),
+        }
+        rest = after;
+    }
+    out.push_str(rest);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_numbers_in_messages_are_written_in_exponent_form() {
+        let m = format!(
+            "got {} and {} and {}, not 0.25 or 12",
+            1e-300, 1.8e19, 5e-324
+        );
+        let e = SlewError::input("f", "x", m).to_string();
+        assert!(
+            e.contains("got 1e-300 and 1.8e19 and 5e-324, not 0.25 or 12"),
+            "{e}"
+        );
+        assert!(e.len() < 80, "{e}");
+        let m = format!("got {} runs, {} s", u64::MAX, 0.1 + 0.2);
+        let e = SlewError::input("f", "x", m).to_string();
+        assert!(
+            e.contains("got 18446744073709551615 runs, 0.30000000000000004 s"),
+            "{e}"
+        );
+    }
+}

@@ -33,17 +33,24 @@ pub fn read_strict(path: &str, what: &str) -> Result<Value> {
     parse_strict(path, &text)
 }
 
-/// Parses `text` (from `file`) as JSON, refusing duplicate keys.
+/// Parses `text` (from `file`) as JSON, refusing duplicate keys. An error names the field
+/// path the parser had reached (`inertia[1]` for a `1e400` there), and quotes the line.
 pub fn parse_strict(file: &str, text: &str) -> Result<Value> {
     let mut deserializer = serde_json::Deserializer::from_str(text);
-    let value = Strict::deserialize(&mut deserializer)
-        .and_then(|v| deserializer.end().map(|_| v.0))
-        .map_err(|e| json_error(file, text, &e))?;
-    Ok(value)
+    let value = serde_path_to_error::deserialize::<_, Strict>(&mut deserializer).map_err(|e| {
+        let path = e.path().to_string();
+        let field = if path == "." { String::new() } else { path };
+        json_error(file, &field, text, e.inner())
+    })?;
+    deserializer
+        .end()
+        .map_err(|e| json_error(file, "", text, &e))?;
+    Ok(value.0)
 }
 
-/// A JSON syntax error, with the offending line quoted (shortened around the column).
-fn json_error(file: &str, text: &str, e: &serde_json::Error) -> SlewError {
+/// A JSON syntax error at `field` (empty: the file), with the offending line quoted
+/// (shortened around the column).
+fn json_error(file: &str, field: &str, text: &str, e: &serde_json::Error) -> SlewError {
     let line = text.lines().nth(e.line().saturating_sub(1)).unwrap_or("");
     let chars: Vec<char> = line.chars().collect();
     let quoted = if line.trim().is_empty() {
@@ -61,7 +68,7 @@ fn json_error(file: &str, text: &str, e: &serde_json::Error) -> SlewError {
     } else {
         ""
     };
-    SlewError::input(file, "", format!("not valid JSON: {e}{quoted}{hint}"))
+    SlewError::input(file, field, format!("not valid JSON: {e}{quoted}{hint}"))
 }
 
 /// A JSON value whose objects have no duplicate keys.
@@ -155,6 +162,17 @@ mod tests {
         let strict = parse_strict("s.json", text).unwrap();
         let plain: Value = serde_json::from_str(text).unwrap();
         assert_eq!(strict, plain);
+    }
+
+    #[test]
+    fn a_number_out_of_range_names_its_field_path() {
+        let text = "{\"name\": \"x\",\n \"inertia\": [\n 1,\n 1e400,\n 1\n]}";
+        let e = parse_strict("s.json", text).unwrap_err().to_string();
+        assert!(e.contains("`inertia[1]`") && e.contains("line 4"), "{e}");
+        let e = parse_strict("s.json", r#"{"a": {"b": [0, {"c": 1e999}]}}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`a.b[1].c`"), "{e}");
     }
 
     #[test]

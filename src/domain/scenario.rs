@@ -346,6 +346,16 @@ fn well_scaled(
     }
     let (i_ref, m_ref) = reference_scales(inertia, torque_limit);
     let time = (i_ref / m_ref).sqrt();
+    // Inertia 1e300 over torque 1e-300: each is finite, their time unit is not.
+    if !(time.is_finite() && time > 0.0) {
+        return err(
+            "torque_limit",
+            format!(
+                "the time unit sqrt(I/M) of inertia {inertia:?} and this limit is {time:e}; \
+                 expected a finite, positive one"
+            ),
+        );
+    }
     let (min, max) = NORMALISED_TIME_RANGE;
     for (field, t) in [("final_time.min", lo), ("final_time.max", hi)] {
         let normalised = t / time;
