@@ -5,7 +5,7 @@ CARGO ?= cargo
 SLEW := target/release/slew
 OUT ?= out
 
-.PHONY: all build test fuzz rooms regression regression-run regression-record bench pipeline fmt clippy clean
+.PHONY: all build test fuzz rooms regression regression-run regression-record bench pipeline survey fmt clippy clean
 
 all: build
 
@@ -55,6 +55,15 @@ regression-record: regression-run
 
 bench: build
 	$(SLEW) bench --scenario fixtures/cases/case_b.json
+
+# The pipeline on the 200-slew corpus (fixtures/corpus, drawn by `slew corpus --count 200 --seed
+# 2026` before any tuning on it): the table in $(OUT)/survey.md, every slew in
+# $(OUT)/survey.json (docs/survey.md). About ten minutes on two cores.
+CORPUS ?= fixtures/corpus
+survey: build
+	@mkdir -p $(OUT)
+	$(SLEW) survey $(CORPUS) --out $(OUT)/survey.json > $(OUT)/survey.md
+	@tail -n 9 $(OUT)/survey.md
 
 # `slew diff` (not `slew pipeline`): the guess-vs-no-guess comparison (the dissertation's cases
 # F and G) on case FG, case B and the Bilimoria-Wie slew, one folder each under $(OUT) with the

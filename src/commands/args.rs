@@ -186,6 +186,35 @@ pub enum Command {
     },
     /// Run statistics of stage one over swarm sizes and seeds (the dissertation's table).
     Stats(StatsArgs),
+    /// Plan every scenario as the pipeline does and report the distribution of the outcomes.
+    Survey {
+        /// Scenario files, or folders of them (a corpus from `slew corpus`).
+        #[arg(required = true)]
+        scenarios: Vec<String>,
+        /// Stage one's seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[command(flatten)]
+        budget: BudgetArgs,
+        /// Wall-clock budget per scenario, seconds, as `slew pipeline --deadline`.
+        #[arg(long)]
+        deadline: Option<f64>,
+        /// Write the survey JSON (every slew and the figures) here.
+        #[arg(long)]
+        out: Option<String>,
+    },
+    /// Draw rest-to-rest slews the way missions present them and write them as scenarios.
+    Corpus {
+        /// How many slews.
+        #[arg(long)]
+        count: usize,
+        /// Seed of the draw (slew i of a seed is the same whatever the count).
+        #[arg(long)]
+        seed: u64,
+        /// Folder for slew_000.json, slew_001.json, ...
+        #[arg(long)]
+        out: String,
+    },
     /// Print every setting of the scenario's `ipso` and `lgl` sections with its default (JSON).
     Defaults,
     /// Benchmark the stage-one kernel and a full case B run.

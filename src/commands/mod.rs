@@ -3,12 +3,14 @@
 
 pub mod args;
 pub mod bench;
+pub mod corpus;
 pub mod diff;
 pub mod load;
 pub mod pipeline;
 pub mod pso;
 pub mod refine;
 pub mod stats;
+pub mod survey;
 pub mod verify;
 
 use clap::Parser;
@@ -76,6 +78,24 @@ pub fn run() -> Result<()> {
         ),
         Command::Verify { file, tolerance } => verify::run(&file, tolerance),
         Command::Stats(a) => stats::command(&a),
+        Command::Corpus { count, seed, out } => corpus::run(count, seed, &out),
+        Command::Survey {
+            scenarios,
+            seed,
+            budget,
+            deadline,
+            out,
+        } => {
+            let survey = survey::run(
+                &scenarios,
+                seed,
+                budget.checked()?,
+                deadline,
+                out.as_deref(),
+            )?;
+            print!("{}", survey::markdown(&survey));
+            Ok(())
+        }
         Command::Defaults => {
             let defaults = serde_json::json!({
                 "ipso": slew::stage_one::IpsoSettings::default(),

@@ -107,16 +107,30 @@ pub fn run(
     Ok(rows)
 }
 
-/// Plans one scenario into `out_dir/<name>/`: stage one, stage two from its guess (from no
-/// guess if that plan does not fly), the plan, figures and report; all within `deadline`
-/// seconds if given (each stage keeps its best so far, with status `deadline`).
-fn plan_one(
+/// One scenario planned as the pipeline plans it, before anything is written.
+pub struct Planned {
+    /// Stage one's guess.
+    pub guess: slew::stage_one::guess::Guess,
+    /// The plan kept.
+    pub plan: slew::stage_two::Plan,
+    /// Where the plan started: `"guess"`, or `"none"` after the fallback.
+    pub start: &'static str,
+    /// Why the plan is from no guess, for the report (empty if it is from the guess).
+    pub fallback_note: String,
+    /// Wall time of stage two, both refinements if there were two, seconds.
+    pub refine_s: f64,
+}
+
+/// Plans one scenario: stage one, stage two from its guess, and from no guess if that plan
+/// does not fly; all within `deadline` seconds if given (each stage keeps its best so far,
+/// with status `deadline`). `guess_path` is how the plan names its guess. Prints progress.
+pub fn plan(
     loaded: &crate::commands::load::Loaded,
     seed: u64,
     budget: Budget,
     deadline: Option<f64>,
-    out_dir: &str,
-) -> Result<Row> {
+    guess_path: &str,
+) -> Result<Planned> {
     let (scenario, mut lgl) = (&loaded.scenario, loaded.lgl.clone());
     let clock = std::time::Instant::now();
     let cut = |lgl: &mut slew::stage_two::LglSettings| {
@@ -124,19 +138,17 @@ fn plan_one(
             lgl.deadline_s = remaining(deadline, clock.elapsed().as_secs_f64());
         }
     };
-    let folder = format!("{out_dir}/{}", folder_name(&scenario.name));
     let ipso = budget.run_settings(&loaded.ipso, seed);
     eprintln!(
         "{}: stage one (seed {seed}, {} particles x {} iterations)",
         scenario.name, ipso.swarm.particles, ipso.swarm.iterations
     );
     let guess = stage_one::run(scenario, Method::Inverse, &ipso, &mut ())?;
-    let guess_path = format!("{folder}/guess.json");
     eprintln!(
         "{}: stage two from the guess (tf {:.4})",
         scenario.name, guess.tf
     );
-    let start = guess.start(&NormalisedSlew::new(scenario), &guess_path)?;
+    let start = guess.start(&NormalisedSlew::new(scenario), guess_path)?;
     cut(&mut lgl);
     let mut plan = refine(scenario, Some(&start), &lgl, &mut ())?;
     let mut refine_s = plan.elapsed_s;
@@ -163,7 +175,38 @@ fn plan_one(
             plan = from_none;
         }
     }
-    // Written only now, so that a scenario whose planning fails leaves nothing of itself.
+    Ok(Planned {
+        guess,
+        plan,
+        start: if fallback_note.is_empty() {
+            "guess"
+        } else {
+            "none"
+        },
+        fallback_note,
+        refine_s,
+    })
+}
+
+/// Plans one scenario into `out_dir/<name>/` ([`plan`]) and writes its guess, plan, figures
+/// and report; nothing is written until the planning is done.
+fn plan_one(
+    loaded: &crate::commands::load::Loaded,
+    seed: u64,
+    budget: Budget,
+    deadline: Option<f64>,
+    out_dir: &str,
+) -> Result<Row> {
+    let scenario = &loaded.scenario;
+    let folder = format!("{out_dir}/{}", folder_name(&scenario.name));
+    let guess_path = format!("{folder}/guess.json");
+    let Planned {
+        guess,
+        plan,
+        start,
+        fallback_note,
+        refine_s,
+    } = plan(loaded, seed, budget, deadline, &guess_path)?;
     std::fs::create_dir_all(&folder).map_err(|e| SlewError::Io {
         file: folder.clone(),
         source: e,
@@ -177,7 +220,6 @@ fn plan_one(
     crate::report::figures::write_figures(&folder, scenario, &guess, &plan)?;
     let report =
         crate::report::figures::plan_report(scenario, &guess, &plan, refine_s, &fallback_note);
-    let status = plan.status_name();
     crate::report::write::write_atomic(&format!("{folder}/report.md"), &report)?;
     Ok(Row {
         scenario: scenario.name.clone(),
@@ -185,12 +227,8 @@ fn plan_one(
         guess_tf: guess.tf,
         guess_feasible: guess.feasible,
         guess_status: guess.status.clone(),
-        start: if fallback_note.is_empty() {
-            "guess".into()
-        } else {
-            "none".into()
-        },
-        status,
+        start: start.into(),
+        status: plan.status_name(),
         feasible: plan.feasible,
         tf: plan.tf,
         attitude_error_deg: plan.verification.final_attitude_error_deg,

@@ -1,0 +1,119 @@
+//! `slew corpus` draws valid, reproducible slews; `slew survey` plans them and its figures add
+//! up to its rows.
+
+mod common;
+use common::*;
+
+#[test]
+fn a_corpus_is_reproducible_valid_and_bounded() {
+    let (a, b) = (scratch("corpus-a"), scratch("corpus-b"));
+    for dir in [&a, &b] {
+        let o = run(&[
+            "corpus",
+            "--count",
+            "6",
+            "--seed",
+            "11",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{:?}", common::text(&o));
+    }
+    for i in 0..6 {
+        let name = format!("slew_{i:03}.json");
+        let (x, y) = (
+            std::fs::read(a.join(&name)).unwrap(),
+            std::fs::read(b.join(&name)).unwrap(),
+        );
+        assert_eq!(x, y, "{name}");
+        // Every slew is a scenario every subcommand accepts.
+        let o = run(&[
+            "pso",
+            a.join(&name).to_str().unwrap(),
+            "--iterations",
+            "2",
+            "--particles",
+            "10",
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{name}: {:?}", common::text(&o));
+    }
+    // Slew i of a seed is the same whatever the count.
+    let c = scratch("corpus-c");
+    let o = run(&[
+        "corpus",
+        "--count",
+        "2",
+        "--seed",
+        "11",
+        "--out",
+        c.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    assert_eq!(
+        std::fs::read(c.join("slew_001.json")).unwrap(),
+        std::fs::read(a.join("slew_001.json")).unwrap()
+    );
+    for bad in ["0", "10001"] {
+        let o = run(&[
+            "corpus",
+            "--count",
+            bad,
+            "--seed",
+            "1",
+            "--out",
+            c.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(common::text(&o).1.contains("--count"));
+    }
+}
+
+#[test]
+fn a_survey_counts_every_slew_once_and_its_figures_come_from_its_rows() {
+    let dir = scratch("survey");
+    let out = dir.join("survey.json");
+    let o = run(&[
+        "survey",
+        "fixtures/cases/bw180.json",
+        "fixtures/cases/case_b.json",
+        "--iterations",
+        "300",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let (stdout, stderr) = common::text(&o);
+    assert!(o.status.success(), "{stderr}");
+    let s = read_json(&out);
+    let rows = s["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    let summary = &s["summary"];
+    let counted: u64 = summary["statuses"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|v| v.as_u64().unwrap())
+        .sum();
+    assert_eq!(counted, 2);
+    let both = rows
+        .iter()
+        .filter(|r| r["feasible"] == true && r["status"] == "converged")
+        .count() as f64;
+    assert_eq!(
+        summary["converged_and_feasible"].as_f64().unwrap(),
+        both / 2.0
+    );
+    let largest = rows
+        .iter()
+        .map(|r| r["total_s"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert_eq!(summary["total_s"]["max"].as_f64().unwrap(), largest);
+    // The Bilimoria-Wie slew has no cones, case B three.
+    assert!(rows[0]["worst_intrusion_deg"].is_null());
+    assert!(rows[1]["worst_intrusion_deg"].as_f64().is_some());
+    assert!(stdout.contains("converged and feasible"), "{stdout}");
+    // A folder with no scenario in it is bad input.
+    let empty = scratch("survey-empty");
+    let o = run(&["survey", empty.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+}
