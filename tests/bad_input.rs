@@ -479,7 +479,6 @@ fn the_writer_refuses_to_replace_a_folder_or_a_link() {
 }
 
 /// A change made to a plan file.
-type Tamper = fn(&mut serde_json::Value);
 
 #[test]
 fn a_plan_with_impossible_sizes_is_refused_by_verify_not_panicked_on() {

@@ -51,3 +51,6 @@ pub fn text(o: &Output) -> (String, String) {
         String::from_utf8_lossy(&o.stderr).into_owned(),
     )
 }
+
+/// A change made to a file's JSON, to see how a command takes it.
+pub type Tamper = fn(&mut serde_json::Value);

@@ -15,12 +15,16 @@ fn an_unconverged_refinement_says_so_and_still_verifies() {
     assert_eq!(plan["guess"], "none");
     // Five iterations cannot converge from the eigenaxis start; the plan must not claim it.
     assert_eq!(plan["status"], "max_iterations");
-    // Whether it flies is a separate question, answered by the executed plan's integration:
-    // `verified` must be exactly "within 0.1 deg and 1e-3 rate units of the target" (unit
-    // inertia and torque, so scenario units are normalised ones), whatever the status.
+    // Whether it flies is a separate question, answered by integration: `verified` must be
+    // exactly "the executed plan within 0.1 deg and 1e-3 rate units of the target, and its
+    // command table within 0.01 deg and 1e-4" (unit inertia and torque, so scenario units are
+    // normalised ones), whatever the status.
     let v = &plan["verification"];
+    let c = &plan["command_verification"];
     let close = v["final_attitude_error_deg"].as_f64().unwrap() <= 0.1
-        && v["final_rate_error"].as_f64().unwrap() <= 1e-3;
+        && v["final_rate_error"].as_f64().unwrap() <= 1e-3
+        && c["final_attitude_error_deg"].as_f64().unwrap() <= 0.01
+        && c["final_rate_error"].as_f64().unwrap() <= 1e-4;
     assert_eq!(plan["verified"], close, "{v}");
     assert_eq!(plan["feasible"], close, "no cones: feasible is verified");
     for key in [
@@ -60,7 +64,8 @@ fn an_unconverged_refinement_says_so_and_still_verifies() {
             tf * i as f64 / count as f64
         );
     }
-    let recorded = plan["verification"]["final_attitude_error_deg"]
+    // `slew verify` flies the command table.
+    let recorded = plan["command_verification"]["final_attitude_error_deg"]
         .as_f64()
         .unwrap();
     let (again, code) = reverified(&out);
@@ -347,6 +352,12 @@ fn a_plan_along_the_sun_cone_is_shot_onto_the_target_by_moving_its_joints() {
         .as_f64()
         .unwrap();
     assert!(recorded < 1e-3, "{}", plan["verification"]);
+    // `slew verify` flies the command table: the same plan to within its sampling, which is
+    // as coarse as still meets the table's target of 0.01 deg.
+    let recorded = plan["command_verification"]["final_attitude_error_deg"]
+        .as_f64()
+        .unwrap();
+    assert!(recorded <= 0.01, "{}", plan["command_verification"]);
     let again = verified_attitude_error(&out);
     assert!(
         (again - recorded).abs() <= 1e-6 + 1e-3 * recorded,
@@ -679,10 +690,11 @@ fn verify_exits_3_for_a_plan_that_misses_its_target() {
     let (out, plan) = refined_from_no_guess("verify-miss", "bw180", serde_json::json!({}));
     assert_eq!(plan["verified"], true);
     assert_eq!(reverified(&out).1, 0);
-    // Ten per cent longer segments: the same torques over a longer time overshoot the target.
+    // A command table ten per cent slower: the same torques over a longer time overshoot the
+    // target, and the table is what `slew verify` flies.
     let mut tampered = plan.clone();
-    for d in tampered["segment_durations"].as_array_mut().unwrap() {
-        *d = serde_json::json!(d.as_f64().unwrap() * 1.1);
+    for t in tampered["command"]["t"].as_array_mut().unwrap() {
+        *t = serde_json::json!(t.as_f64().unwrap() * 1.1);
     }
     let bad = out.with_file_name("stretched.json");
     std::fs::write(&bad, tampered.to_string()).unwrap();
@@ -759,4 +771,51 @@ fn a_pipeline_deadline_bounds_both_stages_and_each_says_so() {
     ]);
     assert!(o.status.success(), "{:?}", common::text(&o));
     assert_eq!(read_json(&quick)["status"], "iteration_limit");
+}
+
+#[test]
+fn verify_flies_the_command_table_and_refuses_a_malformed_one() {
+    let (out, plan) = refined_from_no_guess("command-table", "case_b", serde_json::json!({}));
+    let table = &plan["command"];
+    let (t, u) = (
+        table["t"].as_array().unwrap(),
+        table["torque"].as_array().unwrap(),
+    );
+    assert_eq!(t.len(), u.len());
+    assert_eq!(t[0], 0.0);
+    assert!((t[t.len() - 1].as_f64().unwrap() - plan["tf"].as_f64().unwrap()).abs() < 1e-9);
+    // Every torque within the limit (case B: 1 on every axis).
+    assert!(u
+        .iter()
+        .flat_map(|r| r.as_array().unwrap())
+        .all(|v| v.as_f64().unwrap().abs() <= 1.0));
+    // The table alone reaches the target within 0.01 deg.
+    assert!(
+        plan["command_verification"]["final_attitude_error_deg"]
+            .as_f64()
+            .unwrap()
+            <= 0.01
+    );
+    assert_eq!(reverified(&out).1, 0);
+    let cases: [(&str, Tamper); 3] = [
+        ("times out of order", |p| {
+            p["command"]["t"][1] = serde_json::json!(-1.0)
+        }),
+        ("a torque past the limit", |p| {
+            p["command"]["torque"][0][0] = serde_json::json!(1.5)
+        }),
+        ("a row missing", |p| {
+            p["command"]["torque"].as_array_mut().unwrap().pop();
+        }),
+    ];
+    for (what, tamper) in cases {
+        let mut bad = plan.clone();
+        tamper(&mut bad);
+        let file = out.with_file_name("bad-command.json");
+        std::fs::write(&file, bad.to_string()).unwrap();
+        let o = run(&["verify", file.to_str().unwrap()]);
+        let (_, stderr) = common::text(&o);
+        assert_eq!(o.status.code(), Some(2), "{what}: {stderr}");
+        assert!(stderr.contains("`command`"), "{what}: {stderr}");
+    }
 }

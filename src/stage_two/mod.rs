@@ -5,6 +5,7 @@
 //! the nodes, and the plan ([`plan`]) executed as switch times or corrected polynomials
 //! ([`execution`], [`executed`], [`switched`]) and verified by forward integration.
 
+pub mod command;
 pub mod executed;
 pub mod execution;
 pub mod mesh;

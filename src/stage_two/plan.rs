@@ -11,6 +11,7 @@ use crate::domain::passage::{passages, Passage};
 use crate::domain::scenario::Scenario;
 use crate::domain::units::{ConeIntrusion, NormalisedSlew, Trajectory, Violations};
 use crate::domain::verify::{propagate, Verification};
+use crate::stage_two::command::{flies, tabulate, CommandTable};
 use crate::stage_two::executed::{ExecutedPlan, ExecutedTorque, SATURATION};
 use crate::stage_two::execution::execution;
 use crate::stage_two::mesh::switch_times;
@@ -53,7 +54,11 @@ pub struct Plan {
     /// No cone entered by more than [`CONE_TOLERANCE_DEG`] on the dense grid (interpolated and executed), and
     /// verified: the plan flies. Whether it is optimal is `status`.
     pub feasible: bool,
-    /// The executed plan met the target ([`Verification::meets_target`]).
+    /// The plan meets its target as a controller would fly it: the command table, integrated
+    /// exactly, reaches the target within [`crate::stage_two::command::COMMAND_TARGET_DEG`] and
+    /// [`crate::stage_two::command::COMMAND_RATE_TOLERANCE`] (normalised), and so does the
+    /// executed plan
+    /// ([`Verification::meets_target`]).
     pub verified: bool,
     /// The scenario file.
     pub scenario_file: String,
@@ -109,9 +114,17 @@ pub struct Plan {
     pub pmp_agreement: Vector3,
     /// Switch times found (scenario units).
     pub switch_times: Vec<f64>,
-    /// How the torques are executed (what `slew verify` integrates).
+    /// How the torques are executed: the form the solver's answer is flown in.
     #[serde(default)]
     pub executed: ExecutedPlan,
+    /// The executed torques as a table any controller can fly (what `slew verify` integrates):
+    /// breakpoints in the scenario's time unit, the torque linear between them, a repeated
+    /// time a jump (`stage_two::command`).
+    #[serde(default)]
+    pub command: CommandTable,
+    /// The command table integrated forward (absent in plans written before it).
+    #[serde(default)]
+    pub command_verification: Option<Verification>,
     /// Worst intrusion per cone on the dense interpolated grid (positive inside).
     pub cone_clearance_deg: Vec<ConeIntrusion>,
     /// Worst intrusion per cone along the executed, forward-integrated path.
@@ -152,11 +165,22 @@ pub(crate) fn assemble_plan(
     let interpolant =
         ExecutedTorque::new(&s.mesh.degrees, &s.durations, &torques, slew.torque_limit);
     let (execution, verification) = execution(slew, &s, &interpolant, settings)?;
+    let (command, command_verification) = {
+        let (torque, breaks) = execution.torque(&interpolant, slew.torque_limit, scaling, s.tf);
+        tabulate(
+            slew,
+            &torque,
+            &breaks,
+            s.tf,
+            &verification,
+            settings.verify_tolerance,
+        )?
+    };
     let (executed_path, interpolated) = dense_paths(slew, &s, &interpolant, &execution, settings)?;
     let clearance = Violations::measure(&interpolated, slew).cone_intrusion_deg;
     let clearance_executed = Violations::measure(&executed_path, slew).cone_intrusion_deg;
     let within = |c: &[ConeIntrusion]| c.iter().all(|c| c.worst_deg <= CONE_TOLERANCE_DEG);
-    let verified = verification.meets_target(&scaling);
+    let verified = verification.meets_target(&scaling) && flies(&command_verification, &scaling);
     let max_err = |h: &[f64]| h.iter().fold(0.0f64, |a, v| a.max((v + 1.0).abs()));
     let to7 = |v: &Vec<f64>| -> [f64; 7] { std::array::from_fn(|i| v[i]) };
     let quaternions: Vec<Quaternion> = s.states.iter().map(|x| State::from_slice(x).q).collect();
@@ -206,6 +230,8 @@ pub(crate) fn assemble_plan(
             .map(|&t| scaling.to_time(t))
             .collect(),
         executed: execution,
+        command: command.to_scenario(&scaling),
+        command_verification: Some(command_verification),
         cone_clearance_deg: clearance,
         cone_clearance_executed_deg: clearance_executed,
         passages: passages(&executed_path.sensor, &slew.keep_out),

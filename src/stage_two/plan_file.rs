@@ -7,6 +7,7 @@ use crate::domain::error::{Result, SlewError};
 use crate::domain::scenario::Scenario;
 use crate::domain::units::NormalisedSlew;
 use crate::domain::verify::{verify, Verification};
+use crate::stage_two::command::flies;
 use crate::stage_two::executed::{ExecutedPlan, ExecutedTorque};
 use crate::stage_two::plan::Plan;
 use crate::stage_two::settings::LglSettings;
@@ -16,6 +17,8 @@ use slew_lgl::settings::MAX_DEGREE;
 const MAX_SEGMENTS: usize = 1000;
 /// The most switches per axis an executed plan may have.
 const MAX_SWITCHES: usize = 1000;
+/// The most rows of a command table (a file is at most 16 MiB anyway).
+const MAX_COMMAND_ROWS: usize = 1_000_000;
 
 /// The plan in `value`, read from the file `path` (named in errors).
 pub fn plan_from_value(path: &str, value: &Value) -> Result<Plan> {
@@ -53,10 +56,54 @@ impl Plan {
             slew.torque_limit,
         );
         let tf: f64 = durations.iter().sum();
-        let (torque, breaks) = self.executed.torque(&executed, slew.torque_limit, s, tf);
-        let v = verify(&slew, tf, &torque, &breaks, tolerance)?;
-        let met = v.meets_target(&s);
+        if self.command.t.is_empty() {
+            // A plan written before command tables: its executed form, to the plan's target.
+            let (torque, breaks) = self.executed.torque(&executed, slew.torque_limit, s, tf);
+            let v = verify(&slew, tf, &torque, &breaks, tolerance)?;
+            let met = v.meets_target(&s);
+            return Ok((v, met));
+        }
+        // The table, exactly as a controller would fly it, over its own times, to the
+        // table's target.
+        self.check_command(path, &slew)?;
+        let table = self.command.to_normalised(&s);
+        let end = table.t[table.t.len() - 1];
+        let v = table.verify(&slew, end, tolerance)?;
+        let met = flies(&v, &s);
         Ok((v, met))
+    }
+
+    /// The command table: as many torques as times, every number finite, times non-decreasing
+    /// from 0 to a positive end, every torque within the limits.
+    fn check_command(&self, path: &str, slew: &NormalisedSlew) -> Result<()> {
+        let bad = |message: String| Err(SlewError::input(path, "command", message));
+        let c = &self.command;
+        if c.t.len() != c.torque.len() || c.t.len() > MAX_COMMAND_ROWS {
+            return bad(format!(
+                "expected as many torques as times, at most {MAX_COMMAND_ROWS}; got {} times \
+                 and {} torques",
+                c.t.len(),
+                c.torque.len()
+            ));
+        }
+        let s = slew.scaling;
+        let ordered = c.t.windows(2).all(|w| w[0] <= w[1]);
+        let finite =
+            c.t.iter()
+                .chain(c.torque.iter().flatten())
+                .all(|v| v.is_finite());
+        if !(finite && ordered && c.t[0] == 0.0 && c.t[c.t.len() - 1] > 0.0) {
+            return bad("expected finite, non-decreasing times from 0 to a positive end".into());
+        }
+        let limit = slew.torque_limit;
+        let within = c.torque.iter().all(|u| {
+            let u = s.from_torque(u);
+            (0..3).all(|j| u[j].abs() <= limit[j] * (1.0 + 1e-9))
+        });
+        if !within {
+            return bad("expected every torque within the scenario's limits".into());
+        }
+        Ok(())
     }
 
     /// The nodes, segments and executed joints must agree in number, each segment's degree be
