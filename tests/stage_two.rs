@@ -819,3 +819,73 @@ fn verify_flies_the_command_table_and_refuses_a_malformed_one() {
         assert!(stderr.contains("`command`"), "{what}: {stderr}");
     }
 }
+
+#[test]
+fn export_resamples_the_table_at_10_and_100_hz_and_says_what_it_costs() {
+    let (plan_path, plan) = refined_from_no_guess("export", "case_b", serde_json::json!({}));
+    let tf = plan["tf"].as_f64().unwrap();
+    let dir = plan_path.parent().unwrap();
+    let mut errors = Vec::new();
+    for rate in [10.0, 100.0] {
+        let csv = dir.join(format!("hold-{rate}.csv"));
+        let o = run(&[
+            "export",
+            plan_path.to_str().unwrap(),
+            "--rate",
+            &rate.to_string(),
+            "--out",
+            csv.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{:?}", common::text(&o));
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let rows: Vec<Vec<f64>> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        // A row per step of 1/rate (the last cut at tf), then tf with zero torque.
+        assert_eq!(rows.len(), (tf * rate).ceil() as usize + 1, "{rate}");
+        assert_eq!(rows.last().unwrap(), &vec![tf, 0.0, 0.0, 0.0]);
+        for (i, r) in rows[..rows.len() - 1].iter().enumerate() {
+            assert!((r[0] - i as f64 / rate).abs() < 1e-12);
+            assert!(r[1..].iter().all(|u| u.abs() <= 1.0), "{r:?}");
+        }
+        let json = dir.join(format!("hold-{rate}.json"));
+        let o = run(&[
+            "export",
+            plan_path.to_str().unwrap(),
+            "--rate",
+            &rate.to_string(),
+            "--format",
+            "json",
+            "--out",
+            json.to_str().unwrap(),
+        ]);
+        assert!(o.status.success());
+        let e = read_json(&json);
+        assert_eq!(e["torque"].as_array().unwrap().len(), rows.len() - 1);
+        errors.push(
+            e["resampled"]["verification"]["final_attitude_error_deg"]
+                .as_f64()
+                .unwrap(),
+        );
+        assert_eq!(
+            e["resampled"]["cone_clearance_deg"]
+                .as_array()
+                .unwrap()
+                .len(),
+            3
+        );
+    }
+    // A ten times faster hold misses the target by far less (the hold keeps every step's
+    // impulse, so the miss falls with the step squared or faster).
+    assert!(errors[1] < 0.1 * errors[0], "{errors:?}");
+    for bad in ["0", "-5", "NaN", "1e12"] {
+        let o = run(&[
+            "export",
+            plan_path.to_str().unwrap(),
+            &format!("--rate={bad}"),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+    }
+}

@@ -186,6 +186,21 @@ pub enum Command {
     },
     /// Run statistics of stage one over swarm sizes and seeds (the dissertation's table).
     Stats(StatsArgs),
+    /// Resample a plan's command table as a zero-order hold at a controller's rate, and say
+    /// what the resampling costs at the target and at the cones.
+    Export {
+        /// A plan written by `slew refine` or `slew pipeline`.
+        plan: String,
+        /// Samples per time unit of the scenario (Hz for a scenario in seconds).
+        #[arg(long)]
+        rate: f64,
+        /// The file's format.
+        #[arg(long, value_enum, default_value = "csv")]
+        format: crate::commands::export::Format,
+        /// Write here (whole or not at all) instead of stdout.
+        #[arg(long)]
+        out: Option<String>,
+    },
     /// Plan every scenario as the pipeline does and report the distribution of the outcomes.
     Survey {
         /// Scenario files, or folders of them (a corpus from `slew corpus`).

@@ -5,6 +5,7 @@ pub mod args;
 pub mod bench;
 pub mod corpus;
 pub mod diff;
+pub mod export;
 pub mod load;
 pub mod pipeline;
 pub mod pso;
@@ -79,6 +80,12 @@ pub fn run() -> Result<()> {
         Command::Verify { file, tolerance } => verify::run(&file, tolerance),
         Command::Stats(a) => stats::command(&a),
         Command::Corpus { count, seed, out } => corpus::run(count, seed, &out),
+        Command::Export {
+            plan,
+            rate,
+            format,
+            out,
+        } => export::run(&plan, rate, format, out.as_deref()),
         Command::Survey {
             scenarios,
             seed,

@@ -50,6 +50,11 @@ pub struct SurveyRow {
     /// The worst intrusion into any cone along the executed path, degrees (negative: the
     /// clearance of the closest cone); `None` without cones.
     pub worst_intrusion_deg: Option<f64>,
+    /// The worst intrusion into any cone at any instant of the command table's path, proven
+    /// between samples too (`domain::clearance`), degrees; `None` without cones.
+    pub certified_intrusion_deg: Option<f64>,
+    /// Rows of the command table.
+    pub command_rows: usize,
     /// `max |H + 1|` from the fitted costates.
     pub max_hamiltonian_error: f64,
 }
@@ -107,6 +112,12 @@ pub struct SurveySummary {
     pub attitude_error_deg: Option<Spread>,
     /// The worst cone intrusion of each plan with cones, degrees (negative: clear).
     pub worst_intrusion_deg: Option<Spread>,
+    /// The same, proven at every instant of the command table's path.
+    pub certified_intrusion_deg: Option<Spread>,
+    /// Plans with cones whose certified intrusion exceeds 1e-4 deg, among the feasible ones.
+    pub feasible_but_intruding: usize,
+    /// Rows of the command tables.
+    pub command_rows: Option<Spread>,
     /// `max |H + 1|` over the converged plans.
     pub max_hamiltonian_error_converged: Option<Spread>,
 }
@@ -161,6 +172,12 @@ fn row(file: &str, loaded: &crate::commands::load::Loaded, planned: &Planned) ->
             .iter()
             .map(|c| c.worst_deg)
             .reduce(f64::max),
+        certified_intrusion_deg: plan
+            .cone_clearance_certified_deg
+            .iter()
+            .map(|c| c.worst_deg)
+            .reduce(f64::max),
+        command_rows: plan.command.t.len(),
         max_hamiltonian_error: plan.max_hamiltonian_error,
     }
 }
@@ -194,6 +211,16 @@ pub fn summarise(rows: &[SurveyRow]) -> SurveySummary {
         total_s: figure(&|r| Some(r.total_s)),
         attitude_error_deg: figure(&|r| Some(r.attitude_error_deg)),
         worst_intrusion_deg: figure(&|r| r.worst_intrusion_deg),
+        certified_intrusion_deg: figure(&|r| r.certified_intrusion_deg),
+        feasible_but_intruding: rows
+            .iter()
+            .filter(|r| {
+                r.feasible
+                    && r.certified_intrusion_deg
+                        .is_some_and(|w| w > slew::stage_two::plan::CERTIFIED_GOAL_DEG)
+            })
+            .count(),
+        command_rows: figure(&|r| Some(r.command_rows as f64)),
         max_hamiltonian_error_converged: figure(&|r| {
             (r.status == converged).then_some(r.max_hamiltonian_error)
         }),
@@ -261,6 +288,17 @@ pub fn markdown(s: &Survey) -> String {
     out += &spread("scenario to plan", &m.total_s, " s");
     out += &spread("attitude error", &m.attitude_error_deg, " deg");
     out += &spread("worst cone intrusion", &m.worst_intrusion_deg, " deg");
+    out += &spread(
+        "worst cone intrusion, proven at every instant",
+        &m.certified_intrusion_deg,
+        " deg",
+    );
+    let _ = writeln!(
+        out,
+        "feasible plans entering a cone by more than 1e-4 deg somewhere: {}",
+        m.feasible_but_intruding
+    );
+    out += &spread("command table rows", &m.command_rows, "");
     out += &spread(
         "max abs(H + 1), converged plans",
         &m.max_hamiltonian_error_converged,

@@ -3,6 +3,7 @@
 //! normalised units the solvers work in, forward integration and verification.
 
 pub mod attitude;
+pub mod clearance;
 pub mod error;
 pub mod integrate;
 pub mod json;

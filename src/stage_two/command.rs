@@ -80,6 +80,49 @@ impl CommandTable {
         self.mapped(|t| scaling.from_time(t), |u| scaling.from_torque(u))
     }
 
+    /// The integral of the torque from `a` to `b` (the table is linear between its rows, so
+    /// the trapezoid rule on the rows in between is exact).
+    pub fn integral(&self, a: f64, b: f64) -> Vector3 {
+        let mut times: Vec<f64> = std::iter::once(a)
+            .chain(self.t.iter().copied().filter(|&t| t > a && t < b))
+            .chain(std::iter::once(b))
+            .collect();
+        times.dedup();
+        let mut sum = [0.0; 3];
+        for w in times.windows(2) {
+            // One-sided values inside the piece: a jump at either end does not belong to it.
+            let h = w[1] - w[0];
+            let (ua, ub) = (self.at(w[0] + 1e-12 * h), self.at(w[1] - 1e-12 * h));
+            for j in 0..3 {
+                sum[j] += 0.5 * h * (ua[j] + ub[j]);
+            }
+        }
+        sum
+    }
+
+    /// This table held constant over steps of `step` from 0 to its end (the last step cut
+    /// at the end), each step's value the table's mean over it: a controller's zero-order
+    /// hold that changes each step's momentum exactly as the table does, so what resampling
+    /// costs at the target is second order in the step. Every value is within the limits,
+    /// as a mean of values within them.
+    pub fn zero_order_hold(&self, step: f64) -> Self {
+        let end = self.t.last().copied().unwrap_or(0.0);
+        let mut held = Self::default();
+        let mut k = 0u64;
+        loop {
+            let a = k as f64 * step;
+            if a >= end {
+                break;
+            }
+            let b = ((k + 1) as f64 * step).min(end);
+            let mean = self.integral(a, b).map(|v| v / (b - a));
+            held.t.extend([a, b]);
+            held.torque.extend([mean, mean]);
+            k += 1;
+        }
+        held
+    }
+
     /// Integrates exactly this table (normalised) over `[0, tf]`, stopping at every
     /// breakpoint, and compares the end with the target.
     pub fn verify(&self, slew: &NormalisedSlew, tf: f64, tolerance: f64) -> Result<Verification> {
@@ -327,5 +370,33 @@ mod tests {
         };
         let v = late.verify(&slew, 2.0 * half, 1e-12).unwrap();
         assert!(!flies(&v, &slew.scaling), "{}", v.final_attitude_error_deg);
+    }
+
+    #[test]
+    fn a_zero_order_hold_keeps_each_steps_impulse_and_the_limits() {
+        let table = CommandTable {
+            t: vec![0.0, 1.0, 1.0, 2.5],
+            torque: vec![
+                [1.0, -1.0, 0.0],
+                [-1.0, 1.0, 0.5],
+                [1.0, 1.0, -1.0],
+                [1.0, 0.0, 1.0],
+            ],
+        };
+        let held = table.zero_order_hold(0.4);
+        // Seven steps: six of 0.4 and the last cut at 2.5.
+        assert_eq!(held.t.len(), 14);
+        assert_eq!(*held.t.last().unwrap(), 2.5);
+        for w in held.t.chunks(2) {
+            let (a, b) = (w[0], w[1]);
+            let (exact, hold) = (table.integral(a, b), held.integral(a, b));
+            for j in 0..3 {
+                assert!((exact[j] - hold[j]).abs() < 1e-12, "[{a}, {b}] axis {j}");
+            }
+        }
+        assert!(held.torque.iter().flatten().all(|v| v.abs() <= 1.0));
+        // The whole impulse: 0 on axis 0 over [0, 1], 1.5 after.
+        let total = held.integral(0.0, 2.5);
+        assert!((total[0] - 1.5).abs() < 1e-12, "{total:?}");
     }
 }

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use slew_lgl::{SqpOutcome, SqpStatus};
 
 use crate::domain::attitude::{norm, rotate, Quaternion, State, Vector3};
+use crate::domain::clearance::certified_intrusion;
 use crate::domain::error::Result;
 use crate::domain::passage::{passages, Passage};
 use crate::domain::scenario::Scenario;
@@ -20,6 +21,11 @@ use crate::stage_two::settings::LglSettings;
 /// A plan whose continuous path enters a cone by more than this is not feasible (degrees):
 /// the accuracy to which the dense grid (ten points a node) resolves the path.
 pub const CONE_TOLERANCE_DEG: f64 = 0.05;
+
+/// The accuracy to which the certified clearance is refined (degrees): the strictness a
+/// feasible plan is to be held to (issue 13; for now it is reported, and `feasible` still
+/// uses [`CONE_TOLERANCE_DEG`] on the dense grid).
+pub const CERTIFIED_GOAL_DEG: f64 = 1e-4;
 
 /// One solve of the refinement.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -129,6 +135,11 @@ pub struct Plan {
     pub cone_clearance_deg: Vec<ConeIntrusion>,
     /// Worst intrusion per cone along the executed, forward-integrated path.
     pub cone_clearance_executed_deg: Vec<ConeIntrusion>,
+    /// Worst intrusion per cone along the command table's path at every instant, proven
+    /// (`domain::clearance`): positive inside; negative, a clearance that holds between the
+    /// samples too. Refined to 1e-4 deg (absent in plans written before it).
+    #[serde(default)]
+    pub cone_clearance_certified_deg: Vec<ConeIntrusion>,
     /// Which way round each cone.
     pub passages: Vec<Passage>,
     /// "none" or the guess file.
@@ -176,6 +187,14 @@ pub(crate) fn assemble_plan(
             settings.verify_tolerance,
         )?
     };
+    let certified = certified_intrusion(
+        slew,
+        &|t| command.at(t),
+        &command.breakpoints(),
+        s.tf,
+        settings.verify_tolerance,
+        CERTIFIED_GOAL_DEG,
+    )?;
     let (executed_path, interpolated) = dense_paths(slew, &s, &interpolant, &execution, settings)?;
     let clearance = Violations::measure(&interpolated, slew).cone_intrusion_deg;
     let clearance_executed = Violations::measure(&executed_path, slew).cone_intrusion_deg;
@@ -234,6 +253,7 @@ pub(crate) fn assemble_plan(
         command_verification: Some(command_verification),
         cone_clearance_deg: clearance,
         cone_clearance_executed_deg: clearance_executed,
+        cone_clearance_certified_deg: certified,
         passages: passages(&executed_path.sensor, &slew.keep_out),
         guess,
         verification,
