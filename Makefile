@@ -53,8 +53,13 @@ regression-run: build
 regression-record: regression-run
 	python3 tools/plan_fingerprint.py record $(REGRESSION) fixtures/regression/plans.json
 
+# The stage-one kernel, a full case B run and stage two's fixtures; then scenario file to plan
+# over the corpus's first 20 slews (p50, p95, max; `make survey` for all 200).
+BENCH_CORPUS ?= $(wildcard fixtures/corpus/slew_00*.json fixtures/corpus/slew_01*.json)
 bench: build
 	$(SLEW) bench --scenario fixtures/cases/case_b.json
+	@echo
+	@$(SLEW) survey $(BENCH_CORPUS) 2>/dev/null | tail -n 12
 
 # The pipeline on the 200-slew corpus (fixtures/corpus, drawn by `slew corpus --count 200 --seed
 # 2026` before any tuning on it): the table in $(OUT)/survey.md, every slew in

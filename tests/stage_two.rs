@@ -889,3 +889,38 @@ fn export_resamples_the_table_at_10_and_100_hz_and_says_what_it_costs() {
         assert_eq!(o.status.code(), Some(2), "{bad}");
     }
 }
+
+#[test]
+fn a_slew_with_no_way_out_ends_infeasible_with_its_best_plan_in_bounded_time() {
+    // The sensor starts 5 deg inside a ring of six overlapping 20 deg cones (their centres
+    // 24.4 deg apart): every route to the target crosses one. Both stages must say so, the
+    // pipeline must still write its best plan, exit 0 as documented, and end within the
+    // deadline given (the assembly and writing after it take a moment more).
+    let dir = scratch("boxed-in");
+    let o = run(&[
+        "pipeline",
+        "fixtures/infeasible/boxed_in.json",
+        "--iterations",
+        "300",
+        "--deadline",
+        "60",
+        "--out-dir",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    let guess = read_json(&dir.join("boxed_in/guess.json"));
+    assert_eq!(guess["feasible"], false);
+    let plan = read_json(&dir.join("boxed_in/plan.json"));
+    assert_eq!(plan["feasible"], false);
+    assert_ne!(plan["status"], "converged", "{}", plan["status"]);
+    // Some cone is entered, by the certified measure too.
+    let entered = plan["cone_clearance_certified_deg"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|c| c["worst_deg"].as_f64().unwrap() > 0.0);
+    assert!(entered);
+    let summary = read_json(&dir.join("summary.json"));
+    assert_eq!(summary[0]["feasible"], false);
+    assert!(summary[0]["total_s"].as_f64().unwrap() < 70.0);
+}
