@@ -7,7 +7,8 @@
 //! `|theta''| <= (|w'| + |w|^2) / sin(theta) + |w|^2 |cos(theta)| / sin(theta)^3`, and a
 //! function with `|theta''| <= K` lies above the chord between two samples `h` apart less
 //! `K h^2 / 8`. Between samples, `|w|` grows at most by `|w'| h` and Euler's equation bounds
-//! `|w'| <= (|M| + (I_max - I_min) |w|^2) / I_min`. Where an interval's bound is below the
+//! `|w'| <= (|M| + (I_max - I_min) |w|^2) / I_min` (a quadratic in the bound on `|w|`, solved
+//! for its smaller root). Where an interval's bound is below the
 //! goal and its samples are not, the interval is integrated again in halves, from its start
 //! state, until the bound meets the goal, a sample itself intrudes by more, or the interval
 //! is [`MIN_FRACTION`] of the slew.
@@ -116,15 +117,24 @@ impl<'a> Bound<'a> {
         let (cb, theta_b) = self.clearance(k, &b.1);
         let rate = |x: &[f64; 7]| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
         let w_samples = rate(&a.1).max(rate(&b.1));
-        // |w| on the interval: the samples' plus what |w'| can add over half of it, with |w'|
-        // bounded at twice the samples' rate (checked: if the growth is larger, the bound
-        // below is made vacuous and the interval is split).
-        let w_cap = 2.0 * w_samples + 1e-12;
-        let accel = (self.torque + self.i_spread * w_cap * w_cap) / self.i_min;
-        let w = w_samples + 0.5 * accel * h;
-        if w > w_cap {
-            return f64::NEG_INFINITY;
-        }
+        // |w| on the interval: from either sample it can grow by at most |w'| h, and
+        // |w'| <= (|M| + spread W^2) / I_min while |w| <= W, so W = w_s + (|M| + spread W^2)
+        // h / I_min bounds it (the smaller root; none, and the interval is split, where h is
+        // too long for the quadratic term).
+        let (qa, qc) = (
+            self.i_spread * h / self.i_min,
+            w_samples + self.torque * h / self.i_min,
+        );
+        let w = if qa <= 0.0 {
+            qc
+        } else {
+            let discriminant = 1.0 - 4.0 * qa * qc;
+            if discriminant < 0.0 {
+                return f64::NEG_INFINITY;
+            }
+            2.0 * qc / (1.0 + discriminant.sqrt())
+        };
+        let accel = (self.torque + self.i_spread * w * w) / self.i_min;
         // First order: the sensor moves at most w h between the samples.
         let first = 0.5 * (ca + cb - w * h);
         // Second order, where theta stays inside (0, pi) on the interval.
@@ -247,5 +257,20 @@ mod tests {
         // Closest at t = 0 (longitude 0): 2 deg outside.
         assert!(worst[0].worst_deg >= -2.0 - 1e-9, "{worst:?}");
         assert!(worst[0].worst_deg <= -2.0 + 0.05, "{worst:?}");
+    }
+
+    #[test]
+    fn from_rest_under_full_torque_the_bound_is_proven_and_conservative() {
+        // At rest, then full torque about z: the sensor's longitude is t^2 / 2. A cone of
+        // half-angle 10 deg centred 11 deg above the equator at longitude 60 deg is passed
+        // 1 deg clear at t = sqrt(2 pi / 3); the certificate must not claim more clearance
+        // than that, and must prove the path outside (it stops refining once it has: a clear
+        // path's bound is conservative, here by 0.05 deg).
+        let (e, l) = (11f64.to_radians(), 60f64.to_radians());
+        let slew = spinning([e.cos() * l.cos(), e.cos() * l.sin(), e.sin()], 10.0, 0.0);
+        let tf = 1.2 * (2.0 * std::f64::consts::PI / 3.0).sqrt();
+        let worst = certified_intrusion(&slew, &|_| [0.0, 0.0, 1.0], &[], tf, 1e-12, 1e-4).unwrap();
+        assert!(worst[0].worst_deg >= -1.0 - 1e-9, "{worst:?}");
+        assert!(worst[0].worst_deg < -0.9, "{worst:?}");
     }
 }

@@ -137,7 +137,8 @@ pub struct Plan {
     pub cone_clearance_executed_deg: Vec<ConeIntrusion>,
     /// Worst intrusion per cone along the command table's path at every instant, proven
     /// (`domain::clearance`): positive inside; negative, a clearance that holds between the
-    /// samples too. Refined to 1e-4 deg (absent in plans written before it).
+    /// samples too, refined until it proves the path outside the cone (or within 1e-4 deg of
+    /// it), or measures an intrusion to within 1e-4 deg (absent in plans written before it).
     #[serde(default)]
     pub cone_clearance_certified_deg: Vec<ConeIntrusion>,
     /// Which way round each cone.
