@@ -32,10 +32,12 @@ pub fn load_with_deadline(path: &str, deadline: Option<f64>) -> Result<Loaded> {
 }
 
 /// The share of a whole-run `--deadline` stage one may use; stage two has what it leaves.
-/// Half: on the default budget the two stages take about as long as each other.
+/// Half: the swarm's guess is worth waiting for (it picks the basin), and stage two keeps its
+/// best plan whenever it is cut. On the default budgets stage one takes 0.7 s at p50 of the
+/// corpus and stage two 1.9 s (docs/survey.md), so a deadline that cuts either is short.
 pub const STAGE_ONE_SHARE: f64 = 0.5;
 
-/// [`load`] for a command that runs both stages (`pipeline`, `diff`) within `deadline`
+/// [`load`] for a command that runs both stages (`pipeline`, `diff`, `survey`) within `deadline`
 /// seconds: stage one's swarm stops at [`STAGE_ONE_SHARE`] of it, and stage two is given the
 /// whole (the caller cuts it to what stage one left, [`remaining`]).
 pub fn load_with_budget(path: &str, deadline: Option<f64>) -> Result<Loaded> {

@@ -85,10 +85,10 @@ impl std::error::Error for SlewError {}
 pub type Result<T> = std::result::Result<T, SlewError>;
 
 /// `message` with every number that an `f64` wrote in decimals in exponent form where that is
-/// shorter by at least four characters: Rust writes an `f64` in full decimals (`1e-300` as 302 characters), and a
-/// message quotes what it was given, so the tiny and huge numbers hostile files hold are
-/// written `1e-300`, `1.8e19`. An integer an `f64` cannot hold (`18446744073709551615`) was
-/// not written by one and stays as it is.
+/// shorter by at least four characters: Rust writes an `f64` in full decimals (`1e-300` as 302
+/// characters), and a message quotes what it was given, so the tiny and huge numbers hostile
+/// files hold are written `1e-300`, `1.8e19`. An integer an `f64` cannot hold
+/// (`18446744073709551615`) was not written by one and stays as it is.
 fn short_numbers(message: &str) -> String {
     let mut out = String::with_capacity(message.len());
     let mut rest = message;

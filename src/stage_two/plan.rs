@@ -62,9 +62,8 @@ pub struct Plan {
     pub feasible: bool,
     /// The plan meets its target as a controller would fly it: the command table, integrated
     /// exactly, reaches the target within [`crate::stage_two::command::COMMAND_TARGET_DEG`] and
-    /// [`crate::stage_two::command::COMMAND_RATE_TOLERANCE`] (normalised), and so does the
-    /// executed plan
-    /// ([`Verification::meets_target`]).
+    /// [`crate::stage_two::command::COMMAND_RATE_TOLERANCE`] (normalised), and the executed
+    /// plan meets the looser [`Verification::meets_target`].
     pub verified: bool,
     /// The scenario file.
     pub scenario_file: String,
