@@ -650,18 +650,7 @@ fn badly_scaled_physics_and_unbounded_sizes_are_refused_with_the_field() {
 fn refine_refuses_a_guess_for_another_slew_or_of_the_wrong_shape() {
     let dir = scratch("foreign-guess");
     let guess = dir.join("guess.json");
-    let o = run(&[
-        "pso",
-        &fixture("case_fg"),
-        "--particles",
-        "10",
-        "--iterations",
-        "3",
-        "--quiet",
-        "--out",
-        guess.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{:?}", common::text(&o));
+    small_guess(&fixture("case_fg"), &guess);
     // Case B has case FG's rotation (and so its eigenaxis frame) but other cones.
     let o = run(&[
         "refine",
@@ -730,18 +719,7 @@ fn guesses_and_plans_are_read_strictly() {
     let dir = scratch("strict-files");
     let guess = dir.join("guess.json");
     let plan = dir.join("plan.json");
-    let o = run(&[
-        "pso",
-        &fixture("bw180"),
-        "--particles",
-        "10",
-        "--iterations",
-        "3",
-        "--quiet",
-        "--out",
-        guess.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{:?}", common::text(&o));
+    small_guess(&fixture("bw180"), &guess);
     let o = run(&[
         "refine",
         &fixture("bw180"),

@@ -54,3 +54,20 @@ pub fn text(o: &Output) -> (String, String) {
 
 /// A change made to a file's JSON, to see how a command takes it.
 pub type Tamper = fn(&mut serde_json::Value);
+
+/// A small stage-one run (10 particles x 3 iterations) on `scenario`, written to `out`: a
+/// guess file to feed other commands, not a good guess.
+pub fn small_guess(scenario: &str, out: &Path) {
+    let o = run(&[
+        "pso",
+        scenario,
+        "--particles",
+        "10",
+        "--iterations",
+        "3",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+}
