@@ -542,10 +542,10 @@ fn diff_across_seeds_counts_the_seeds_that_reach_the_best_basin() {
 }
 
 #[test]
-fn pipeline_falls_back_to_no_guess_when_the_guess_plan_is_not_feasible() {
+fn pipeline_keeps_the_plan_from_no_guess_when_the_guess_plan_is_not_feasible() {
     // Premise: case B's seed-4 swarm, run as one swarm (no islands), passes above the Sun,
     // into the closed Sun-Moon corridor, where stage two finds no feasible plan; from no
-    // guess it goes below the Sun and flies.
+    // guess (one of the starts refined beside it) it goes below the Sun and flies.
     let queue = scratch("pipeline-fallback-queue");
     let mut scenario = read_json(std::path::Path::new(&fixture("case_b")));
     scenario["ipso"]["swarm"]["islands"] = serde_json::json!(1);
@@ -567,22 +567,86 @@ fn pipeline_falls_back_to_no_guess_when_the_guess_plan_is_not_feasible() {
         "above",
         "premise: seed 4's guess goes above the Sun"
     );
-    assert!(
-        stderr.contains("the plan from the guess is not feasible"),
-        "{stderr}"
-    );
     let plan = read_json(&out.join("case_b").join("plan.json"));
     assert_eq!(plan["guess"], "none", "{}", plan["guess"]);
     assert_eq!(plan["feasible"], true);
     assert_eq!(passage(&plan, "sun")["side"], "below");
+    // Every start tried is listed; the one from the guess is not kept.
+    let routes = plan["routes"].as_array().unwrap();
+    let from_guess = routes.iter().find(|r| r["start"] == "guess").unwrap();
+    assert_eq!(from_guess["kept"], false, "{from_guess}");
+    let kept: Vec<_> = routes.iter().filter(|r| r["kept"] == true).collect();
+    assert_eq!(kept.len(), 1, "{routes:?}");
+    assert_eq!(kept[0]["start"], "none");
     let rows = read_json(&out.join("summary.json"));
     assert_eq!(rows[0]["start"], "none");
-    assert!(stdout.contains("| no guess |"), "{stdout}");
+    assert!(stdout.contains("| none |"), "{stdout}");
     let report = std::fs::read_to_string(out.join("case_b").join("report.md")).unwrap();
     assert!(
-        report.contains("this plan is refined from no guess"),
+        report.contains("the plan kept is refined from none"),
         "{report}"
     );
+}
+
+#[test]
+fn pipeline_refines_stage_one_routes_side_by_side_and_keeps_the_fastest_that_flies() {
+    // Case B's swarm meets both sides of the Sun; stage two refines its best particle, the
+    // best of the other route and the eigenaxis start, and keeps the fastest converged plan
+    // that flies, proven clear of every cone at every instant.
+    let out = scratch("pipeline-routes-out");
+    let o = run(&[
+        "pipeline",
+        &fixture("case_b"),
+        "--iterations",
+        "300",
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    let (_, stderr) = common::text(&o);
+    assert!(o.status.success(), "{stderr}");
+    let guess = read_json(&out.join("case_b").join("guess.json"));
+    let sides: std::collections::BTreeSet<String> = guess["routes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            let route = r["route"].as_str().unwrap();
+            route
+                .split(", ")
+                .find(|p| p.starts_with("sun"))
+                .unwrap()
+                .to_string()
+        })
+        .collect();
+    assert_eq!(sides.len(), 2, "both sides of the Sun: {}", guess["routes"]);
+    let plan = read_json(&out.join("case_b").join("plan.json"));
+    let routes = plan["routes"].as_array().unwrap();
+    assert!(routes.len() >= 3, "{routes:?}");
+    assert!(
+        routes.iter().any(|r| r["start"] == "guess route 1"),
+        "{routes:?}"
+    );
+    assert!(routes.iter().any(|r| r["start"] == "none"), "{routes:?}");
+    let kept: Vec<_> = routes.iter().filter(|r| r["kept"] == true).collect();
+    assert_eq!(kept.len(), 1, "{routes:?}");
+    assert_eq!(plan["status"], "converged");
+    assert_eq!(plan["feasible"], true);
+    assert_eq!(kept[0]["tf"], plan["tf"]);
+    assert_eq!(kept[0]["route"], plan["route"]);
+    let tf = plan["tf"].as_f64().unwrap();
+    for r in routes {
+        if r["finished"] == true && r["feasible"] == true && r["status"] == "converged" {
+            assert!(
+                tf <= r["tf"].as_f64().unwrap(),
+                "{r} is faster than the kept plan"
+            );
+        }
+    }
+    // Case B's optimum below the Sun (3.0653 on the default mesh), strictly clear.
+    assert!(tf > 3.06 && tf < 3.07, "{tf}");
+    for c in plan["cone_clearance_certified_deg"].as_array().unwrap() {
+        assert!(c["worst_deg"].as_f64().unwrap() <= 1e-4, "{c}");
+    }
 }
 
 #[test]

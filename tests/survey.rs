@@ -117,3 +117,53 @@ fn a_survey_counts_every_slew_once_and_its_figures_come_from_its_rows() {
     let o = run(&["survey", empty.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// Of the corpus's first 20 slews (what `make bench` surveys), at least this many must plan
+/// to a converged plan that flies (strict clearance) and whose command table is verified, with
+/// the pipeline's defaults: the share measured when the floor was set (docs/survey.md), so
+/// that a change that loses any of them fails CI. Issue 13 asks for all 20.
+const FIRST_TWENTY_FLOOR: usize = 13;
+
+#[test]
+fn the_corpus_first_twenty_slews_keep_their_measured_floor() {
+    let dir = scratch("survey-first-twenty");
+    let out = dir.join("survey.json");
+    let files: Vec<String> = (0..20)
+        .map(|i| format!("fixtures/corpus/slew_{i:03}.json"))
+        .collect();
+    let mut args: Vec<&str> = vec!["survey"];
+    args.extend(files.iter().map(String::as_str));
+    args.extend(["--out", out.to_str().unwrap()]);
+    let o = run(&args);
+    let (_, stderr) = common::text(&o);
+    assert!(o.status.success(), "{stderr}");
+    let s = read_json(&out);
+    let rows = s["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 20);
+    let good: Vec<&str> = rows
+        .iter()
+        .filter(|r| r["status"] == "converged" && r["feasible"] == true && r["verified"] == true)
+        .map(|r| r["scenario"].as_str().unwrap())
+        .collect();
+    let bad: Vec<String> = rows
+        .iter()
+        .filter(|r| !good.contains(&r["scenario"].as_str().unwrap()))
+        .map(|r| {
+            format!(
+                "{} {} feasible {}",
+                r["scenario"], r["status"], r["feasible"]
+            )
+        })
+        .collect();
+    assert!(
+        good.len() >= FIRST_TWENTY_FLOOR,
+        "{} of 20 converged, feasible and verified (floor {FIRST_TWENTY_FLOOR}); not: {bad:?}",
+        good.len()
+    );
+    // Feasible means proven clear: every feasible plan's certified clearance is within the goal.
+    for r in rows.iter().filter(|r| r["feasible"] == true) {
+        if let Some(w) = r["certified_intrusion_deg"].as_f64() {
+            assert!(w <= 1e-4, "{}: {w}", r["scenario"]);
+        }
+    }
+}

@@ -26,7 +26,7 @@ pub struct SurveyRow {
     pub feasible: bool,
     /// The executed plan reaches the target (0.1 deg, 1e-3 normalised rate).
     pub verified: bool,
-    /// Where stage two's plan started: `guess` or `none`.
+    /// Where the kept plan started (`RouteTried::start`).
     pub start: String,
     /// How the plan is executed: `switches`, `interpolant`, or `interpolant+offset` (the
     /// interpolant shot onto the target with an offset and slope).
@@ -57,6 +57,12 @@ pub struct SurveyRow {
     pub command_rows: usize,
     /// `max |H + 1|` from the fitted costates.
     pub max_hamiltonian_error: f64,
+    /// The kept plan's route (`domain::route`).
+    pub route: String,
+    /// Stage one's distinct routes (the best particle of each, within the class window).
+    pub guess_routes: usize,
+    /// Every start stage two refined, and what came of it.
+    pub routes: Vec<slew::stage_two::plan::RouteTried>,
 }
 
 /// p50, p95 and max of a figure over the survey.
@@ -100,8 +106,10 @@ pub struct SurveySummary {
     pub feasible: f64,
     /// Plans per execution kind.
     pub executed: std::collections::BTreeMap<String, usize>,
-    /// Plans refined from no guess after the guess's plan did not fly.
+    /// Plans kept from a start without a guess (`none`, `none, the long way`).
     pub from_no_guess: usize,
+    /// Plans kept from another of stage one's routes (`guess route k`).
+    pub from_other_route: usize,
     /// Wall time of stage one, seconds.
     pub stage_one_s: Option<Spread>,
     /// Wall time of stage two, seconds.
@@ -179,6 +187,9 @@ fn row(file: &str, loaded: &crate::commands::load::Loaded, planned: &Planned) ->
             .reduce(f64::max),
         command_rows: plan.command.t.len(),
         max_hamiltonian_error: plan.max_hamiltonian_error,
+        route: plan.route.clone(),
+        guess_routes: guess.routes.len(),
+        routes: plan.routes.clone(),
     }
 }
 
@@ -205,7 +216,11 @@ pub fn summarise(rows: &[SurveyRow]) -> SurveySummary {
             / n,
         feasible: rows.iter().filter(|r| r.feasible).count() as f64 / n,
         executed,
-        from_no_guess: rows.iter().filter(|r| r.start == "none").count(),
+        from_no_guess: rows.iter().filter(|r| r.start.starts_with("none")).count(),
+        from_other_route: rows
+            .iter()
+            .filter(|r| r.start.starts_with("guess route"))
+            .count(),
         stage_one_s: figure(&|r| Some(r.stage_one_s)),
         stage_two_s: figure(&|r| Some(r.stage_two_s)),
         total_s: figure(&|r| Some(r.total_s)),
@@ -260,13 +275,14 @@ pub fn markdown(s: &Survey) -> String {
     let _ = writeln!(
         out,
         "\n{} slews (seed {}, {} threads): {:.1} % converged and feasible, {:.1} % feasible; \
-         {} refined from no guess",
+         kept from no guess {}, from another of stage one's routes {}",
         m.slews,
         s.seed,
         s.threads,
         100.0 * m.converged_and_feasible,
         100.0 * m.feasible,
-        m.from_no_guess
+        m.from_no_guess,
+        m.from_other_route
     );
     let counts = |c: &std::collections::BTreeMap<String, usize>| {
         c.iter()

@@ -9,6 +9,7 @@ pub mod integrate;
 pub mod json;
 pub mod keep_out;
 pub mod passage;
+pub mod route;
 pub mod scenario;
 pub mod start;
 pub mod units;

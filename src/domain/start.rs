@@ -6,7 +6,7 @@ use crate::domain::attitude::Quaternion;
 
 /// The state `[w, e]` (7 entries, see [`crate::domain::attitude::State`]) and the torque
 /// (3 entries) at a fraction `s` in [0, 1] of the final time, normalised units.
-pub type Sampler = Box<dyn Fn(f64) -> (Vec<f64>, Vec<f64>)>;
+pub type Sampler = Box<dyn Fn(f64) -> (Vec<f64>, Vec<f64>) + Send + Sync>;
 
 /// A starting trajectory in normalised units.
 pub struct Start {

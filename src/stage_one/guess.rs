@@ -41,6 +41,39 @@ pub struct ControlPoints {
     pub torque_3: Option<Vec<f64>>,
 }
 
+/// The best particle of one route (inverse method).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GuessRoute {
+    /// The route, as in [`Guess::route`].
+    pub route: String,
+    /// Its final time, scenario units.
+    pub tf: f64,
+    /// Its cost `J` (normalised units; feasible, so `k_t tf`).
+    pub cost: f64,
+    /// Its control points (alpha, beta, theta; the frame is the guess's).
+    pub alpha: Vec<f64>,
+    /// See `alpha`.
+    pub beta: Vec<f64>,
+    /// See `alpha`.
+    pub theta: Vec<f64>,
+}
+
+impl Guess {
+    /// The guess with route `k`'s particle in place of the best (for a start on that route).
+    pub fn on_route(&self, k: usize) -> Option<Guess> {
+        let r = self.routes.get(k)?;
+        let mut g = self.clone();
+        g.tf = r.tf;
+        g.cost = r.cost;
+        g.route = r.route.clone();
+        g.control_points.alpha = Some(r.alpha.clone());
+        g.control_points.beta = Some(r.beta.clone());
+        g.control_points.theta = Some(r.theta.clone());
+        Some(g)
+    }
+}
+
 /// Constraint measures at the fitness's samples and on the grid ten times denser.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -92,6 +125,15 @@ pub struct Guess {
     pub violations: ViolationPair,
     /// Which way round each cone the sensor went.
     pub passages: Vec<Passage>,
+    /// The best particle's route past the cones (`domain::route`: `short`/`long`, then each
+    /// cone's side); empty for a direct-PSO guess.
+    #[serde(default)]
+    pub route: String,
+    /// The best particle met on each distinct route, best first (the first is the best of
+    /// all), at most `ipso.swarm.classes`, none more than `ipso.swarm.class_window` above the
+    /// best's cost: the starts `slew pipeline` refines besides the best (inverse method).
+    #[serde(default)]
+    pub routes: Vec<GuessRoute>,
     /// The best particle's spline control points.
     pub control_points: ControlPoints,
     /// The trajectory at the sample times, scenario units.

@@ -20,7 +20,7 @@ use crate::domain::scenario::Scenario;
 use crate::domain::units::{uniform_parameters, NormalisedSlew, Trajectory, Violations};
 use crate::domain::verify::verify_in_u;
 use crate::stage_one::direct::DirectShooting;
-use crate::stage_one::guess::{ControlPoints, Guess, ViolationPair};
+use crate::stage_one::guess::{ControlPoints, Guess, GuessRoute, ViolationPair};
 use crate::stage_one::inverse::InverseDynamics;
 
 /// Runs stage one on a scenario and returns the measured, verified guess.
@@ -112,6 +112,24 @@ fn run_inverse(
         fitness.breakpoints(),
         settings.verify_tolerance,
     )?;
+    let scaling = slew.scaling;
+    let routes = outcome
+        .solution
+        .classes
+        .iter()
+        .map(|c| {
+            let [alpha, beta, theta] = fitness.all_control_points(&c.position);
+            GuessRoute {
+                route: fitness.route_frame().describe(&fitness.route(&c.position)),
+                tf: scaling.to_time(fitness.final_time(&c.position)),
+                cost: c.fitness.merit(),
+                alpha,
+                beta,
+                theta,
+            }
+        })
+        .collect();
+    let route = fitness.route_frame().describe(&fitness.route(best));
     let [alpha, beta, theta] = fitness.all_control_points(best);
     let control_points = ControlPoints {
         axis_frame: Some(fitness.frame()),
@@ -120,7 +138,7 @@ fn run_inverse(
         theta: Some(theta),
         ..ControlPoints::default()
     };
-    Ok(assemble(
+    let mut guess = assemble(
         scenario,
         slew,
         settings,
@@ -131,7 +149,10 @@ fn run_inverse(
         samples,
         dense,
         verification,
-    ))
+    );
+    guess.route = route;
+    guess.routes = routes;
+    Ok(guess)
 }
 
 fn run_direct(
@@ -247,6 +268,8 @@ fn assemble(
             dense: dense_violations,
         },
         passages: passages(&dense.sensor, &slew.keep_out),
+        route: String::new(),
+        routes: Vec::new(),
         control_points,
         samples: samples.to_scenario_units(&scaling),
         history: outcome.info.history.iter().map(|f| f.merit()).collect(),

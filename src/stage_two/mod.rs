@@ -15,9 +15,10 @@ pub mod problem;
 pub mod refine;
 pub mod settings;
 pub mod start;
+mod strict;
 pub mod switched;
 
 pub use plan::{PassLog, Plan, CONE_TOLERANCE_DEG};
-pub use refine::refine;
+pub use refine::{explore, finish, refine, Explored};
 pub use settings::LglSettings;
 pub use start::{eigenaxis_start, eigenaxis_time};

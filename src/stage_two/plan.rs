@@ -9,6 +9,7 @@ use crate::domain::attitude::{norm, rotate, Quaternion, State, Vector3};
 use crate::domain::clearance::certified_intrusion;
 use crate::domain::error::Result;
 use crate::domain::passage::{passages, Passage};
+use crate::domain::route::RouteFrame;
 use crate::domain::scenario::Scenario;
 use crate::domain::units::{ConeIntrusion, NormalisedSlew, Trajectory, Violations};
 use crate::domain::verify::{propagate, Verification};
@@ -37,8 +38,11 @@ pub struct PassLog {
     pub segments: usize,
     /// Nodes in all.
     pub nodes: usize,
-    /// Cone margin used (degrees).
+    /// The largest cone widening used (degrees).
     pub cone_margin_deg: f64,
+    /// The widening of each cone (degrees; absent in plans written before per-cone margins).
+    #[serde(default)]
+    pub cone_margins_deg: Vec<f64>,
     /// How it ended.
     pub status: SqpStatus,
     /// Final time (scenario units).
@@ -142,6 +146,14 @@ pub struct Plan {
     pub cone_clearance_certified_deg: Vec<ConeIntrusion>,
     /// Which way round each cone.
     pub passages: Vec<Passage>,
+    /// The executed path's route (`domain::route`): `short` or `long`, then the side of each
+    /// cone (the sign of the sweep about its axis).
+    #[serde(default)]
+    pub route: String,
+    /// Every start stage two refined for this plan (`slew pipeline`: stage one's routes and
+    /// the starts from no guess), the kept one among them; empty for `slew refine`.
+    #[serde(default)]
+    pub routes: Vec<RouteTried>,
     /// "none" or the guess file.
     pub guess: String,
     /// The executed plan integrated forward.
@@ -159,6 +171,31 @@ impl Plan {
     pub fn status_name(&self) -> String {
         self.status.name().to_string()
     }
+}
+
+/// One start refined for a plan, and what came of it.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RouteTried {
+    /// The route of the plan it ended on.
+    pub route: String,
+    /// Where it started: `guess` (stage one's best), `guess route k` (the best particle of
+    /// stage one's k-th other route), `none` (the eigenaxis rotation), `none, the long way`.
+    pub start: String,
+    /// Stage two's status.
+    pub status: SqpStatus,
+    /// The plan is feasible.
+    pub feasible: bool,
+    /// Its final time, scenario units.
+    pub tf: f64,
+    /// Wall time of its refinement, seconds.
+    pub elapsed_s: f64,
+    /// Refined to the end (cones tightened, strict clearance); false: left after its first
+    /// solves (uniform and switch meshes), since a finished plan that converged and flies
+    /// was no slower than it (`status` and `tf` are then those solves', `route` empty).
+    pub finished: bool,
+    /// It is the plan kept.
+    pub kept: bool,
 }
 
 /// The plan of one solve; the caller fills in the passes, iteration counts and time.
@@ -206,7 +243,12 @@ pub(crate) fn assemble_plan(
     Ok(Plan {
         stage: "lgl".into(),
         status: s.status,
-        feasible: within(&clearance) && within(&clearance_executed) && verified,
+        // Strict clearance: the command table's path proven outside every cone at every
+        // instant (within CERTIFIED_GOAL_DEG), besides the dense-grid checks.
+        feasible: within(&clearance)
+            && within(&clearance_executed)
+            && certified.iter().all(|c| c.worst_deg <= CERTIFIED_GOAL_DEG)
+            && verified,
         verified,
         scenario_file: scenario.file.clone(),
         scenario_name: scenario.name.clone(),
@@ -255,6 +297,15 @@ pub(crate) fn assemble_plan(
         cone_clearance_executed_deg: clearance_executed,
         cone_clearance_certified_deg: certified,
         passages: passages(&executed_path.sensor, &slew.keep_out),
+        route: {
+            let frame = RouteFrame::new(
+                &rotate(&slew.initial, &slew.sensor_axis),
+                &rotate(&slew.target, &slew.sensor_axis),
+                &slew.keep_out,
+            );
+            frame.describe(&frame.route(&executed_path.sensor, &executed_path.quaternion))
+        },
+        routes: Vec::new(),
         guess,
         verification,
         passes: Vec::new(),

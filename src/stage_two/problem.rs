@@ -23,9 +23,10 @@ pub struct AttitudeProblem {
 }
 
 impl AttitudeProblem {
-    /// The problem for `slew`, with every cone widened by `margin_deg` and the target
-    /// quaternion's sign chosen nearest to `target_hint` (q and -q are one attitude).
-    pub fn new(slew: &NormalisedSlew, margin_deg: f64, target_hint: &Quaternion) -> Self {
+    /// The problem for `slew`, with cone `k` widened by `margins_deg[k]` (a missing entry is
+    /// zero) and the target quaternion's sign chosen nearest to `target_hint` (q and -q are
+    /// one attitude).
+    pub fn new(slew: &NormalisedSlew, margins_deg: &[f64], target_hint: &Quaternion) -> Self {
         let q = slew.target;
         let sign = if dot4(&q, target_hint) < 0.0 {
             -1.0
@@ -41,7 +42,9 @@ impl AttitudeProblem {
             cone_bound: slew
                 .keep_out
                 .iter()
-                .map(|c| {
+                .enumerate()
+                .map(|(k, c)| {
+                    let margin_deg = margins_deg.get(k).copied().unwrap_or(0.0);
                     (c.half_angle + margin_deg.to_radians())
                         .min(std::f64::consts::FRAC_PI_2)
                         .cos()
@@ -207,7 +210,7 @@ mod tests {
             "final_time": {"min": 1, "max": 9}}"#,
         )
         .unwrap();
-        AttitudeProblem::new(&NormalisedSlew::new(&s), 0.0, &[0.0, 0.0, 0.0, 1.0])
+        AttitudeProblem::new(&NormalisedSlew::new(&s), &[], &[0.0, 0.0, 0.0, 1.0])
     }
 
     /// Pseudo-random states and controls from a fixed sequence.

@@ -18,17 +18,16 @@ use crate::stage_two::start::eigenaxis_start;
 
 /// A tightened solve widens every cone by the intrusion found plus this (degrees): the
 /// intrusion alone would leave the new path touching the old cone's edge between nodes.
-const TIGHTENING_EXTRA_DEG: f64 = 0.02;
+pub(super) const TIGHTENING_EXTRA_DEG: f64 = 0.02;
 
 /// Refines a slew from `start` (stage one's guess, say), or from [`eigenaxis_start`] without;
-/// `observer` is told of every SQP iteration of every pass.
+/// `observer` is told of every SQP iteration of every pass. [`explore`] then [`finish`].
 pub fn refine(
     scenario: &Scenario,
     start: Option<&Start>,
     settings: &LglSettings,
     observer: &mut dyn Observer,
 ) -> Result<Plan> {
-    let clock = std::time::Instant::now();
     let slew = NormalisedSlew::new(scenario);
     let eigenaxis;
     let start = match start {
@@ -38,13 +37,65 @@ pub fn refine(
             &eigenaxis
         }
     };
+    let explored = explore(scenario, start, settings, observer)?;
+    finish(scenario, explored, settings, observer)
+}
+
+/// A refinement after its first solves (uniform mesh, switch meshes), before the cones are
+/// tightened and the plan is chosen: what [`finish`] goes on from. `slew pipeline` explores
+/// several starts side by side and finishes the most promising.
+pub struct Explored {
+    label: String,
+    end_hint: Quaternion,
+    clock: std::time::Instant,
+    deadline: std::time::Instant,
+    candidates: Vec<Attempt>,
+    best: Attempt,
+    log: Vec<PassLog>,
+    iterations: usize,
+    qp_solves: usize,
+    explore_s: f64,
+}
+
+impl Explored {
+    /// The best solve so far converged.
+    pub fn converged(&self) -> bool {
+        self.best.outcome.solution.status == SqpStatus::Converged
+    }
+
+    /// Its final time, normalised.
+    pub fn tf(&self) -> f64 {
+        self.best.outcome.solution.tf
+    }
+
+    /// How the best solve so far ended.
+    pub fn status(&self) -> SqpStatus {
+        self.best.outcome.solution.status
+    }
+
+    /// Wall time of the exploration, seconds.
+    pub fn elapsed_s(&self) -> f64 {
+        self.explore_s
+    }
+}
+
+/// The first solves of a refinement from `start`: the uniform mesh, then the switch meshes.
+pub fn explore(
+    scenario: &Scenario,
+    start: &Start,
+    settings: &LglSettings,
+    observer: &mut dyn Observer,
+) -> Result<Explored> {
+    let clock = std::time::Instant::now();
+    let slew = NormalisedSlew::new(scenario);
+    let deadline = clock
+        + std::time::Duration::from_secs_f64(
+            settings
+                .deadline_s
+                .unwrap_or(crate::domain::DEFAULT_DEADLINE_S),
+        );
     let mut passes = Passes {
-        deadline: clock
-            + std::time::Duration::from_secs_f64(
-                settings
-                    .deadline_s
-                    .unwrap_or(crate::domain::DEFAULT_DEADLINE_S),
-            ),
+        deadline,
         slew: &slew,
         file: &scenario.file,
         end_hint: start.end,
@@ -53,42 +104,131 @@ pub fn refine(
         iterations: 0,
         qp_solves: 0,
     };
+    let margins = vec![settings.cone_margin_deg; slew.keep_out.len()];
     let first = passes.solve(
         &Mesh::uniform(settings.segments, settings.nodes),
         "uniform",
         &settings.sqp,
-        settings.cone_margin_deg,
+        &margins,
         start.tf,
         &*start.at,
     )?;
     // Every solve's end point is a candidate plan: a pass that fails may still end on a plan
     // that flies (clear of the cones and verified), and a later pass is not always better.
-    let mut candidates = vec![first.clone()];
+    let mut candidates = vec![Attempt {
+        outcome: first.clone(),
+        margins: margins.clone(),
+    }];
     let mut best = Attempt {
         outcome: first,
-        margin: settings.cone_margin_deg,
+        margins,
     };
     passes.on_switches(settings, &mut best, &mut candidates)?;
+    Ok(Explored {
+        label: start.label.clone(),
+        end_hint: start.end,
+        clock,
+        deadline,
+        candidates,
+        best,
+        log: passes.log,
+        iterations: passes.iterations,
+        qp_solves: passes.qp_solves,
+        explore_s: clock.elapsed().as_secs_f64(),
+    })
+}
+
+/// The rest of a refinement: the cones tightened by the dense-grid intrusion, the plan
+/// chosen among every solve's end point, then the strict-clearance passes.
+pub fn finish(
+    scenario: &Scenario,
+    explored: Explored,
+    settings: &LglSettings,
+    observer: &mut dyn Observer,
+) -> Result<Plan> {
+    let slew = NormalisedSlew::new(scenario);
+    let finishing = std::time::Instant::now();
+    let Explored {
+        label,
+        end_hint,
+        clock,
+        deadline,
+        mut candidates,
+        mut best,
+        log,
+        iterations,
+        qp_solves,
+        explore_s,
+    } = explored;
+    let mut passes = Passes {
+        deadline,
+        slew: &slew,
+        file: &scenario.file,
+        end_hint,
+        observer,
+        log,
+        iterations,
+        qp_solves,
+    };
     passes.tightened(settings, &mut best, &mut candidates)?;
-    let mut plan = choose(scenario, &slew, candidates, settings, &start.label, clock)?;
+    // Chosen as if the dense grid were the proof, then proven (or tightened until it is): the
+    // fastest candidate often grazes a cone by less than the grid can see, and a few
+    // thousandths of a degree of widening cost far less time than a slower candidate.
+    let (mut plan, kept) = choose(
+        scenario,
+        &slew,
+        candidates.clone(),
+        settings,
+        &label,
+        clock,
+        Grid::Dense,
+    )?;
+    if let Some(kept) = kept {
+        plan = passes.certified(scenario, settings, plan, kept, &label, clock)?;
+    }
+    if !plan.feasible {
+        let (strict, _) = choose(
+            scenario,
+            &slew,
+            candidates,
+            settings,
+            &label,
+            clock,
+            Grid::Proven,
+        )?;
+        if strict.feasible {
+            plan = strict;
+        }
+    }
     plan.passes = passes.log;
     plan.iterations = passes.iterations;
     plan.qp_solves = passes.qp_solves;
-    plan.elapsed_s = clock.elapsed().as_secs_f64();
+    // Its own work only: explored beside others, it may have waited for them in between.
+    plan.elapsed_s = explore_s + finishing.elapsed().as_secs_f64();
     Ok(plan)
 }
 
-/// The best solve so far and the cone widening it was solved with.
-struct Attempt {
-    outcome: SqpOutcome,
-    margin: f64,
+/// Which cone clearance [`choose`] goes by.
+#[derive(Clone, Copy)]
+enum Grid {
+    /// The dense grid's (`CONE_TOLERANCE_DEG`), before the strict-clearance passes.
+    Dense,
+    /// The plan's `feasible`: proven at every instant.
+    Proven,
+}
+
+/// A solve and the widening of each cone it was solved with (degrees).
+#[derive(Clone)]
+pub(crate) struct Attempt {
+    pub(super) outcome: SqpOutcome,
+    pub(super) margins: Vec<f64>,
 }
 
 /// The solves of one refinement, counted and logged.
-struct Passes<'a> {
+pub(super) struct Passes<'a> {
     /// When the refinement must end (`lgl.deadline_s`, else the default deadline).
     deadline: std::time::Instant,
-    slew: &'a NormalisedSlew,
+    pub(super) slew: &'a NormalisedSlew,
     file: &'a str,
     end_hint: Quaternion,
     observer: &'a mut dyn Observer,
@@ -98,17 +238,17 @@ struct Passes<'a> {
 }
 
 impl Passes<'_> {
-    /// One solve on `mesh` with the cones widened by `margin` degrees, from `(tf, at)`.
-    fn solve(
+    /// One solve on `mesh` with cone `k` widened by `margins[k]` degrees, from `(tf, at)`.
+    pub(super) fn solve(
         &mut self,
         mesh: &Mesh,
         label: &str,
         sqp: &SqpSettings,
-        margin: f64,
+        margins: &[f64],
         tf: f64,
         at: &dyn Fn(f64) -> (Vec<f64>, Vec<f64>),
     ) -> Result<SqpOutcome> {
-        let problem = AttitudeProblem::new(self.slew, margin, &self.end_hint);
+        let problem = AttitudeProblem::new(self.slew, margins, &self.end_hint);
         let sqp = self.within_deadline(sqp);
         let outcome = solve(
             &problem,
@@ -131,7 +271,8 @@ impl Passes<'_> {
             mesh: label.to_string(),
             segments: mesh.segments(),
             nodes: mesh.degrees.iter().map(|d| d + 1).sum(),
-            cone_margin_deg: margin,
+            cone_margin_deg: margins.iter().copied().fold(0.0, f64::max),
+            cone_margins_deg: margins.to_vec(),
             status: s.status,
             tf: self.slew.scaling.to_time(s.tf),
             iterations: info.iterations,
@@ -155,7 +296,7 @@ impl Passes<'_> {
     }
 
     /// The deadline has passed: no further pass starts.
-    fn late(&self) -> bool {
+    pub(super) fn late(&self) -> bool {
         std::time::Instant::now() >= self.deadline
     }
 
@@ -166,7 +307,7 @@ impl Passes<'_> {
         &mut self,
         settings: &LglSettings,
         best: &mut Attempt,
-        candidates: &mut Vec<SqpOutcome>,
+        candidates: &mut Vec<Attempt>,
     ) -> Result<()> {
         let refining = refining(settings);
         let followed = SqpSettings {
@@ -189,11 +330,14 @@ impl Passes<'_> {
                     "switches again"
                 },
                 if last { &refining } else { &followed },
-                best.margin,
+                &best.margins.clone(),
                 from.tf,
                 &sampled,
             )?;
-            candidates.push(refined.clone());
+            candidates.push(Attempt {
+                outcome: refined.clone(),
+                margins: best.margins.clone(),
+            });
             let converged = refined.solution.status == SqpStatus::Converged;
             if converged || best.outcome.solution.status != SqpStatus::Converged {
                 best.outcome = refined.clone();
@@ -211,7 +355,7 @@ impl Passes<'_> {
         &mut self,
         settings: &LglSettings,
         best: &mut Attempt,
-        candidates: &mut Vec<SqpOutcome>,
+        candidates: &mut Vec<Attempt>,
     ) -> Result<()> {
         let refining = refining(settings);
         for _ in 0..settings.tightening_passes {
@@ -223,32 +367,37 @@ impl Passes<'_> {
             {
                 break;
             }
-            let margin = best.margin + intrusion + TIGHTENING_EXTRA_DEG;
+            let margins: Vec<f64> = best
+                .margins
+                .iter()
+                .map(|m| m + intrusion + TIGHTENING_EXTRA_DEG)
+                .collect();
             let previous = previous.clone();
             let sampled = |s: f64| previous.sample(s * previous.tf);
             let tightened = self.solve(
                 &previous.mesh,
                 "tightened",
                 &refining,
-                margin,
+                &margins,
                 previous.tf,
                 &sampled,
             )?;
-            candidates.push(tightened.clone());
-            if tightened.solution.status != SqpStatus::Converged {
+            let attempt = Attempt {
+                outcome: tightened,
+                margins,
+            };
+            candidates.push(attempt.clone());
+            if attempt.outcome.solution.status != SqpStatus::Converged {
                 break;
             }
-            *best = Attempt {
-                outcome: tightened,
-                margin,
-            };
+            *best = attempt;
         }
         Ok(())
     }
 }
 
 /// The solves after the first start from a solution: they get the smaller iteration limit.
-fn refining(settings: &LglSettings) -> SqpSettings {
+pub(super) fn refining(settings: &LglSettings) -> SqpSettings {
     SqpSettings {
         max_iterations: settings
             .sqp
@@ -260,27 +409,47 @@ fn refining(settings: &LglSettings) -> SqpSettings {
 
 /// The plan kept: feasible before not, converged before not, then the shortest. Converged
 /// candidates are verified first, fastest first, so the first feasible one ends the search.
+/// With the plan, the solve it came from, for the strict-clearance passes; `grid` says which
+/// clearance counts as flying while choosing.
 fn choose(
     scenario: &Scenario,
     slew: &NormalisedSlew,
-    mut candidates: Vec<SqpOutcome>,
+    mut candidates: Vec<Attempt>,
     settings: &LglSettings,
     guess_label: &str,
     clock: std::time::Instant,
-) -> Result<Plan> {
-    let unconverged = |o: &SqpOutcome| o.solution.status != SqpStatus::Converged;
+    grid: Grid,
+) -> Result<(Plan, Option<Attempt>)> {
+    let flies = |p: &Plan| match grid {
+        Grid::Proven => p.feasible,
+        Grid::Dense => {
+            let within = |c: &[crate::domain::units::ConeIntrusion]| {
+                c.iter().all(|c| c.worst_deg <= CONE_TOLERANCE_DEG)
+            };
+            p.verified && within(&p.cone_clearance_deg) && within(&p.cone_clearance_executed_deg)
+        }
+    };
+    let unconverged = |a: &Attempt| a.outcome.solution.status != SqpStatus::Converged;
     candidates.sort_by(|a, b| {
         unconverged(a)
             .cmp(&unconverged(b))
-            .then(a.solution.tf.total_cmp(&b.solution.tf))
+            .then(a.outcome.solution.tf.total_cmp(&b.outcome.solution.tf))
     });
     let mut plans = Vec::new();
     let mut failure = None;
     for c in candidates {
-        match assemble_plan(scenario, slew, c, settings, guess_label.to_string(), clock) {
+        let outcome = c.outcome.clone();
+        match assemble_plan(
+            scenario,
+            slew,
+            outcome,
+            settings,
+            guess_label.to_string(),
+            clock,
+        ) {
             Ok(p) => {
-                let done = p.feasible && p.status == SqpStatus::Converged;
-                plans.push(p);
+                let done = flies(&p) && p.status == SqpStatus::Converged;
+                plans.push((p, c));
                 if done {
                     break;
                 }
@@ -288,12 +457,12 @@ fn choose(
             Err(e) => failure = Some(e),
         }
     }
-    let rank = |p: &Plan| (!p.feasible, p.status != SqpStatus::Converged);
+    let rank = |p: &Plan| (!flies(p), p.status != SqpStatus::Converged);
     match plans
         .into_iter()
-        .min_by(|a, b| rank(a).cmp(&rank(b)).then(a.tf.total_cmp(&b.tf)))
+        .min_by(|a, b| rank(&a.0).cmp(&rank(&b.0)).then(a.0.tf.total_cmp(&b.0.tf)))
     {
-        Some(plan) => Ok(plan),
+        Some((plan, attempt)) => Ok((plan, Some(attempt))),
         None => {
             Err(failure
                 .unwrap_or_else(|| SlewError::Bug("stage two made no candidate plan".into())))

@@ -59,6 +59,14 @@ pub struct LglSettings {
     /// `domain::DEFAULT_DEADLINE_S` (600 s), so that no run is unbounded; where a deadline
     /// cuts a run, the plan depends on the machine's speed.
     pub deadline_s: Option<f64>,
+    /// Routes of stage one's guess refined (`slew pipeline`), each from the best particle the
+    /// swarm met on it, in parallel with each other and with the starts from no guess; the
+    /// fastest plan that is converged and feasible is kept. Default 2 (docs/survey.md, routes).
+    pub routes: usize,
+    /// From this rotation angle (degrees) up, the eigenaxis rotation the long way round (360
+    /// deg minus the angle, about the opposite axis) is refined too. Default 150
+    /// (docs/survey.md, routes); above 180 it is never tried.
+    pub long_way_from_deg: f64,
     /// The SQP's settings (`slew_lgl::SqpSettings`, whose fields give their defaults).
     pub sqp: SqpSettings,
 }
@@ -78,6 +86,8 @@ impl Default for LglSettings {
             dense_factor: 10,
             verify_tolerance: 1e-10,
             deadline_s: None,
+            routes: 2,
+            long_way_from_deg: 150.0,
             sqp: SqpSettings::default(),
         }
     }
@@ -155,6 +165,18 @@ impl LglSettings {
                     format!("expected seconds in (0, {MAX_DEADLINE_S}], got {d}"),
                 );
             }
+        }
+        if !(1..=16).contains(&self.routes) {
+            return bad("routes", format!("expected 1 to 16, got {}", self.routes));
+        }
+        if !(self.long_way_from_deg.is_finite() && self.long_way_from_deg >= 0.0) {
+            return bad(
+                "long_way_from_deg",
+                format!(
+                    "expected degrees >= 0 (above 180: never), got {}",
+                    self.long_way_from_deg
+                ),
+            );
         }
         if self.nodes * self.segments > MAX_FIRST_MESH_NODES {
             return bad(

@@ -21,6 +21,35 @@ pub fn eigenaxis_time(slew: &NormalisedSlew) -> f64 {
 pub fn eigenaxis_start(slew: &NormalisedSlew) -> Start {
     let relative = multiply(&conjugate(&slew.initial), &slew.target);
     let (axis, angle) = to_axis_angle(&relative);
+    rotation_start(slew, axis, angle, eigenaxis_time(slew), "none")
+}
+
+/// The eigenaxis rotation the long way round: `360 deg - angle` about the opposite axis, to
+/// the same attitude on the other quaternion hemisphere (`domain::route`), over the bang-bang
+/// time of that angle about that axis.
+pub fn long_way_start(slew: &NormalisedSlew) -> Start {
+    let relative = multiply(&conjugate(&slew.initial), &slew.target);
+    let (axis, angle) = to_axis_angle(&relative);
+    let long = 2.0 * std::f64::consts::PI - angle;
+    let scale = (long / angle.max(1e-12)).sqrt();
+    let back = axis.map(|a| -a);
+    rotation_start(
+        slew,
+        back,
+        long,
+        eigenaxis_time(slew) * scale,
+        "none, the long way",
+    )
+}
+
+/// The rotation by `angle` about `axis` at rest, over `tf`, with zero torque.
+fn rotation_start(
+    slew: &NormalisedSlew,
+    axis: [f64; 3],
+    angle: f64,
+    tf: f64,
+    label: &str,
+) -> Start {
     let q0 = slew.initial;
     let f = move |s: f64| {
         let q = multiply(&q0, &from_axis_angle(&axis, angle * s));
@@ -28,8 +57,8 @@ pub fn eigenaxis_start(slew: &NormalisedSlew) -> Start {
     };
     let end = multiply(&q0, &from_axis_angle(&axis, angle));
     Start {
-        label: "none".to_string(),
-        tf: eigenaxis_time(slew),
+        label: label.to_string(),
+        tf,
         at: Box::new(f),
         end,
     }

@@ -120,6 +120,12 @@ impl Objective for InverseDynamics {
         }
     }
 
+    /// The route past the cones (`domain::route`): paths on different routes are different
+    /// local optima for stage two, so the swarm keeps the best of each.
+    fn class(&self, particle: &[f64]) -> Option<u64> {
+        Some(self.route(particle).key())
+    }
+
     fn evaluate(&self, particle: &[f64], _: &mut ()) -> Fitness {
         let (torque_excess, cone_excess) = self.excess_sums_dispatch(particle);
         Fitness {

@@ -29,6 +29,7 @@ use slew_swarm::{BasisTable, Bounds, ClampedCubic, Fitness, Objective};
 use crate::domain::attitude::{
     cross, multiply, rotate, to_axis_angle, torque_for, unit, Quaternion, Vector3,
 };
+use crate::domain::route::{Route, RouteFrame};
 use crate::domain::units::{NormalisedSlew, Trajectory};
 use crate::stage_one::fast_trig::sin_cos_small;
 
@@ -119,7 +120,15 @@ pub struct InverseDynamics {
     cone_cos: Vec<f64>,
     weights: Weights,
     time_bounds: (f64, f64),
+    /// What routes are measured against (inertial frame).
+    route_frame: RouteFrame,
 }
+
+/// Samples of a path whose route is read ([`InverseDynamics::route`]): on an eigenaxis-like
+/// path the sensor moves by at most 180 / 64 = 2.8 deg per step, which about the axis of a
+/// cone it stays outside (half-angle 5 deg or wider) is at most 2 asin(1.4 / 5) = 33 deg,
+/// well below the half turn at which a winding count would be misread.
+const ROUTE_SAMPLES: usize = 65;
 
 impl InverseDynamics {
     /// The fitness at `sample_count` equally spaced times with `free` free control points per
@@ -156,7 +165,31 @@ impl InverseDynamics {
             cone_cos: slew.keep_out.iter().map(|c| c.cos_half_angle).collect(),
             weights,
             time_bounds: slew.final_time,
+            route_frame: RouteFrame::new(
+                &rotate(&slew.initial, &slew.sensor_axis),
+                &rotate(&slew.target, &slew.sensor_axis),
+                &slew.keep_out,
+            ),
         }
+    }
+
+    /// The route of a particle's path past the cones (`domain::route`), from
+    /// [`ROUTE_SAMPLES`] samples; no allocation.
+    pub fn route(&self, particle: &[f64]) -> Route {
+        let mut sensor = [[0.0; 3]; ROUTE_SAMPLES];
+        let mut attitude = [[0.0; 4]; ROUTE_SAMPLES];
+        for (i, (s, q)) in sensor.iter_mut().zip(attitude.iter_mut()).enumerate() {
+            let u = i as f64 / (ROUTE_SAMPLES - 1) as f64;
+            let state = self.relative_state(&self.angles_at(particle, u));
+            *q = multiply(&self.initial, &state.rotation);
+            *s = rotate(&self.initial, &state.sensor);
+        }
+        self.route_frame.route(&sensor, &attitude)
+    }
+
+    /// The frame routes are read in, to describe them.
+    pub fn route_frame(&self) -> &RouteFrame {
+        &self.route_frame
     }
 
     /// Search bounds: alpha in [-pi, pi], beta in [-pi/2, pi/2], theta in [-pi, pi], tf in the

@@ -1,6 +1,7 @@
 //! What the swarm minimises: an [`Objective`] over a box ([`Bounds`]), each position valued by
 //! a [`Fitness`] (cost and constraint violation), and the two ways to compare them.
 
+use crate::error::SettingsError;
 use crate::settings::Comparison;
 
 /// The value of one particle: an objective to minimise and a constraint violation (zero when
@@ -68,6 +69,13 @@ pub trait Objective: Sync {
     fn seeds(&self) -> Vec<Vec<f64>> {
         Vec::new()
     }
+    /// The class of a position: solutions of different classes cannot be reached from each
+    /// other by a local method (for a slew, its route past the cones), and the swarm keeps the
+    /// best of each it meets ([`crate::SwarmSettings::classes`]). `None` (the default): no
+    /// classes. Must be pure, like `evaluate`.
+    fn class(&self, _position: &[f64]) -> Option<u64> {
+        None
+    }
 }
 
 /// Box bounds of the search space.
@@ -77,4 +85,29 @@ pub struct Bounds {
     pub lower: Vec<f64>,
     /// Upper bound per element.
     pub upper: Vec<f64>,
+}
+
+impl Bounds {
+    /// Checks that there are `dim` finite bounds, each lower below its upper.
+    pub fn check(&self, dim: usize) -> Result<(), SettingsError> {
+        if self.lower.len() != dim || self.upper.len() != dim {
+            return Err(SettingsError::new(
+                "bounds",
+                format!(
+                    "expected {dim} lower and upper bounds, got {} and {}",
+                    self.lower.len(),
+                    self.upper.len()
+                ),
+            ));
+        }
+        for (i, (l, u)) in self.lower.iter().zip(&self.upper).enumerate() {
+            if !(l.is_finite() && u.is_finite() && l < u) {
+                return Err(SettingsError::new(
+                    format!("bounds[{i}]"),
+                    format!("expected finite lower < upper, got [{l}, {u}]"),
+                ));
+            }
+        }
+        Ok(())
+    }
 }

@@ -31,15 +31,18 @@
 #![warn(missing_docs)]
 
 pub mod bspline;
+pub mod classes;
 pub mod error;
 pub mod fitness;
 pub mod observer;
+pub mod outcome;
 pub mod rng;
 pub mod settings;
 pub mod swarm;
 pub mod test_functions;
 
 pub use bspline::{BasisTable, ClampedCubic, SpanBasis};
+pub use classes::ClassBest;
 pub use error::SettingsError;
 pub use fitness::{Bounds, Fitness, Objective};
 pub use observer::{Control, Every, Observer, Progress};

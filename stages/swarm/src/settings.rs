@@ -64,6 +64,19 @@ pub struct SwarmSettings {
     /// so far is returned with status `deadline` (the one setting whose answer depends on the
     /// machine, so it is off unless asked for). Default none.
     pub time_limit: Option<f64>,
+    /// The run keeps the best position of up to this many distinct classes
+    /// ([`crate::Objective::class`]) besides the best of all (`SwarmSolution::classes`).
+    /// Default 8 (an objective without classes, `class` returning `None`, keeps none); 0
+    /// never calls `class`.
+    pub classes: usize,
+    /// A particle is classified only when its cost is within this fraction of the best
+    /// feasible cost (and it is feasible and has just improved its own best). Default 0.5.
+    pub class_window: f64,
+    /// Particles are classified every this many iterations (and after the last), each one's
+    /// own best if it improved since: classifying costs several evaluations, and a best
+    /// superseded within the interval is rarely the only one of its class. Default 50 (10 made
+    /// stage one 26 % slower on case B, 50 about 5 %).
+    pub class_interval: usize,
 }
 
 /// The smallest island: fewer particles than this do not make a swarm of their own.
@@ -97,6 +110,9 @@ impl Default for SwarmSettings {
             comparison: Comparison::FeasibilityFirst,
             islands: 8,
             time_limit: None,
+            classes: 8,
+            class_window: 0.5,
+            class_interval: 50,
         }
     }
 }
@@ -163,6 +179,21 @@ impl SwarmSettings {
         }
         if self.stagnation_window < 1 {
             return bad("stagnation_window", "expected at least 1, got 0".into());
+        }
+        if !(self.class_window.is_finite() && self.class_window >= 0.0) {
+            return bad(
+                "class_window",
+                format!("expected a finite number >= 0, got {}", self.class_window),
+            );
+        }
+        if self.class_interval < 1 {
+            return bad("class_interval", "expected at least 1, got 0".into());
+        }
+        if self.classes > 1000 {
+            return bad(
+                "classes",
+                format!("expected at most 1000, got {}", self.classes),
+            );
         }
         if let Some(t) = self.time_limit {
             if !(t.is_finite() && t > 0.0) {

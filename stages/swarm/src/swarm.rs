@@ -12,73 +12,17 @@ use std::time::Instant;
 use rand::RngExt;
 use rayon::prelude::*;
 
+use crate::classes::ClassBests;
 use crate::error::SettingsError;
 use crate::fitness::{Bounds, Fitness, Objective};
 use crate::observer::{Control, Observer, Progress};
+pub use crate::outcome::{SwarmInfo, SwarmOutcome, SwarmSolution, SwarmStatus};
 use crate::rng::{stream, Purpose};
 use crate::settings::{Comparison, SwarmSettings};
 
 /// Particles per parallel task: enough work per task to amortise rayon's scheduling, few
 /// enough that two cores stay balanced on a few hundred particles.
 const CHUNK: usize = 8;
-
-/// How a run ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SwarmStatus {
-    /// Every iteration of the settings was run.
-    IterationLimit,
-    /// The observer asked the run to stop.
-    Stopped,
-    /// The wall-clock limit ([`crate::SwarmSettings::time_limit`]) passed.
-    Deadline,
-}
-
-impl SwarmStatus {
-    /// The status as written in files: `iteration_limit`, `stopped`, `deadline`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Self::IterationLimit => "iteration_limit",
-            Self::Stopped => "stopped",
-            Self::Deadline => "deadline",
-        }
-    }
-}
-
-/// The answer of a run.
-#[derive(Debug, Clone)]
-pub struct SwarmSolution {
-    /// How the run ended.
-    pub status: SwarmStatus,
-    /// The best position found.
-    pub position: Vec<f64>,
-    /// Its fitness.
-    pub fitness: Fitness,
-}
-
-/// How the run went.
-#[derive(Debug, Clone)]
-pub struct SwarmInfo {
-    /// The global best after initialisation and after every iteration (`iterations + 1`
-    /// entries).
-    pub history: Vec<Fitness>,
-    /// Iterations run.
-    pub iterations: usize,
-    /// Objective evaluations made.
-    pub evaluations: u64,
-    /// Stagnation resets made.
-    pub resets: usize,
-    /// Wall time, seconds.
-    pub elapsed_s: f64,
-}
-
-/// A run's result: the solution and the diagnostics.
-#[derive(Debug, Clone)]
-pub struct SwarmOutcome {
-    /// The best position, its fitness and the status.
-    pub solution: SwarmSolution,
-    /// History, counts and time.
-    pub info: SwarmInfo,
-}
 
 /// Minimises `objective` within `bounds`, telling `observer` of every iteration. Bad
 /// settings or bounds are a [`SettingsError`]; running never fails.
@@ -89,7 +33,7 @@ pub fn minimise<O: Objective>(
     observer: &mut dyn Observer,
 ) -> Result<SwarmOutcome, SettingsError> {
     settings.validate()?;
-    check_bounds(bounds, objective.dimension())?;
+    bounds.check(objective.dimension())?;
     let start = Instant::now();
     let mut swarm = Swarm::new(objective, bounds, settings);
     let mut control = Control::Continue;
@@ -104,11 +48,14 @@ pub fn minimise<O: Objective>(
             best: swarm.global_fitness,
         });
     };
+    // What improved since the last classification counts too.
+    swarm.classify();
     Ok(SwarmOutcome {
         solution: SwarmSolution {
             status,
             position: swarm.global_position,
             fitness: swarm.global_fitness,
+            classes: swarm.classes.into_sorted(),
         },
         info: SwarmInfo {
             history: swarm.history,
@@ -151,6 +98,11 @@ pub struct Swarm<'a, O: Objective> {
     reset_count: usize,
     iteration: usize,
     evaluations: u64,
+    /// The best of each class met; which particles' own bests improved since they were last
+    /// classified, and the list of them.
+    classes: ClassBests,
+    unclassified: Vec<bool>,
+    improved: Vec<usize>,
 }
 
 impl<'a, O: Objective> Swarm<'a, O> {
@@ -205,6 +157,17 @@ impl<'a, O: Objective> Swarm<'a, O> {
         let global_fitness = fitness[global];
         let mut history = Vec::with_capacity(settings.iterations + 1);
         history.push(global_fitness);
+        let mut classes = ClassBests::new(settings.classes, settings.class_window);
+        let everyone: Vec<usize> = (0..n).collect();
+        classes.offer(
+            objective,
+            &everyone,
+            &positions,
+            &fitness,
+            dim,
+            &global_fitness,
+            settings.comparison,
+        );
         Self {
             objective,
             bounds,
@@ -232,6 +195,9 @@ impl<'a, O: Objective> Swarm<'a, O> {
             reset_count: ((settings.reset_fraction * n as f64).floor() as usize).min(n),
             iteration: 0,
             evaluations: n as u64,
+            classes,
+            unclassified: vec![false; n],
+            improved: Vec::with_capacity(n),
         }
     }
 
@@ -290,6 +256,9 @@ impl<'a, O: Objective> Swarm<'a, O> {
         );
         self.evaluations += n as u64;
         self.update_bests();
+        if (iteration + 1).is_multiple_of(settings.class_interval) {
+            self.classify();
+        }
         self.history.push(self.global_fitness);
         let done = iteration + 1;
         if done >= self.stagnation_start
@@ -309,6 +278,7 @@ impl<'a, O: Objective> Swarm<'a, O> {
         let (comparison, dim) = (self.settings.comparison, self.dim);
         for p in 0..self.settings.particles {
             if self.fitness[p].is_better_than(&self.best_fitness[p], comparison) {
+                self.unclassified[p] = true;
                 self.best_fitness[p] = self.fitness[p];
                 self.best_positions[p * dim..(p + 1) * dim]
                     .copy_from_slice(&self.positions[p * dim..(p + 1) * dim]);
@@ -328,6 +298,25 @@ impl<'a, O: Objective> Swarm<'a, O> {
             self.global_position
                 .copy_from_slice(&self.best_positions[candidate * dim..(candidate + 1) * dim]);
         }
+    }
+
+    /// Offers the own bests that improved since they were last classified.
+    fn classify(&mut self) {
+        self.improved.clear();
+        for (p, flag) in self.unclassified.iter_mut().enumerate() {
+            if std::mem::take(flag) {
+                self.improved.push(p);
+            }
+        }
+        self.classes.offer(
+            self.objective,
+            &self.improved,
+            &self.best_positions,
+            &self.best_fitness,
+            self.dim,
+            &self.global_fitness,
+            self.settings.comparison,
+        );
     }
 
     /// The stagnation reset after `iteration`: `reset_count` particles re-drawn at random,
@@ -403,28 +392,6 @@ impl Step<'_> {
             }
         }
     }
-}
-
-fn check_bounds(bounds: &Bounds, dim: usize) -> Result<(), SettingsError> {
-    if bounds.lower.len() != dim || bounds.upper.len() != dim {
-        return Err(SettingsError::new(
-            "bounds",
-            format!(
-                "expected {dim} lower and upper bounds, got {} and {}",
-                bounds.lower.len(),
-                bounds.upper.len()
-            ),
-        ));
-    }
-    for (i, (l, u)) in bounds.lower.iter().zip(&bounds.upper).enumerate() {
-        if !(l.is_finite() && u.is_finite() && l < u) {
-            return Err(SettingsError::new(
-                format!("bounds[{i}]"),
-                format!("expected finite lower < upper, got [{l}, {u}]"),
-            ));
-        }
-    }
-    Ok(())
 }
 
 fn evaluate_all<O: Objective>(

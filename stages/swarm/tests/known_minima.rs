@@ -330,3 +330,64 @@ fn a_bad_setting_names_its_field() {
     let e = minimise(&Sphere(2), &reversed, &SwarmSettings::default(), &mut ()).unwrap_err();
     assert_eq!(e.field, "bounds[1]", "{e}");
 }
+
+#[test]
+fn the_best_of_each_class_is_kept_alike_on_any_number_of_threads() {
+    // Two basins, x < 0 (minimum 0.5 at -2) and x >= 0 (minimum 0 at 2), each its own class:
+    // the run keeps the best of both, best first, within the class window of the best
+    // (1.5 is within 100 % of 1.0; with a window of zero only the best's class is left).
+    struct Classed;
+    impl Objective for Classed {
+        type Workspace = ();
+        fn dimension(&self) -> usize {
+            1
+        }
+        fn workspace(&self) {}
+        fn evaluate(&self, x: &[f64], _: &mut ()) -> slew_swarm::Fitness {
+            let cost = if x[0] < 0.0 {
+                0.5 + (x[0] + 2.0).powi(2)
+            } else {
+                (x[0] - 2.0).powi(2)
+            };
+            slew_swarm::Fitness {
+                cost: 1.0 + cost,
+                violation: 0.0,
+            }
+        }
+        fn class(&self, x: &[f64]) -> Option<u64> {
+            Some(u64::from(x[0] >= 0.0))
+        }
+    }
+    let mut s = settings(40, 300, 3);
+    s.classes = 4;
+    s.class_window = 1.0;
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run(&Classed, 4.0, &s))
+    };
+    let (one, two) = (on(1), on(2));
+    let classes = &one.solution.classes;
+    assert_eq!(classes.len(), 2, "{classes:?}");
+    assert_eq!(classes[0].class, 1);
+    assert!((classes[0].position[0] - 2.0).abs() < 1e-3, "{classes:?}");
+    assert_eq!(classes[0].fitness, one.solution.fitness);
+    assert_eq!(classes[1].class, 0);
+    assert!((classes[1].position[0] + 2.0).abs() < 0.1, "{classes:?}");
+    assert_eq!(one.solution.classes, two.solution.classes);
+    // Without classes asked for, none are kept; a window of zero keeps only the best's.
+    s.classes = 0;
+    assert!(run(&Classed, 4.0, &s).solution.classes.is_empty());
+    s.classes = 4;
+    s.class_window = 0.0;
+    let narrow = run(&Classed, 4.0, &s);
+    assert_eq!(
+        narrow.solution.classes.len(),
+        1,
+        "{:?}",
+        narrow.solution.classes
+    );
+    assert_eq!(narrow.solution.classes[0].class, 1);
+}
