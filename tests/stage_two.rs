@@ -594,11 +594,11 @@ fn pipeline_refines_stage_one_routes_side_by_side_and_keeps_the_fastest_that_fli
     // best of the other route and the eigenaxis start, and keeps the fastest converged plan
     // that flies, proven clear of every cone at every instant.
     let out = scratch("pipeline-routes-out");
+    // The default budget: with 300 iterations the swarm's other route is not within the class
+    // window of its best.
     let o = run(&[
         "pipeline",
         &fixture("case_b"),
-        "--iterations",
-        "300",
         "--out-dir",
         out.to_str().unwrap(),
     ]);
