@@ -23,16 +23,17 @@ use crate::stage_two::settings::LglSettings;
 /// the accuracy to which the dense grid (ten points a node) resolves the path.
 pub const CONE_TOLERANCE_DEG: f64 = 0.05;
 
-/// The accuracy to which the certified clearance is refined (degrees): the strictness a
-/// feasible plan is to be held to (issue 13; for now it is reported, and `feasible` still
-/// uses [`CONE_TOLERANCE_DEG`] on the dense grid).
+/// The accuracy to which the certified clearance is refined (degrees), and the deepest proven
+/// dip into a cone a feasible plan may have (besides [`CONE_TOLERANCE_DEG`] on the dense grid;
+/// issue 13's goal). The path itself is integrated far more accurately (tolerance 1e-10).
 pub const CERTIFIED_GOAL_DEG: f64 = 1e-4;
 
 /// One solve of the refinement.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PassLog {
-    /// "uniform", "switches", "switches again" or "tightened".
+    /// "uniform", "switches", "switches again", "tightened" (the dense grid's intrusion), or
+    /// the strict-clearance passes "certified, tightened" and "certified, finer".
     pub mesh: String,
     /// Segments and nodes per segment.
     pub segments: usize,
@@ -61,8 +62,10 @@ pub struct Plan {
     pub stage: String,
     /// The SQP's status for the plan kept.
     pub status: SqpStatus,
-    /// No cone entered by more than [`CONE_TOLERANCE_DEG`] on the dense grid (interpolated and executed), and
-    /// verified: the plan flies. Whether it is optimal is `status`.
+    /// The plan flies: its command table's path is proven outside every cone at every instant
+    /// (`cone_clearance_certified_deg` within [`CERTIFIED_GOAL_DEG`]), no cone is entered by
+    /// more than [`CONE_TOLERANCE_DEG`] on the dense grid (interpolated and executed), and it
+    /// is verified. Whether it is optimal is `status`.
     pub feasible: bool,
     /// The plan meets its target as a controller would fly it: the command table, integrated
     /// exactly, reaches the target within [`crate::stage_two::command::COMMAND_TARGET_DEG`] and
