@@ -138,9 +138,9 @@ pub fn flies(v: &Verification, scaling: &Scaling) -> bool {
 
 /// `torque` (normalised, right-continuous, continuous between `breaks`) over `[0, tf]` as a
 /// table whose linear interpolation is within `tolerance` times each axis's `limit` of it at
-/// the middle of every piece: each arc between breakpoints starts as [`FIRST_PIECES`] equal
+/// the middle of every piece: each arc between breakpoints starts as `FIRST_PIECES` equal
 /// pieces (one, if the torque is the same at all their ends: a bang arc), and a piece is
-/// halved where its middle misses, at most [`MAX_DEPTH`] times, so the rows gather where the
+/// halved where its middle misses, at most `MAX_DEPTH` times, so the rows gather where the
 /// torque bends (a clipped corner, a fast ramp).
 pub fn sample(
     torque: &dyn Fn(f64) -> Vector3,
@@ -266,7 +266,7 @@ fn push(table: &mut CommandTable, (t, u): (f64, Vector3)) {
 
 /// The coarsest table of `torque` that flies ([`flies`]), or, where `torque` itself (whose
 /// integration is `exact`) misses that target, that comes within a tenth of the target's
-/// tolerance of it; ten times tighter sampling each time, down to [`FINEST_SAMPLING`]. The
+/// tolerance of it; ten times tighter sampling each time, down to `FINEST_SAMPLING`. The
 /// plan's flags say whether the table flies. Normalised units.
 pub fn tabulate(
     slew: &NormalisedSlew,

@@ -174,7 +174,7 @@ impl InverseDynamics {
     }
 
     /// The route of a particle's path past the cones (`domain::route`), from
-    /// [`ROUTE_SAMPLES`] samples; no allocation.
+    /// `ROUTE_SAMPLES` samples; no allocation.
     pub fn route(&self, particle: &[f64]) -> Route {
         let mut sensor = [[0.0; 3]; ROUTE_SAMPLES];
         let mut attitude = [[0.0; 4]; ROUTE_SAMPLES];
