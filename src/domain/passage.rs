@@ -38,14 +38,7 @@ pub fn passages(sensor: &[Vector3], cones: &[KeepOut]) -> Vec<Passage> {
                 .min_by(|a, b| a.1.total_cmp(&b.1))
                 .expect("non-empty path");
             let height = dot(closest, &normal) - dot(d, &normal);
-            let mut sweep = 0.0;
-            for pair in sensor.windows(2) {
-                let a = project_off(&pair[0], d);
-                let b = project_off(&pair[1], d);
-                if norm(&a) > 1e-9 && norm(&b) > 1e-9 {
-                    sweep += dot(&cross(&a, &b), d).atan2(dot(&a, &b));
-                }
-            }
+            let sweep = crate::domain::route::sweep(sensor, d);
             Passage {
                 cone: cone.name.clone(),
                 side: if height >= 0.0 { "above" } else { "below" }.to_string(),
@@ -69,11 +62,6 @@ fn great_circle_normal(a: &Vector3, b: &Vector3) -> Vector3 {
         [1.0, 0.0, 0.0]
     };
     unit(&cross(a, &helper))
-}
-
-fn project_off(v: &Vector3, axis: &Vector3) -> Vector3 {
-    let k = dot(v, axis);
-    [v[0] - k * axis[0], v[1] - k * axis[1], v[2] - k * axis[2]]
 }
 
 #[cfg(test)]

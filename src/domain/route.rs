@@ -109,7 +109,7 @@ pub fn sweep(path: &[Vector3], axis: &Vector3) -> f64 {
         .map(|pair| {
             let a = project_off(&pair[0], axis);
             let b = project_off(&pair[1], axis);
-            if norm(&a) > 1e-12 && norm(&b) > 1e-12 {
+            if norm(&a) > 1e-9 && norm(&b) > 1e-9 {
                 dot(&cross(&a, &b), axis).atan2(dot(&a, &b))
             } else {
                 0.0
@@ -135,13 +135,14 @@ pub fn long_way(attitude: &[Quaternion]) -> bool {
     dot4(&previous, first) < 0.0
 }
 
-fn dot4(a: &Quaternion, b: &Quaternion) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-fn project_off(v: &Vector3, axis: &Vector3) -> Vector3 {
+/// `v` without its component along the unit `axis`.
+pub(crate) fn project_off(v: &Vector3, axis: &Vector3) -> Vector3 {
     let k = dot(v, axis);
     [v[0] - k * axis[0], v[1] - k * axis[1], v[2] - k * axis[2]]
+}
+
+fn dot4(a: &Quaternion, b: &Quaternion) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// `n + 1` points on the shorter great-circle arc from `a` to `b` (for opposite points, the
