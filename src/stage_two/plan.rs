@@ -32,7 +32,8 @@ pub const CERTIFIED_GOAL_DEG: f64 = 1e-4;
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PassLog {
-    /// "uniform", "switches", "switches again", "tightened" (the dense grid's intrusion), or
+    /// "uniform", "switches", "switches again", "switch times" (the switch-time pass, its
+    /// iterations Newton's), "tightened" (the dense grid's intrusion), or
     /// the strict-clearance passes "certified, tightened" and "certified, finer".
     pub mesh: String,
     /// Segments and nodes per segment.
@@ -371,17 +372,29 @@ fn dense_paths(
     Ok((executed_path, interpolated))
 }
 
+/// A switching function within this share of its largest magnitude is zero (rounding).
+const SWITCHING_ZERO: f64 = 1e-6;
+
 /// Per axis: the share of saturated nodes whose torque is Pontryagin's `u_i = -M_i
 /// sign(lambda_w,i / I_i)` (1 where no node saturates).
 fn pmp_agreement(slew: &NormalisedSlew, s: &slew_lgl::OcpSolution) -> Vector3 {
     let mut agree = [0.0; 3];
     for j in 0..3 {
         let (mut saturated, mut matching) = (0usize, 0usize);
+        // Where the switching function is zero (a switch at a joint node) Pontryagin's
+        // condition leaves the torque free: any saturated torque agrees there.
+        let largest = s
+            .costates_fitted
+            .iter()
+            .fold(0.0f64, |m, l| m.max((l[j] / slew.inertia[j]).abs()));
         for (u, l) in s.controls.iter().zip(&s.costates_fitted) {
             if u[j].abs() >= SATURATION * slew.torque_limit[j] {
                 saturated += 1;
-                let expected = -(l[j] / slew.inertia[j]).signum() * slew.torque_limit[j];
-                if (u[j] - expected).abs() < 1e-6 + (1.0 - SATURATION) * slew.torque_limit[j] {
+                let switching = l[j] / slew.inertia[j];
+                let expected = -switching.signum() * slew.torque_limit[j];
+                if switching.abs() <= SWITCHING_ZERO * largest
+                    || (u[j] - expected).abs() < 1e-6 + (1.0 - SATURATION) * slew.torque_limit[j]
+                {
                     matching += 1;
                 }
             }

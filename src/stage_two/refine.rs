@@ -123,7 +123,28 @@ pub fn explore(
         outcome: first,
         margins,
     };
-    passes.on_switches(settings, &mut best, &mut candidates)?;
+    // Bang-bang already: the switch times optimised and the joints put on them; else the
+    // meshes with free joints, and the switch-time pass from where they got to.
+    let polished = match passes.switch_time_pass(settings, &best.outcome.solution, &best.margins)? {
+        Some(p) => Some(p),
+        None => {
+            passes.on_switches(settings, &mut best, &mut candidates)?;
+            let last = &candidates[candidates.len() - 1].outcome.solution;
+            if last.status == SqpStatus::Converged || candidates.len() == 1 {
+                None
+            } else {
+                let last = last.clone();
+                passes.switch_time_pass(settings, &last, &best.margins)?
+            }
+        }
+    };
+    if let Some(outcome) = polished {
+        candidates.push(Attempt {
+            outcome: outcome.clone(),
+            margins: best.margins.clone(),
+        });
+        best.outcome = outcome;
+    }
     Ok(Explored {
         label: start.label.clone(),
         end_hint: start.end,
@@ -232,7 +253,7 @@ pub(super) struct Passes<'a> {
     file: &'a str,
     end_hint: Quaternion,
     observer: &'a mut dyn Observer,
-    log: Vec<PassLog>,
+    pub(super) log: Vec<PassLog>,
     iterations: usize,
     qp_solves: usize,
 }

@@ -1,0 +1,248 @@
+//! The optimised switch times as a solution on LGL nodes: the states by integrating the
+//! bang-bang plan forward, the costates by integrating the adjoint equations backward from
+//! the end conditions' multipliers, `lambda(tf) = (dr/dx)^T mu` (Bryson & Ho, *Applied
+//! Optimal Control*, eq. 2.7.6 with `Phi = tf`), and Pontryagin's condition checked along the
+//! whole path: every torque `u_j = -M_j sign(lambda_w,j / I_j)`, the switching function
+//! changing sign only at that axis's switches. A solution built so has `H = lambda . f = -1`
+//! (the free-tf transversality condition, which the switch-time stationarity in tf is) at
+//! every instant, to the integration's accuracy.
+
+use slew_lgl::{LglRule, OcpSolution, SqpStatus};
+
+use crate::domain::attitude::{quaternion_rate, state_derivative, Vector3};
+use crate::domain::units::NormalisedSlew;
+use crate::stage_two::switch_time::{end_error, rk4_step, Optimised, STEPS_PER_ARC};
+
+/// The switching function of an axis may have the torque's sign (against Pontryagin's
+/// condition) by at most this share of its largest magnitude: where it crosses zero at a
+/// switch, the samples next to it are at rounding level.
+const SIGN_TOLERANCE: f64 = 1e-6;
+
+/// Central-difference step for `dr/dx` at the end state.
+const END_STEP: f64 = 1e-6;
+
+/// The adjoint right-hand side `lambda' = -dH/dx` for `H = lambda . f(x, u)` (rigid body:
+/// Euler's equations and `q' = 1/2 q (x) [w, 0]`); `u` enters `f` linearly and not `df/dx`.
+pub(super) fn adjoint(inertia: &Vector3, x: &[f64; 7], lambda: &[f64; 7]) -> [f64; 7] {
+    let (w, q) = ([x[0], x[1], x[2]], [x[3], x[4], x[5], x[6]]);
+    let (lw, lq) = (
+        [lambda[0], lambda[1], lambda[2]],
+        [lambda[3], lambda[4], lambda[5], lambda[6]],
+    );
+    let i = inertia;
+    // d(w')/dw: w1' = (u1 - (I3 - I2) w2 w3) / I1 and its cyclic permutations.
+    let a = (i[2] - i[1]) / i[0];
+    let b = (i[0] - i[2]) / i[1];
+    let c = (i[1] - i[0]) / i[2];
+    let euler = [
+        [0.0, -a * w[2], -a * w[1]],
+        [-b * w[2], 0.0, -b * w[0]],
+        [-c * w[1], -c * w[0], 0.0],
+    ];
+    let dot4 = |a: &[f64; 4], b: &[f64; 4]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let mut out = [0.0; 7];
+    for k in 0..3 {
+        let mut unit = [0.0; 3];
+        unit[k] = 1.0;
+        // q' is linear in w: its derivative along w_k is the rate of q under the unit rate.
+        let from_q = dot4(&lq, &quaternion_rate(&q, &unit));
+        let from_w: f64 = (0..3).map(|r| lw[r] * euler[r][k]).sum();
+        out[k] = -(from_w + from_q);
+    }
+    for m in 0..4 {
+        let mut unit = [0.0; 4];
+        unit[m] = 1.0;
+        out[3 + m] = -dot4(&lq, &quaternion_rate(&unit, &w));
+    }
+    out
+}
+
+/// One RK4 step of the state and costate together, under constant torque `u`.
+fn rk4_pair(inertia: &Vector3, y: &[f64; 14], u: &Vector3, h: f64) -> [f64; 14] {
+    let rhs = |y: &[f64; 14]| -> [f64; 14] {
+        let x: [f64; 7] = std::array::from_fn(|i| y[i]);
+        let l: [f64; 7] = std::array::from_fn(|i| y[7 + i]);
+        let (f, g) = (state_derivative(inertia, &x, u), adjoint(inertia, &x, &l));
+        std::array::from_fn(|i| if i < 7 { f[i] } else { g[i - 7] })
+    };
+    let along = |y: &[f64; 14], k: &[f64; 14], a: f64| std::array::from_fn(|i| y[i] + a * k[i]);
+    let k1 = rhs(y);
+    let k2 = rhs(&along(y, &k1, 0.5 * h));
+    let k3 = rhs(&along(y, &k2, 0.5 * h));
+    let k4 = rhs(&along(y, &k3, h));
+    std::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+}
+
+/// The arcs of the plan: `(begin, end, torque)`, in order, none empty.
+fn arcs(o: &Optimised) -> Vec<(f64, f64, Vector3)> {
+    let mut edges = o.torque.breakpoints();
+    edges.retain(|&t| t > 0.0 && t < o.tf);
+    edges.insert(0, 0.0);
+    edges.push(o.tf);
+    edges
+        .windows(2)
+        .filter(|w| w[1] > w[0])
+        .map(|w| (w[0], w[1], o.torque.at(0.5 * (w[0] + w[1]))))
+        .collect()
+}
+
+/// The state at the end of the plan, integrated forward as the optimisation did.
+fn end_state(slew: &NormalisedSlew, arcs: &[(f64, f64, Vector3)]) -> [f64; 7] {
+    let (w, q) = (slew.initial_rates, slew.initial);
+    let mut x = [w[0], w[1], w[2], q[0], q[1], q[2], q[3]];
+    for &(a, b, u) in arcs {
+        let h = (b - a) / STEPS_PER_ARC as f64;
+        for _ in 0..STEPS_PER_ARC {
+            x = rk4_step(&slew.inertia, &x, &u, h);
+        }
+    }
+    x
+}
+
+/// `lambda(tf) = (dr/dx)^T mu`, `dr/dx` by central differences.
+fn end_costate(slew: &NormalisedSlew, x: &[f64; 7], mu: &[f64; 6]) -> [f64; 7] {
+    std::array::from_fn(|k| {
+        let (mut plus, mut minus) = (*x, *x);
+        plus[k] += END_STEP;
+        minus[k] -= END_STEP;
+        let (rp, rm) = (end_error(slew, &plus), end_error(slew, &minus));
+        (0..6)
+            .map(|i| mu[i] * (rp[i] - rm[i]) / (2.0 * END_STEP))
+            .sum()
+    })
+}
+
+/// Where an axis's switching function has its torque's sign, against Pontryagin's condition:
+/// `(axis, begin, end)` in normalised time. On such an interval the torque should take the
+/// other sign, so two switches are missing there (one at either end of the slew).
+pub(super) type WrongSign = Vec<(usize, f64, f64)>;
+
+/// One node of the solution: time, segment, state, control, costate, H.
+type Node = (f64, usize, Vec<f64>, Vec<f64>, Vec<f64>, f64);
+
+/// The optimised plan as a solution on `nodes` LGL nodes per arc (the arcs are the segments,
+/// with `path_constraints` zero multipliers per node), status converged; the intervals where
+/// Pontryagin's condition fails when it does: the structure is not an extremal.
+pub(super) fn extremal(
+    slew: &NormalisedSlew,
+    o: &Optimised,
+    nodes: usize,
+    path_constraints: usize,
+) -> Result<OcpSolution, WrongSign> {
+    let arcs = arcs(o);
+    let rule = LglRule::new(nodes - 1);
+    let x_end = end_state(slew, &arcs);
+    let l_end = end_costate(slew, &x_end, &o.multipliers);
+    let mut y: [f64; 14] = std::array::from_fn(|i| if i < 7 { x_end[i] } else { l_end[i - 7] });
+    // Backward, arc by arc, the nodes of each arc from its last to its first: between nodes
+    // the steps are the arc's RK4 step or shorter, so no node costs accuracy.
+    let mut by_arc: Vec<Vec<[f64; 14]>> = Vec::with_capacity(arcs.len());
+    let mut largest = [0.0f64; 3];
+    // (t, S_j sign(u_j)) at every step, latest first.
+    let mut samples: [Vec<(f64, f64)>; 3] = Default::default();
+    for &(a, b, u) in arcs.iter().rev() {
+        let length = b - a;
+        let step = length / STEPS_PER_ARC as f64;
+        let mut at_nodes = vec![[0.0; 14]; nodes];
+        let mut t = b;
+        for (i, tau) in rule.nodes.iter().enumerate().rev() {
+            let node_t = a + 0.5 * length * (tau + 1.0);
+            let span = t - node_t;
+            let count = (span / step).ceil().max(1.0) as usize;
+            for step in 1..=count {
+                y = rk4_pair(&slew.inertia, &y, &u, -span / count as f64);
+                let at = t - span * step as f64 / count as f64;
+                for j in 0..3 {
+                    let s = y[7 + j] / slew.inertia[j];
+                    largest[j] = largest[j].max(s.abs());
+                    samples[j].push((at, s * u[j].signum()));
+                }
+            }
+            t = node_t;
+            at_nodes[i] = y;
+        }
+        by_arc.push(at_nodes);
+    }
+    by_arc.reverse();
+    let mut wrong = WrongSign::new();
+    for j in 0..3 {
+        let mut run: Option<(f64, f64)> = None;
+        for &(t, v) in samples[j].iter().rev() {
+            if v > SIGN_TOLERANCE * largest[j] {
+                run = Some(run.map_or((t, t), |(a, _)| (a, t)));
+            } else if let Some((a, b)) = run.take() {
+                wrong.push((j, a, b));
+            }
+        }
+        if let Some((a, b)) = run {
+            wrong.push((j, a, b));
+        }
+    }
+    if !wrong.is_empty() {
+        return Err(wrong);
+    }
+    let mut at: Vec<Node> = Vec::new();
+    for (k, (&(a, b, u), at_nodes)) in arcs.iter().zip(&by_arc).enumerate() {
+        for (tau, y) in rule.nodes.iter().zip(at_nodes) {
+            let x: [f64; 7] = std::array::from_fn(|i| y[i]);
+            let f = state_derivative(&slew.inertia, &x, &u);
+            let h: f64 = y[7..].iter().zip(&f).map(|(a, b)| a * b).sum();
+            let t = a + 0.5 * (b - a) * (tau + 1.0);
+            at.push((t, k, x.to_vec(), u.to_vec(), y[7..].to_vec(), h));
+        }
+    }
+    let costates: Vec<Vec<f64>> = at.iter().map(|n| n.4.clone()).collect();
+    let hamiltonian: Vec<f64> = at.iter().map(|n| n.5).collect();
+    // The costates are exact ones here, so the raw and the fitted are the same.
+    Ok(OcpSolution {
+        status: SqpStatus::Converged,
+        tf: o.tf,
+        durations: arcs.iter().map(|(a, b, _)| b - a).collect(),
+        times: at.iter().map(|n| n.0).collect(),
+        segment: at.iter().map(|n| n.1).collect(),
+        states: at.iter().map(|n| n.2.clone()).collect(),
+        controls: at.iter().map(|n| n.3.clone()).collect(),
+        costates_fitted: costates.clone(),
+        costates,
+        hamiltonian_fitted: hamiltonian.clone(),
+        hamiltonian,
+        path_multipliers: vec![vec![0.0; path_constraints]; at.len()],
+        mesh: slew_lgl::Mesh {
+            degrees: vec![nodes - 1; arcs.len()],
+            lengths: slew_lgl::SegmentLengths::Fixed(
+                arcs.iter().map(|(a, b, _)| (b - a) / o.tf).collect(),
+            ),
+        },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The adjoint right-hand side is `-dH/dx`: central differences of `H = lambda . f`.
+    #[test]
+    fn the_adjoint_is_minus_the_gradient_of_the_hamiltonian() {
+        let inertia = [1.3, 0.7, 2.1];
+        let x = [0.3, -0.2, 0.5, 0.1, -0.4, 0.2, 0.87];
+        let lambda = [0.9, -1.1, 0.4, 0.3, 0.6, -0.8, 0.2];
+        let u = [0.5, -1.0, 0.25];
+        let h = |x: &[f64; 7]| -> f64 {
+            let f = state_derivative(&inertia, x, &u);
+            lambda.iter().zip(&f).map(|(a, b)| a * b).sum()
+        };
+        let analytic = adjoint(&inertia, &x, &lambda);
+        for k in 0..7 {
+            let (mut plus, mut minus) = (x, x);
+            plus[k] += 1e-6;
+            minus[k] -= 1e-6;
+            let numeric = -(h(&plus) - h(&minus)) / 2e-6;
+            // Central differences of a quadratic form: exact up to rounding, ~1e-10 here.
+            assert!(
+                (analytic[k] - numeric).abs() < 1e-8,
+                "component {k}: {} against {numeric}",
+                analytic[k]
+            );
+        }
+    }
+}
