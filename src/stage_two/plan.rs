@@ -323,6 +323,11 @@ const HAMILTONIAN_METHOD: &str = "costates fitted to the collocated adjoint equa
     node with continuity at the joints (closure conditions), closest to the raw covector-mapping \
     estimate in the quadrature-weighted norm; segments end at the detected switches";
 
+/// The same for a plan made by the switch-time pass (`stage_two::extremal`).
+pub(crate) const EXTREMAL_METHOD: &str = "costates integrated backward along the switch-time \
+    plan from the end conditions' multipliers (the adjoint equations, Pontryagin's sign \
+    condition checked at every step); segments end at the optimised switches";
+
 /// The executed path, integrated forward, and the interpolated solution, on the same dense
 /// grid (`dense_factor` times the nodes, plus the executed torque's breakpoints).
 fn dense_paths(

@@ -11,7 +11,7 @@ use crate::domain::scenario::Scenario;
 use crate::domain::start::Start;
 use crate::domain::units::NormalisedSlew;
 use crate::stage_two::mesh::{arc_mesh, switch_times, worst_intrusion};
-use crate::stage_two::plan::{assemble_plan, PassLog, Plan, CONE_TOLERANCE_DEG};
+use crate::stage_two::plan::{assemble_plan, PassLog, Plan, CONE_TOLERANCE_DEG, EXTREMAL_METHOD};
 use crate::stage_two::problem::AttitudeProblem;
 use crate::stage_two::settings::LglSettings;
 use crate::stage_two::start::eigenaxis_start;
@@ -118,10 +118,12 @@ pub fn explore(
     let mut candidates = vec![Attempt {
         outcome: first.clone(),
         margins: margins.clone(),
+        extremal: false,
     }];
     let mut best = Attempt {
         outcome: first,
         margins,
+        extremal: false,
     };
     // Bang-bang already: the switch times optimised and the joints put on them; else the
     // meshes with free joints, and the switch-time pass from where they got to.
@@ -142,8 +144,10 @@ pub fn explore(
         candidates.push(Attempt {
             outcome: outcome.clone(),
             margins: best.margins.clone(),
+            extremal: true,
         });
         best.outcome = outcome;
+        best.extremal = true;
     }
     Ok(Explored {
         label: start.label.clone(),
@@ -243,6 +247,8 @@ enum Grid {
 pub(crate) struct Attempt {
     pub(super) outcome: SqpOutcome,
     pub(super) margins: Vec<f64>,
+    /// Made by the switch-time pass: its costates are integrated, not fitted.
+    pub(super) extremal: bool,
 }
 
 /// The solves of one refinement, counted and logged.
@@ -358,6 +364,7 @@ impl Passes<'_> {
             candidates.push(Attempt {
                 outcome: refined.clone(),
                 margins: best.margins.clone(),
+                extremal: false,
             });
             let converged = refined.solution.status == SqpStatus::Converged;
             if converged || best.outcome.solution.status != SqpStatus::Converged {
@@ -406,6 +413,7 @@ impl Passes<'_> {
             let attempt = Attempt {
                 outcome: tightened,
                 margins,
+                extremal: false,
             };
             candidates.push(attempt.clone());
             if attempt.outcome.solution.status != SqpStatus::Converged {
@@ -468,7 +476,10 @@ fn choose(
             guess_label.to_string(),
             clock,
         ) {
-            Ok(p) => {
+            Ok(mut p) => {
+                if c.extremal {
+                    p.hamiltonian_method = EXTREMAL_METHOD.into();
+                }
                 let done = flies(&p) && p.status == SqpStatus::Converged;
                 plans.push((p, c));
                 if done {

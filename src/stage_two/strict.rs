@@ -72,7 +72,11 @@ impl Passes<'_> {
             if outcome.solution.status != SqpStatus::Converged {
                 break;
             }
-            let attempt = Attempt { outcome, margins };
+            let attempt = Attempt {
+                outcome,
+                margins,
+                extremal: false,
+            };
             let next = assemble_plan(
                 scenario,
                 self.slew,
