@@ -3,8 +3,8 @@
 //! extremal (`extremal`: Pontryagin's sign condition holds all along it with the costates
 //! integrated backward from the multipliers). Near a bang-bang optimum the collocated SQP
 //! creeps for dozens of iterations with free joints (the QPs are nearly LPs) and stops at the
-//! collocation's accuracy; this pass takes milliseconds and meets the target to the
-//! integrator's (docs/method.md, the switch-time pass). A structure read wrongly (a missing
+//! collocation's accuracy; this pass takes hundredths of a second (case FG 0.015 s, corpus
+//! slew 7 0.09 s) and meets the target to the integrator's (docs/method.md, the switch-time pass). A structure read wrongly (a missing
 //! switch, a cone in the way, an arc that is not bang-bang) fails the sign condition, the
 //! convergence or the clearance, and the pass is then not used.
 
