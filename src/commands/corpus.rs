@@ -277,9 +277,9 @@ mod tests {
             assert!((10.0 - 1e-9..=10_000.0 + 1e-9).contains(&large), "{large}");
             let angle = s.slew_angle_deg();
             assert!((10.0 - 1e-6..=180.0 + 1e-6).contains(&angle), "{angle}");
-            for cone in &s.keep_out {
+            for cone in &s.cones {
                 for q in [s.initial, s.target] {
-                    let end = rotate(&q, &s.sensor_axis);
+                    let end = cone.pointing(&q);
                     let off = degrees_between(&cone.direction, &end);
                     assert!(off > cone.half_angle.to_degrees() + END_CLEARANCE_DEG - 1e-9);
                 }

@@ -125,12 +125,12 @@ pub fn run_statistics(
     verbose: bool,
 ) -> Result<StatsTable> {
     let reference = scenario
-        .keep_out
+        .cones
         .iter()
         .position(|c| c.name.eq_ignore_ascii_case("sun"))
         .unwrap_or(0);
     let reference_cone = scenario
-        .keep_out
+        .cones
         .get(reference)
         .map_or("-".to_string(), |c| c.name.clone());
     let mut rows = Vec::new();

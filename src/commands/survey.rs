@@ -170,7 +170,7 @@ fn row(file: &str, loaded: &crate::commands::load::Loaded, planned: &Planned) ->
         tf: plan.tf,
         guess_tf: guess.tf,
         angle_deg: loaded.scenario.slew_angle_deg(),
-        cones: loaded.scenario.keep_out.len(),
+        cones: loaded.scenario.cones.len(),
         stage_one_s: guess.elapsed_s,
         stage_two_s: planned.refine_s,
         total_s: guess.elapsed_s + planned.refine_s,

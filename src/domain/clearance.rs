@@ -13,7 +13,7 @@
 //! state, until the bound meets the goal, a sample itself intrudes by more, or the interval
 //! is [`MIN_FRACTION`] of the slew.
 
-use crate::domain::attitude::{dot, rotate, state_derivative, State, Vector3};
+use crate::domain::attitude::{dot, state_derivative, State, Vector3};
 use crate::domain::error::{Result, SlewError};
 use crate::domain::integrate::{integrate, Tolerance};
 use crate::domain::units::{ConeIntrusion, NormalisedSlew};
@@ -42,7 +42,7 @@ pub fn certified_intrusion(
     tolerance: f64,
     goal_deg: f64,
 ) -> Result<Vec<ConeIntrusion>> {
-    if slew.keep_out.is_empty() {
+    if slew.cones.is_empty() {
         return Ok(Vec::new());
     }
     let mut stops: Vec<f64> = (0..=FIRST_INTERVALS)
@@ -64,8 +64,8 @@ pub fn certified_intrusion(
     let samples: Vec<Sample> = stops.iter().copied().zip(states).collect();
     let bound = Bound::new(slew);
     let goal = goal_deg.to_radians();
-    let mut out = Vec::with_capacity(slew.keep_out.len());
-    for (k, cone) in slew.keep_out.iter().enumerate() {
+    let mut out = Vec::with_capacity(slew.cones.len());
+    for (k, cone) in slew.cones.iter().enumerate() {
         let mut worst = f64::NEG_INFINITY;
         for w in samples.windows(2) {
             let lower = examine(&bound, k, w[0], w[1], &run, goal, tf * MIN_FRACTION)?;
@@ -104,8 +104,8 @@ impl<'a> Bound<'a> {
     /// The clearance (radians, the angle from the axis less the half-angle) of cone `k` at
     /// state `x`, and that angle.
     fn clearance(&self, k: usize, x: &[f64; 7]) -> (f64, f64) {
-        let cone = &self.slew.keep_out[k];
-        let s = rotate(&State::from_slice(x).q, &self.slew.sensor_axis);
+        let cone = &self.slew.cones[k];
+        let s = cone.pointing(&State::from_slice(x).q);
         let theta = dot(&s, &cone.direction).clamp(-1.0, 1.0).acos();
         (theta - cone.half_angle, theta)
     }

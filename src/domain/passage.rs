@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::domain::attitude::{cross, dot, norm, unit, Vector3};
-use crate::domain::keep_out::KeepOut;
+use crate::domain::attitude::{cross, dot, norm, unit, Quaternion, Vector3};
+use crate::domain::cone::Cone;
 
 /// How a path passed one cone.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -22,23 +22,24 @@ pub struct Passage {
     pub sweep_deg: f64,
 }
 
-/// The passages of a sensor path (unit vectors, inertial) past every cone.
-pub fn passages(sensor: &[Vector3], cones: &[KeepOut]) -> Vec<Passage> {
-    let (Some(first), Some(last)) = (sensor.first(), sensor.last()) else {
+/// The passages of a path of unit attitudes past every cone, each of the cone's own body axis.
+pub fn passages(attitude: &[Quaternion], cones: &[Cone]) -> Vec<Passage> {
+    if attitude.is_empty() {
         return Vec::new();
-    };
-    let normal = great_circle_normal(first, last);
+    }
     cones
         .iter()
         .map(|cone| {
+            let path: Vec<Vector3> = attitude.iter().map(|q| cone.pointing(q)).collect();
+            let normal = great_circle_normal(&path[0], &path[path.len() - 1]);
             let d = &cone.direction;
-            let (closest, sep) = sensor
+            let (closest, sep) = path
                 .iter()
                 .map(|s| (s, cone.separation(s)))
                 .min_by(|a, b| a.1.total_cmp(&b.1))
                 .expect("non-empty path");
             let height = dot(closest, &normal) - dot(d, &normal);
-            let sweep = crate::domain::route::sweep(sensor, d);
+            let sweep = crate::domain::route::sweep(&path, d);
             Passage {
                 cone: cone.name.clone(),
                 side: if height >= 0.0 { "above" } else { "below" }.to_string(),
@@ -82,13 +83,20 @@ mod tests {
 
     #[test]
     fn above_and_below_the_sun_are_told_apart() {
-        let sun = KeepOut::new(
+        let sun = Cone::keep_out(
             "sun",
+            "sensor",
+            [1.0, 0.0, 0.0],
             unit(&[0.5, 3f64.sqrt() / 2.0, 0.0]),
             47f64.to_radians(),
         );
-        let up = passages(&path(60.0), std::slice::from_ref(&sun));
-        let down = passages(&path(-60.0), std::slice::from_ref(&sun));
+        let attitudes = |path: Vec<Vector3>| -> Vec<Quaternion> {
+            path.iter()
+                .map(crate::domain::route::tests::pointing_x_at)
+                .collect()
+        };
+        let up = passages(&attitudes(path(60.0)), std::slice::from_ref(&sun));
+        let down = passages(&attitudes(path(-60.0)), std::slice::from_ref(&sun));
         assert_eq!(up[0].side, "above");
         assert_eq!(down[0].side, "below");
         assert!(up[0].sweep_deg * down[0].sweep_deg < 0.0);

@@ -16,8 +16,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::domain::attitude::{cross, dot, norm, Quaternion, Vector3};
-use crate::domain::keep_out::KeepOut;
+use crate::domain::attitude::{cross, dot, norm, rotate, Quaternion, Vector3};
+use crate::domain::cone::Cone;
 
 /// The route of one path.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -28,38 +28,46 @@ pub struct Route {
     pub windings: Vec<i32>,
 }
 
-/// What a route is measured against: the scenario's start and target sensor directions and
-/// the reference arc's sweep about each cone's axis (computed once per scenario).
+/// What a route is measured against: each cone's body axis and direction, and the sweep
+/// about its direction of the great-circle arc from the axis's start direction to its target
+/// one (computed once per scenario; every cone constrains its own body axis).
 #[derive(Debug, Clone)]
 pub struct RouteFrame {
-    cones: Vec<(String, Vector3)>,
-    /// Sweep about each cone's axis along the reference great-circle arc, radians.
+    /// Per cone: name, body axis, direction (the keep-out form's, `domain::cone`).
+    cones: Vec<(String, Vector3, Vector3)>,
+    /// Sweep about each cone's direction along the reference great-circle arc, radians.
     reference: Vec<f64>,
 }
 
 impl RouteFrame {
-    /// The frame for a slew whose sensor starts at `start` and ends at `end` (unit, inertial).
-    pub fn new(start: &Vector3, end: &Vector3, cones: &[KeepOut]) -> Self {
-        let arc = great_circle_arc(start, end, 256);
+    /// The frame for a slew from attitude `initial` to `target`.
+    pub fn new(initial: &Quaternion, target: &Quaternion, cones: &[Cone]) -> Self {
         Self {
             cones: cones
                 .iter()
-                .map(|c| (c.name.clone(), c.direction))
+                .map(|c| (c.name.clone(), c.axis, c.direction))
                 .collect(),
-            reference: cones.iter().map(|c| sweep(&arc, &c.direction)).collect(),
+            reference: cones
+                .iter()
+                .map(|c| {
+                    let arc = great_circle_arc(&c.pointing(initial), &c.pointing(target), 256);
+                    sweep(&arc, &c.direction)
+                })
+                .collect(),
         }
     }
 
-    /// The route of a path: its sensor directions (unit, inertial) and its attitudes (any
-    /// sign each; the path is lifted to a continuous one here), sampled finely enough that
-    /// the sensor moves less than a quarter turn about any cone's axis between samples.
-    pub fn route(&self, sensor: &[Vector3], attitude: &[Quaternion]) -> Route {
+    /// The route of a path of attitudes (unit, any sign each; the path is lifted to a
+    /// continuous one here), sampled finely enough that every constrained axis moves less
+    /// than a quarter turn about any cone's direction between samples. No allocation.
+    pub fn route(&self, attitude: &[Quaternion]) -> Route {
         let windings = self
             .cones
             .iter()
             .zip(&self.reference)
-            .map(|((_, axis), reference)| {
-                ((sweep(sensor, axis) - reference) / std::f64::consts::TAU).round() as i32
+            .map(|((_, body, direction), reference)| {
+                let swept = sweep_along(attitude, body, direction);
+                ((swept - reference) / std::f64::consts::TAU).round() as i32
             })
             .collect();
         Route {
@@ -72,7 +80,7 @@ impl RouteFrame {
     /// sign of the sweep about the cone's axis), with extra turns as `name +1 turn`.
     pub fn describe(&self, route: &Route) -> String {
         let mut parts = vec![if route.long_way { "long" } else { "short" }.to_string()];
-        for (((name, _), reference), w) in
+        for (((name, _, _), reference), w) in
             self.cones.iter().zip(&self.reference).zip(&route.windings)
         {
             let sweep = reference + std::f64::consts::TAU * f64::from(*w);
@@ -105,17 +113,27 @@ impl Route {
 /// Total angle swept about `axis` by a path of unit vectors, radians (right-handed about the
 /// axis); steps through the axis itself (or its opposite) add nothing.
 pub fn sweep(path: &[Vector3], axis: &Vector3) -> f64 {
-    path.windows(2)
-        .map(|pair| {
-            let a = project_off(&pair[0], axis);
-            let b = project_off(&pair[1], axis);
-            if norm(&a) > 1e-9 && norm(&b) > 1e-9 {
-                dot(&cross(&a, &b), axis).atan2(dot(&a, &b))
-            } else {
-                0.0
-            }
-        })
+    path.windows(2).map(|pair| step(&pair[0], &pair[1], axis)).sum()
+}
+
+/// [`sweep`] of the body axis `body` carried by a path of attitudes, without building the
+/// path of directions.
+pub fn sweep_along(attitude: &[Quaternion], body: &Vector3, axis: &Vector3) -> f64 {
+    attitude
+        .windows(2)
+        .map(|pair| step(&rotate(&pair[0], body), &rotate(&pair[1], body), axis))
         .sum()
+}
+
+/// The signed angle about `axis` from `a` to `b`.
+fn step(a: &Vector3, b: &Vector3, axis: &Vector3) -> f64 {
+    let a = project_off(a, axis);
+    let b = project_off(b, axis);
+    if norm(&a) > 1e-9 && norm(&b) > 1e-9 {
+        dot(&cross(&a, &b), axis).atan2(dot(&a, &b))
+    } else {
+        0.0
+    }
 }
 
 /// Whether a path of attitudes, lifted to a continuous quaternion path (each sample's sign
@@ -170,9 +188,23 @@ fn great_circle_arc(a: &Vector3, b: &Vector3, n: usize) -> Vec<Vector3> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::domain::attitude::{from_axis_angle, unit};
+
+    /// The attitude that takes the body x axis to the unit `s` by the smallest rotation.
+    pub(crate) fn pointing_x_at(s: &Vector3) -> Quaternion {
+        let x = [1.0, 0.0, 0.0];
+        let n = cross(&x, s);
+        if norm(&n) < 1e-12 {
+            return [0.0, 0.0, 0.0, 1.0];
+        }
+        from_axis_angle(&unit(&n), dot(&x, s).clamp(-1.0, 1.0).acos())
+    }
+
+    fn attitudes(path: &[Vector3]) -> Vec<Quaternion> {
+        path.iter().map(pointing_x_at).collect()
+    }
 
     /// From azimuth 0 to 135 deg on the equator, bulging to `elevation_deg` at mid-path.
     fn path(elevation_deg: f64) -> Vec<Vector3> {
@@ -192,10 +224,12 @@ mod tests {
             .collect()
     }
 
-    fn sun(elevation_deg: f64) -> KeepOut {
+    fn sun(elevation_deg: f64) -> Cone {
         let (el, az) = (elevation_deg.to_radians(), 60f64.to_radians());
-        KeepOut::new(
+        Cone::keep_out(
             "sun",
+            "sensor",
+            [1.0, 0.0, 0.0],
             unit(&[el.cos() * az.cos(), el.cos() * az.sin(), el.sin()]),
             20f64.to_radians(),
         )
@@ -207,12 +241,12 @@ mod tests {
         // different paths above it are one route.
         let cone = sun(0.0);
         let (up, down, higher) = (path(40.0), path(-40.0), path(70.0));
-        let frame = RouteFrame::new(&up[0], up.last().unwrap(), std::slice::from_ref(&cone));
-        let q = rest_path(200);
+        let (start, end) = (pointing_x_at(&up[0]), pointing_x_at(up.last().unwrap()));
+        let frame = RouteFrame::new(&start, &end, std::slice::from_ref(&cone));
         let (a, b, c) = (
-            frame.route(&up, &q),
-            frame.route(&down, &q),
-            frame.route(&higher, &q),
+            frame.route(&attitudes(&up)),
+            frame.route(&attitudes(&down)),
+            frame.route(&attitudes(&higher)),
         );
         assert_ne!(a, b);
         assert_ne!(a.key(), b.key());
@@ -226,15 +260,12 @@ mod tests {
         // A cone above the arc: passing under it (the near side, along the arc) and over it
         // (round the far side) are two routes; under it at two heights is one.
         let cone = sun(35.0);
-        let frame = RouteFrame::new(
-            &path(0.0)[0],
-            path(0.0).last().unwrap(),
-            std::slice::from_ref(&cone),
-        );
-        let q = rest_path(200);
-        let near = frame.route(&path(0.0), &q);
-        let near_too = frame.route(&path(-30.0), &q);
-        let far = frame.route(&path(75.0), &q);
+        let arc = path(0.0);
+        let (start, end) = (pointing_x_at(&arc[0]), pointing_x_at(arc.last().unwrap()));
+        let frame = RouteFrame::new(&start, &end, std::slice::from_ref(&cone));
+        let near = frame.route(&attitudes(&arc));
+        let near_too = frame.route(&attitudes(&path(-30.0)));
+        let far = frame.route(&attitudes(&path(75.0)));
         assert_eq!(near, near_too);
         assert_eq!(near.windings, vec![0]);
         assert_ne!(near, far);
@@ -266,9 +297,9 @@ mod tests {
             .map(|(i, q)| if i % 3 == 1 { q.map(|x| -x) } else { *q })
             .collect();
         assert!(long_way(&flipped));
-        let frame = RouteFrame::new(&[1.0, 0.0, 0.0], &[0.0, 1.0, 0.0], &[]);
-        let a = frame.route(&[], &short);
-        let b = frame.route(&[], &long);
+        let frame = RouteFrame::new(&short[0], &short[100], &[]);
+        let a = frame.route(&short);
+        let b = frame.route(&long);
         assert_ne!(a.key(), b.key());
         assert_eq!(frame.describe(&b), "long");
     }

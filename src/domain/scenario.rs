@@ -10,11 +10,15 @@ use serde::Deserialize;
 use serde_json::Value;
 
 use crate::domain::attitude::{
-    angle_between, from_axis_angle, norm, rotate, unit, Quaternion, Vector3,
+    angle_between, from_axis_angle, norm, rotate, Quaternion, Vector3,
 };
 use crate::domain::error::{Result, SlewError};
 use crate::domain::json::{parse_strict, read_strict};
-use crate::domain::keep_out::KeepOut;
+use crate::domain::cone::Cone;
+use crate::domain::pointing::{
+    direction, ends_clear, object_paths, pointing, ConeFile, KeepInFile, PointingFile, Sensor,
+    SensorFile,
+};
 
 /// The widest spread of the principal inertias, and of the torque limits, as a ratio of the
 /// largest to the smallest: past it the normalised problem is so badly scaled that its
@@ -63,6 +67,10 @@ struct ScenarioFile {
     sensor_axis: Option<[f64; 3]>,
     #[serde(default)]
     keep_out: Vec<ConeFile>,
+    #[serde(default)]
+    sensors: Option<Vec<SensorFile>>,
+    #[serde(default)]
+    keep_in: Vec<KeepInFile>,
     final_time: FinalTimeFile,
     #[serde(default)]
     ipso: Option<Value>,
@@ -83,14 +91,6 @@ struct AttitudeFile {
     angle_deg: Option<f64>,
     #[serde(default)]
     rates: Option<[f64; 3]>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ConeFile {
-    name: String,
-    direction: [f64; 3],
-    half_angle_deg: f64,
 }
 
 #[derive(Deserialize)]
@@ -123,10 +123,13 @@ pub struct Scenario {
     pub initial_rates: Vector3,
     /// Final body rates (rad per time unit).
     pub final_rates: Vector3,
-    /// Unit sensor axis in the body frame.
+    /// The first sensor's unit axis in the body frame: the one whose inertial direction the
+    /// `sensor` series of guesses and plans follow.
     pub sensor_axis: Vector3,
-    /// Keep-out cones in inertial coordinates.
-    pub keep_out: Vec<KeepOut>,
+    /// The sensors, then the keep-in entries' axes (`domain::pointing`).
+    pub sensors: Vec<Sensor>,
+    /// Every pointing constraint, keep-out and keep-in, in the one form of `domain::cone`.
+    pub cones: Vec<Cone>,
     /// Bounds on the final time.
     pub final_time: (f64, f64),
     /// Stage-one settings, kept as given for stage one to read (`stage_one::IpsoSettings`).
@@ -193,10 +196,8 @@ fn require_objects(file: &str, raw: &Value) -> Result<()> {
             object(key.to_string(), v)?;
         }
     }
-    if let Some(cones) = raw.get("keep_out").and_then(Value::as_array) {
-        for (i, c) in cones.iter().enumerate() {
-            object(format!("keep_out[{i}]"), c)?;
-        }
+    for (field, v) in object_paths(raw) {
+        object(field, v)?;
     }
     Ok(())
 }
@@ -217,11 +218,16 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
     let torque_limit = torque_limit(file, &f.torque_limit)?;
     let (initial, initial_rates) = attitude(file, "initial", &f.initial)?;
     let (target, final_rates) = attitude(file, "target", &f.target)?;
-    let sensor_axis = match f.sensor_axis {
-        Some(a) => direction(file, "sensor_axis", a)?,
-        None => [1.0, 0.0, 0.0],
-    };
-    let keep_out = cones(file, &f.keep_out)?;
+    let constraints = pointing(
+        file,
+        PointingFile {
+            sensor_axis: f.sensor_axis,
+            keep_out: &f.keep_out,
+            sensors: f.sensors.as_deref(),
+            keep_in: &f.keep_in,
+            raw: &raw,
+        },
+    )?;
     let (lo, hi) = (f.final_time.min, f.final_time.max);
     for (field, v) in [("final_time.min", lo), ("final_time.max", hi)] {
         if !(v.is_finite() && v > 0.0) {
@@ -256,7 +262,12 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
         hi,
     )?;
 
-    let scenario = Scenario {
+    ends_clear(
+        file,
+        &constraints,
+        [("initial", &initial), ("target", &target)],
+    )?;
+    Ok(Scenario {
         file: file.to_string(),
         name: f.name,
         description: f.description,
@@ -267,57 +278,15 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
         target,
         initial_rates,
         final_rates,
-        sensor_axis,
-        keep_out,
+        sensor_axis: constraints.sensors[0].axis,
+        sensors: constraints.sensors,
+        cones: constraints.cones,
         final_time: (lo, hi),
         ipso: f.ipso,
         lgl: f.lgl,
         reference: f.reference,
         raw,
-    };
-    for (which, q) in [("initial", &scenario.initial), ("target", &scenario.target)] {
-        let s = scenario.sensor_direction(q);
-        for (i, cone) in scenario.keep_out.iter().enumerate() {
-            if cone.intrusion_deg(&s) > 0.0 {
-                return Err(err(
-                    &format!("keep_out[{i}]"),
-                    format!(
-                        "infeasible scenario: the {which} sensor direction lies inside the \
-                         '{}' cone ({:.3} deg from its axis, half-angle {:.3} deg)",
-                        cone.name,
-                        cone.separation(&s).to_degrees(),
-                        cone.half_angle.to_degrees()
-                    ),
-                ));
-            }
-        }
-    }
-    Ok(scenario)
-}
-
-/// The keep-out cones: named, a non-zero direction, a half-angle strictly inside (0, 90) deg.
-fn cones(file: &str, cones: &[ConeFile]) -> Result<Vec<KeepOut>> {
-    let err = |field: &str, message: String| SlewError::input(file, field, message);
-    let mut keep_out = Vec::with_capacity(cones.len());
-    for (i, cone) in cones.iter().enumerate() {
-        let field = format!("keep_out[{i}]");
-        if cone.name.trim().is_empty() {
-            return Err(err(
-                &format!("{field}.name"),
-                "expected a non-empty name".into(),
-            ));
-        }
-        let d = direction(file, &format!("{field}.direction"), cone.direction)?;
-        let a = cone.half_angle_deg;
-        if !(a.is_finite() && a > 0.0 && a < 90.0) {
-            return Err(err(
-                &format!("{field}.half_angle_deg"),
-                format!("expected an angle strictly between 0 and 90 degrees, got {a}"),
-            ));
-        }
-        keep_out.push(KeepOut::new(&cone.name, d, a.to_radians()));
-    }
-    Ok(keep_out)
+    })
 }
 
 /// The problem in normalised units stays within the ranges the solvers are accurate in:
@@ -510,25 +479,6 @@ fn torque_limit(file: &str, value: &Value) -> Result<Vector3> {
             format!("{expected}, got {other}"),
         )),
     }
-}
-
-fn direction(file: &str, field: &str, v: [f64; 3]) -> Result<Vector3> {
-    if v.iter().any(|x| !x.is_finite()) {
-        return Err(SlewError::input(
-            file,
-            field,
-            format!("expected finite numbers, got {v:?}"),
-        ));
-    }
-    let n = norm(&v);
-    if n < 1e-12 {
-        return Err(SlewError::input(
-            file,
-            field,
-            format!("expected a non-zero direction, got {v:?}"),
-        ));
-    }
-    Ok(unit(&v))
 }
 
 fn attitude(file: &str, field: &str, a: &AttitudeFile) -> Result<(Quaternion, Vector3)> {

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::domain::attitude::{Quaternion, Vector3};
-use crate::domain::keep_out::KeepOut;
+use crate::domain::cone::Cone;
 use crate::domain::scenario::{reference_scales, Scenario};
 
 /// Conversion between the scenario's units and the solvers' normalised ones.
@@ -76,10 +76,10 @@ pub struct NormalisedSlew {
     pub initial_rates: Vector3,
     /// Final rates, normalised.
     pub final_rates: Vector3,
-    /// Sensor axis in the body frame.
+    /// The first sensor's axis in the body frame (the `sensor` series of trajectories).
     pub sensor_axis: Vector3,
-    /// Keep-out cones (inertial).
-    pub keep_out: Vec<KeepOut>,
+    /// Every pointing constraint (`domain::cone`), each on its own body axis.
+    pub cones: Vec<Cone>,
     /// Final-time bounds, normalised.
     pub final_time: (f64, f64),
     /// The conversion back to scenario units.
@@ -99,7 +99,7 @@ impl NormalisedSlew {
             initial_rates: per(&scenario.initial_rates, 1.0 / scaling.time),
             final_rates: per(&scenario.final_rates, 1.0 / scaling.time),
             sensor_axis: scenario.sensor_axis,
-            keep_out: scenario.keep_out.clone(),
+            cones: scenario.cones.clone(),
             final_time: (
                 scenario.final_time.0 / scaling.time,
                 scenario.final_time.1 / scaling.time,
@@ -121,7 +121,8 @@ pub struct Trajectory {
     pub rates: Vec<Vector3>,
     /// Control torques.
     pub torques: Vec<Vector3>,
-    /// Sensor axis in inertial coordinates.
+    /// The first sensor's axis in inertial coordinates (every cone's own axis follows from
+    /// `quaternion`).
     pub sensor: Vec<Vector3>,
 }
 
@@ -191,13 +192,14 @@ impl Violations {
         }
         let mut cone_penalty = 0.0;
         let cone_intrusion_deg = slew
-            .keep_out
+            .cones
             .iter()
             .map(|cone| {
                 let mut worst_deg = f64::NEG_INFINITY;
-                for s in &trajectory.sensor {
-                    cone_penalty += cone.excess(s);
-                    worst_deg = worst_deg.max(cone.intrusion_deg(s));
+                for q in &trajectory.quaternion {
+                    let s = cone.pointing_normalised(q);
+                    cone_penalty += cone.excess(&s);
+                    worst_deg = worst_deg.max(cone.intrusion_deg(&s));
                 }
                 ConeIntrusion {
                     name: cone.name.clone(),

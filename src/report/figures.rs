@@ -18,22 +18,27 @@ pub fn write_figures(folder: &str, scenario: &Scenario, guess: &Guess, plan: &Pl
 
 /// The sensor path on the sky map and the sphere, and the torques.
 fn paths(folder: &str, scenario: &Scenario, guess: &Guess, plan: &Plan) -> Result<()> {
+    let paths = plots::sensor_paths(
+        &scenario.sensors,
+        &[
+            ("refined plan", &plan.quaternion, &plan.sensor),
+            (
+                "stage-one guess",
+                &guess.samples.quaternion,
+                &guess.samples.sensor,
+            ),
+        ],
+    );
     let sky = plots::sky_map(
         &format!("{}: sensor path on the sky", scenario.name),
-        &scenario.keep_out,
-        &[
-            ("refined plan", &plan.sensor),
-            ("stage-one guess", &guess.samples.sensor),
-        ],
+        &scenario.cones,
+        &plots::as_drawn(&paths),
     );
     write_atomic(&format!("{folder}/sky.svg"), &sky)?;
     let sphere = plots::sphere_view(
         &format!("{}: sensor path on the celestial sphere", scenario.name),
-        &scenario.keep_out,
-        &[
-            ("refined plan", &plan.sensor),
-            ("stage-one guess", &guess.samples.sensor),
-        ],
+        &scenario.cones,
+        &plots::as_drawn(&paths),
     );
     write_atomic(&format!("{folder}/sphere.svg"), &sphere)?;
     let limit = scenario.torque_limit.iter().cloned().fold(0.0, f64::max);

@@ -97,12 +97,11 @@ impl DirectShooting {
     }
 
     fn cone_excess(&self, e: &Quaternion) -> f64 {
-        let s = rotate(e, &self.slew.sensor_axis);
         let n = norm(e);
         self.slew
-            .keep_out
+            .cones
             .iter()
-            .map(|c| (dot(&s, &c.direction) / (n * n) - c.cos_half_angle).max(0.0))
+            .map(|c| (dot(&rotate(e, &c.axis), &c.direction) / (n * n) - c.cos_half_angle).max(0.0))
             .sum()
     }
 }

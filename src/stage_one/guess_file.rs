@@ -186,10 +186,12 @@ impl Guess {
                 ),
             ),
             (
-                "keep_out",
-                own.keep_out.len() != scenario.keep_out.len()
-                    || own.keep_out.iter().zip(&scenario.keep_out).any(|(a, b)| {
-                        !close(&a.direction, &b.direction)
+                "keep_out` / `sensors` / `keep_in",
+                own.cones.len() != scenario.cones.len()
+                    || own.cones.iter().zip(&scenario.cones).any(|(a, b)| {
+                        a.kind != b.kind
+                            || !close(&a.axis, &b.axis)
+                            || !close(&a.direction, &b.direction)
                             || !close(&[a.half_angle], &[b.half_angle])
                     }),
             ),

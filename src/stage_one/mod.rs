@@ -267,7 +267,7 @@ fn assemble(
             samples: sample_violations,
             dense: dense_violations,
         },
-        passages: passages(&dense.sensor, &slew.keep_out),
+        passages: passages(&dense.quaternion, &slew.cones),
         route: String::new(),
         routes: Vec::new(),
         control_points,

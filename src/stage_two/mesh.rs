@@ -4,7 +4,7 @@
 
 use slew_lgl::{Mesh, OcpSolution, SegmentLengths};
 
-use crate::domain::attitude::{norm, rotate, State};
+use crate::domain::attitude::{norm, State};
 use crate::domain::units::NormalisedSlew;
 
 /// A torque sign change between nodes whose larger value is below this share of the largest
@@ -81,10 +81,10 @@ pub(crate) fn worst_intrusion(slew: &NormalisedSlew, s: &OcpSolution, factor: us
             let (x, _) = s.sample(s.tf * i as f64 / count as f64);
             let q = State::from_slice(&x).q;
             let n = norm(&q);
-            let sensor = rotate(&[q[0] / n, q[1] / n, q[2] / n, q[3] / n], &slew.sensor_axis);
-            slew.keep_out
+            let q = [q[0] / n, q[1] / n, q[2] / n, q[3] / n];
+            slew.cones
                 .iter()
-                .map(|c| c.intrusion_deg(&sensor))
+                .map(|c| c.intrusion_deg(&c.pointing(&q)))
                 .fold(f64::NEG_INFINITY, f64::max)
         })
         .fold(f64::NEG_INFINITY, f64::max)

@@ -300,14 +300,10 @@ pub(crate) fn assemble_plan(
         cone_clearance_deg: clearance,
         cone_clearance_executed_deg: clearance_executed,
         cone_clearance_certified_deg: certified,
-        passages: passages(&executed_path.sensor, &slew.keep_out),
+        passages: passages(&executed_path.quaternion, &slew.cones),
         route: {
-            let frame = RouteFrame::new(
-                &rotate(&slew.initial, &slew.sensor_axis),
-                &rotate(&slew.target, &slew.sensor_axis),
-                &slew.keep_out,
-            );
-            frame.describe(&frame.route(&executed_path.sensor, &executed_path.quaternion))
+            let frame = RouteFrame::new(&slew.initial, &slew.target, &slew.cones);
+            frame.describe(&frame.route(&executed_path.quaternion))
         },
         routes: Vec::new(),
         guess,

@@ -14,7 +14,8 @@ use crate::domain::units::NormalisedSlew;
 pub struct AttitudeProblem {
     inertia: Vector3,
     torque_limit: Vector3,
-    sensor_axis: Vector3,
+    /// Per cone, the constrained body axis `b` and the direction `d` of `d . R(e) b`.
+    cone_sensors: Vec<Vector3>,
     cone_axes: Vec<Vector3>,
     cone_bound: Vec<f64>,
     initial: [f64; 7],
@@ -37,16 +38,17 @@ impl AttitudeProblem {
         Self {
             inertia: slew.inertia,
             torque_limit: slew.torque_limit,
-            sensor_axis: slew.sensor_axis,
-            cone_axes: slew.keep_out.iter().map(|c| c.direction).collect(),
+            cone_sensors: slew.cones.iter().map(|c| c.axis).collect(),
+            cone_axes: slew.cones.iter().map(|c| c.direction).collect(),
             cone_bound: slew
-                .keep_out
+                .cones
                 .iter()
                 .enumerate()
                 .map(|(k, c)| {
                     let margin_deg = margins_deg.get(k).copied().unwrap_or(0.0);
+                    // A margin widens the keep-out form; past a half turn nothing is left.
                     (c.half_angle + margin_deg.to_radians())
-                        .min(std::f64::consts::FRAC_PI_2)
+                        .min(std::f64::consts::PI)
                         .cos()
                 })
                 .collect(),
@@ -164,16 +166,16 @@ impl OptimalControlProblem for AttitudeProblem {
     }
 
     fn path(&self, x: &[f64], _u: &[f64], g: &mut [f64]) {
-        for (p, d) in self.cone_axes.iter().enumerate() {
-            g[p] = cone_form(&x[3..7], d, &self.sensor_axis).0 - self.cone_bound[p];
+        for (p, (d, b)) in self.cone_axes.iter().zip(&self.cone_sensors).enumerate() {
+            g[p] = cone_form(&x[3..7], d, b).0 - self.cone_bound[p];
         }
     }
 
     fn path_jacobian(&self, x: &[f64], _u: &[f64], gx: &mut [f64], gu: &mut [f64]) {
         gx.fill(0.0);
         gu.fill(0.0);
-        for (p, d) in self.cone_axes.iter().enumerate() {
-            let (_, grad) = cone_form(&x[3..7], d, &self.sensor_axis);
+        for (p, (d, b)) in self.cone_axes.iter().zip(&self.cone_sensors).enumerate() {
+            let (_, grad) = cone_form(&x[3..7], d, b);
             gx[p * 7 + 3..p * 7 + 7].copy_from_slice(&grad);
         }
     }
@@ -204,9 +206,10 @@ mod tests {
             "t.json",
             r#"{"name": "t", "inertia": [1.5, 2.0, 3.2], "torque_limit": [1, 0.8, 1.2],
             "initial": {"quaternion": [0, 0, 0, 1]}, "target": {"axis": [0, 0, 1], "angle_deg": 135},
-            "sensor_axis": [0.6, 0.8, 0],
-            "keep_out": [{"name": "sun", "direction": [-0.5, 0.866, 0.3], "half_angle_deg": 20},
-                         {"name": "earth", "direction": [0, 0, -1], "half_angle_deg": 30}],
+            "sensors": [{"name": "telescope", "axis": [0.6, 0.8, 0],
+                "keep_out": [{"name": "sun", "direction": [-0.5, 0.866, 0.3], "half_angle_deg": 20}]}],
+            "keep_in": [{"name": "antenna", "axis": [0.2, 0, 1], "direction": [0.3, 0, 1],
+                "half_angle_deg": 60}],
             "final_time": {"min": 1, "max": 9}}"#,
         )
         .unwrap();
@@ -264,15 +267,18 @@ mod tests {
     }
 
     #[test]
-    fn cone_gradients_match_central_differences_and_the_sensor() {
+    fn cone_gradients_match_central_differences_and_each_cones_axis() {
+        // A keep-out cone of one sensor and a keep-in cone of another body axis.
         let p = problem();
         let h = 1e-6;
         for (x, u) in points() {
             let mut g = [0.0; 2];
             p.path(&x, &u, &mut g);
             let q = [x[3], x[4], x[5], x[6]];
-            let s = crate::domain::attitude::rotate(&q, &p.sensor_axis);
-            assert!((g[0] + p.cone_bound[0] - dot(&s, &p.cone_axes[0])).abs() < 1e-12);
+            for k in 0..2 {
+                let s = crate::domain::attitude::rotate(&q, &p.cone_sensors[k]);
+                assert!((g[k] + p.cone_bound[k] - dot(&s, &p.cone_axes[k])).abs() < 1e-12);
+            }
             let mut gx = [0.0; 14];
             let mut gu = [0.0; 6];
             p.path_jacobian(&x, &u, &mut gx, &mut gu);

@@ -104,7 +104,7 @@ pub fn explore(
         iterations: 0,
         qp_solves: 0,
     };
-    let margins = vec![settings.cone_margin_deg; slew.keep_out.len()];
+    let margins = vec![settings.cone_margin_deg; slew.cones.len()];
     let first = passes.solve(
         &Mesh::uniform(settings.segments, settings.nodes),
         "uniform",

@@ -19,7 +19,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::domain::attitude::{conjugate, multiply, norm, rotate, state_derivative};
+use crate::domain::attitude::{conjugate, multiply, norm, state_derivative};
 use crate::domain::units::NormalisedSlew;
 use crate::stage_two::switched::SwitchedTorque;
 
@@ -370,9 +370,8 @@ fn worst_intrusion(structure: &Structure, p: &[f64], margins: &[f64]) -> f64 {
     structure.integrate(p, &mut |x| {
         let n = norm(&x[3..7]);
         let q = [x[3] / n, x[4] / n, x[5] / n, x[6] / n];
-        let sensor = rotate(&q, &slew.sensor_axis);
-        for (cone, margin) in slew.keep_out.iter().zip(margins) {
-            worst = worst.max(cone.intrusion_deg(&sensor) + margin);
+        for (cone, margin) in slew.cones.iter().zip(margins) {
+            worst = worst.max(cone.intrusion_deg(&cone.pointing(&q)) + margin);
         }
     });
     worst

@@ -303,7 +303,7 @@ fn unconstrained_bound(
     ipso: &slew::stage_one::IpsoSettings,
     lgl: &slew::stage_two::LglSettings,
 ) -> Result<Option<f64>> {
-    if scenario.keep_out.is_empty() {
+    if scenario.cones.is_empty() {
         return Ok(None);
     }
     eprintln!(
@@ -311,7 +311,7 @@ fn unconstrained_bound(
         scenario.name
     );
     let mut free = scenario.clone();
-    free.keep_out.clear();
+    free.cones.clear();
     let free_guess = stage_one::run(&free, Method::Inverse, ipso, &mut ())?;
     let plan = refine(
         &free,
@@ -330,23 +330,35 @@ fn write_figures(
     f_plan: &Plan,
     g_plan: &Plan,
 ) -> Result<()> {
-    let paths: [(&str, &[slew::domain::attitude::Vector3]); 3] = [
-        ("F: refined from no guess", &f_plan.sensor),
-        ("G: refined from the stage-one guess", &g_plan.sensor),
-        ("stage-one guess", &guess.samples.sensor),
-    ];
+    let paths = crate::report::plots::sensor_paths(
+        &scenario.sensors,
+        &[
+            ("F: refined from no guess", &f_plan.quaternion, &f_plan.sensor),
+            (
+                "G: refined from the stage-one guess",
+                &g_plan.quaternion,
+                &g_plan.sensor,
+            ),
+            (
+                "stage-one guess",
+                &guess.samples.quaternion,
+                &guess.samples.sensor,
+            ),
+        ],
+    );
+    let paths = crate::report::plots::as_drawn(&paths);
     let sky = crate::report::plots::sky_map(
         &format!(
             "{}: sensor path on the sky, F (no guess) and G (stage-one guess)",
             scenario.name
         ),
-        &scenario.keep_out,
+        &scenario.cones,
         &paths,
     );
     crate::report::write::write_atomic(&format!("{out_dir}/sky.svg"), &sky)?;
     let sphere = crate::report::plots::sphere_view(
         &format!("{}: F and G on the celestial sphere", scenario.name),
-        &scenario.keep_out,
+        &scenario.cones,
         &paths,
     );
     crate::report::write::write_atomic(&format!("{out_dir}/sphere.svg"), &sphere)?;

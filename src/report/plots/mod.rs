@@ -8,8 +8,9 @@ mod sphere;
 
 use std::fmt::Write;
 
-use slew::domain::attitude::{cross, unit, Vector3};
-use slew::domain::keep_out::KeepOut;
+use slew::domain::attitude::{cross, rotate, unit, Quaternion, Vector3};
+use slew::domain::pointing::Sensor;
+use slew::domain::cone::{Cone, ConeKind};
 
 pub(super) const WIDTH: f64 = 900.0;
 pub(super) const HEIGHT: f64 = 480.0;
@@ -61,7 +62,7 @@ pub(super) fn pieces(points: &[Vector3]) -> Vec<String> {
 }
 
 /// The outline of a cone: the circle at its half-angle from its axis.
-pub(super) fn cone_outline(cone: &KeepOut) -> Vec<Vector3> {
+pub(super) fn cone_outline(cone: &Cone) -> Vec<Vector3> {
     let d = cone.direction;
     let helper = if d[2].abs() < 0.9 {
         [0.0, 0.0, 1.0]
@@ -80,6 +81,21 @@ pub(super) fn cone_outline(cone: &KeepOut) -> Vec<Vector3> {
         .collect()
 }
 
+/// A cone's label: its name and half-angle as the file gave them, "keep in" for a keep-in
+/// cone (drawn as the same circle, `domain::cone`).
+pub(super) fn cone_label(cone: &Cone) -> String {
+    let (_, half_angle) = cone.as_given();
+    match cone.kind {
+        ConeKind::KeepOut => format!("{} ({half_angle:.0} deg)", cone.name),
+        ConeKind::KeepIn => format!("{} (keep in {half_angle:.0} deg)", cone.name),
+    }
+}
+
+/// Where a cone's label goes: the direction the file gave.
+pub(super) fn cone_centre(cone: &Cone) -> Vector3 {
+    cone.as_given().0
+}
+
 /// The SVG's opening: size, title and background.
 pub(super) fn header(title: &str) -> String {
     format!(
@@ -96,6 +112,45 @@ pub(super) fn escape(text: &str) -> String {
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
+}
+
+/// The paths to draw for several series of attitudes `(label, quaternions, first sensor's
+/// directions)`: with one sensor its directions under each label, as they are; with several,
+/// every sensor's path under each series, labelled `sensor: label`, each in its own colour.
+pub fn sensor_paths(
+    sensors: &[Sensor],
+    series: &[(&str, &[Quaternion], &[Vector3])],
+) -> Vec<(String, Vec<Vector3>)> {
+    if sensors.len() <= 1 {
+        return series
+            .iter()
+            .map(|(label, _, first)| (label.to_string(), first.to_vec()))
+            .collect();
+    }
+    let mut out = Vec::new();
+    for sensor in sensors {
+        for (label, attitude, _) in series {
+            let path = attitude
+                .iter()
+                .map(|q| unit(&rotate(&unit4(q), &sensor.axis)))
+                .collect();
+            out.push((format!("{}: {label}", sensor.name), path));
+        }
+    }
+    out
+}
+
+fn unit4(q: &Quaternion) -> Quaternion {
+    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
+    q.map(|v| v / n)
+}
+
+/// `(label, path)` pairs as the plots take them.
+pub fn as_drawn(paths: &[(String, Vec<Vector3>)]) -> Vec<(&str, &[Vector3])> {
+    paths
+        .iter()
+        .map(|(l, p)| (l.as_str(), p.as_slice()))
+        .collect()
 }
 
 pub use series::{lines, torques};

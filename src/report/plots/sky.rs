@@ -3,16 +3,16 @@
 use std::fmt::Write;
 
 use slew::domain::attitude::Vector3;
-use slew::domain::keep_out::KeepOut;
+use slew::domain::cone::Cone;
 
 use super::{
-    az_el, cone_outline, escape, header, pieces, to_px, CONE_COLOURS, HEIGHT, LEFT, PATH_COLOURS,
+    az_el, cone_centre, cone_label, cone_outline, escape, header, pieces, to_px, CONE_COLOURS, HEIGHT, LEFT, PATH_COLOURS,
     PLOT_H, PLOT_W, TOP,
 };
 
 /// The sky map: every cone outlined and labelled, every `(label, sensor path)` drawn, start
 /// and end marked.
-pub fn sky_map(title: &str, cones: &[KeepOut], paths: &[(&str, &[Vector3])]) -> String {
+pub fn sky_map(title: &str, cones: &[Cone], paths: &[(&str, &[Vector3])]) -> String {
     let mut s = header(title);
     grid(&mut s);
     draw_cones(&mut s, cones);
@@ -65,7 +65,7 @@ fn grid(s: &mut String) {
 }
 
 /// Every cone outlined and labelled.
-fn draw_cones(s: &mut String, cones: &[KeepOut]) {
+fn draw_cones(s: &mut String, cones: &[Cone]) {
     for (i, cone) in cones.iter().enumerate() {
         let colour = CONE_COLOURS[i % CONE_COLOURS.len()];
         for piece in pieces(&cone_outline(cone)) {
@@ -75,12 +75,12 @@ fn draw_cones(s: &mut String, cones: &[KeepOut]) {
                 escape(&cone.name)
             );
         }
-        let (x, y) = to_px(az_el(&cone.direction).0, az_el(&cone.direction).1);
+        let (az, el) = az_el(&cone_centre(cone));
+        let (x, y) = to_px(az, el);
         let _ = write!(
             s,
-            r#"<text x="{x:.1}" y="{y:.1}" text-anchor="middle" font-size="13" fill="{colour}">{} ({:.0} deg)</text>"#,
-            escape(&cone.name),
-            cone.half_angle.to_degrees()
+            r#"<text x="{x:.1}" y="{y:.1}" text-anchor="middle" font-size="13" fill="{colour}">{}</text>"#,
+            escape(&cone_label(cone)),
         );
     }
 }

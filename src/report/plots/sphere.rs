@@ -4,11 +4,11 @@
 use std::fmt::Write;
 
 use slew::domain::attitude::{cross, dot, unit, Vector3};
-use slew::domain::keep_out::KeepOut;
+use slew::domain::cone::Cone;
 
 use super::{
-    cone_outline, escape, header, CONE_COLOURS, HEIGHT, LEFT, PATH_COLOURS, PLOT_H, PLOT_W, TOP,
-    WIDTH,
+    cone_centre, cone_label, cone_outline, escape, header, CONE_COLOURS, HEIGHT, LEFT,
+    PATH_COLOURS, PLOT_H, PLOT_W, TOP, WIDTH,
 };
 
 /// The view: from the direction of the paths' mean (so the manoeuvre faces the reader),
@@ -100,7 +100,7 @@ fn circle(f: &dyn Fn(f64) -> Vector3) -> Vec<Vector3> {
 /// The celestial sphere seen from outside, in orthographic projection, from the direction of
 /// the paths' mean, tilted up by 25 deg. Front halves solid, far halves dashed and faint; a
 /// latitude-longitude grid every 30 deg.
-pub fn sphere_view(title: &str, cones: &[KeepOut], paths: &[(&str, &[Vector3])]) -> String {
+pub fn sphere_view(title: &str, cones: &[Cone], paths: &[(&str, &[Vector3])]) -> String {
     let v = View::towards(paths);
     let mut s = header(title);
     let _ = write!(
@@ -149,7 +149,7 @@ fn grid(s: &mut String, v: &View) {
 }
 
 /// Every cone outlined (far side dashed), labelled where it faces the reader, and listed.
-fn draw_cones(s: &mut String, v: &View, cones: &[KeepOut]) {
+fn draw_cones(s: &mut String, v: &View, cones: &[Cone]) {
     for (i, cone) in cones.iter().enumerate() {
         let colour = CONE_COLOURS[i % CONE_COLOURS.len()];
         for (front, points) in v.sides(&cone_outline(cone)) {
@@ -160,8 +160,9 @@ fn draw_cones(s: &mut String, v: &View, cones: &[KeepOut]) {
                 style(front)
             );
         }
-        if dot(&cone.direction, &v.view) >= 0.0 {
-            let (x, y) = v.project(&cone.direction);
+        let centre = cone_centre(cone);
+        if dot(&centre, &v.view) >= 0.0 {
+            let (x, y) = v.project(&centre);
             let _ = write!(
                 s,
                 r#"<text x="{x:.1}" y="{y:.1}" text-anchor="middle" font-size="13" fill="{colour}">{}</text>"#,
@@ -171,11 +172,10 @@ fn draw_cones(s: &mut String, v: &View, cones: &[KeepOut]) {
         // The legend names every cone, those on the far side too.
         let _ = write!(
             s,
-            r#"<text x="{:.1}" y="{:.1}" font-size="13" fill="{colour}">{} cone ({:.0} deg)</text>"#,
+            r#"<text x="{:.1}" y="{:.1}" font-size="13" fill="{colour}">{}</text>"#,
             WIDTH - 160.0,
             TOP + 18.0 + 18.0 * i as f64,
-            escape(&cone.name),
-            cone.half_angle.to_degrees()
+            escape(&cone_label(cone)),
         );
     }
 }

@@ -39,13 +39,13 @@ impl InverseDynamics {
                 }
             }
             let mut torques = [[0.0f64; LANES]; 3];
-            let mut sensors = [[0.0f64; LANES]; 3];
+            let mut rotations = [[0.0f64; 4]; LANES];
             for lane in 0..LANES {
                 let state = self.relative_state(&angles[lane]);
                 for i in 0..3 {
                     torques[i][lane] = state.torques[i];
-                    sensors[i][lane] = state.sensor[i];
                 }
+                rotations[lane] = state.rotation;
             }
             for i in 0..3 {
                 for lane in 0..LANES {
@@ -53,11 +53,21 @@ impl InverseDynamics {
                         mask[lane] * (torques[i][lane].abs() - self.torque_limit[i]).max(0.0);
                 }
             }
-            for (d, c) in self.cone_axes.iter().zip(&self.cone_cos) {
+            for group in &self.cone_groups {
+                let mut sensors = [[0.0f64; LANES]; 3];
                 for lane in 0..LANES {
-                    let dot =
-                        sensors[0][lane] * d[0] + sensors[1][lane] * d[1] + sensors[2][lane] * d[2];
-                    cone_excess[lane] += mask[lane] * (dot - c).max(0.0);
+                    let s = rotate(&rotations[lane], &group.axis);
+                    for i in 0..3 {
+                        sensors[i][lane] = s[i];
+                    }
+                }
+                for (d, c) in &group.cones {
+                    for lane in 0..LANES {
+                        let dot = sensors[0][lane] * d[0]
+                            + sensors[1][lane] * d[1]
+                            + sensors[2][lane] * d[2];
+                        cone_excess[lane] += mask[lane] * (dot - c).max(0.0);
+                    }
                 }
             }
         }

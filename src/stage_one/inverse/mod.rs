@@ -101,6 +101,29 @@ pub struct RelativeState {
     pub sensor: Vector3,
 }
 
+/// The cones of one body axis, for the kernel.
+struct ConeGroup {
+    axis: Vector3,
+    cones: Vec<(Vector3, f64)>,
+}
+
+/// The cones of `slew` grouped by body axis, directions relative to the initial attitude.
+fn cone_groups(slew: &NormalisedSlew) -> Vec<ConeGroup> {
+    let to_initial = crate::domain::attitude::conjugate(&slew.initial);
+    let mut groups: Vec<ConeGroup> = Vec::new();
+    for c in &slew.cones {
+        let entry = (rotate(&to_initial, &c.direction), c.cos_half_angle);
+        match groups.iter_mut().find(|g| g.axis == c.axis) {
+            Some(g) => g.cones.push(entry),
+            None => groups.push(ConeGroup {
+                axis: c.axis,
+                cones: vec![entry],
+            }),
+        }
+    }
+    groups
+}
+
 /// The inverse-dynamics fitness of one slew.
 pub struct InverseDynamics {
     spline: ClampedCubic,
@@ -114,10 +137,11 @@ pub struct InverseDynamics {
     sensor_axis: Vector3,
     inertia: Vector3,
     torque_limit: Vector3,
-    /// Cone axes in the initial attitude's frame (`R(q0)^T d`) and `cos` of their half-angles,
-    /// so the kernel needs the sensor only relative to the start.
-    cone_axes: Vec<Vector3>,
-    cone_cos: Vec<f64>,
+    /// The cones grouped by the body axis they constrain (in the scenario's order within a
+    /// group): per axis, every cone's direction in the initial attitude's frame
+    /// (`R(q0)^T d`) and `cos` of its half-angle, so the kernel turns each axis once per sample
+    /// and needs it only relative to the start.
+    cone_groups: Vec<ConeGroup>,
     weights: Weights,
     time_bounds: (f64, f64),
     /// What routes are measured against (inertial frame).
@@ -139,7 +163,6 @@ impl InverseDynamics {
         let samples = spline
             .tabulate(&crate::domain::units::uniform_parameters(sample_count))
             .expect("parameters in [0, 1]");
-        let to_initial = crate::domain::attitude::conjugate(&slew.initial);
         // At theta = 0 the axis has no effect on the attitude or its rates, so the axis
         // splines may start anywhere: starting them at the eigenaxis (alpha = beta = 0 in the
         // eigenaxis frame) puts the eigenaxis slew (every axis control point zero) at the
@@ -157,34 +180,23 @@ impl InverseDynamics {
             sensor_axis: slew.sensor_axis,
             inertia: slew.inertia,
             torque_limit: slew.torque_limit,
-            cone_axes: slew
-                .keep_out
-                .iter()
-                .map(|c| rotate(&to_initial, &c.direction))
-                .collect(),
-            cone_cos: slew.keep_out.iter().map(|c| c.cos_half_angle).collect(),
+            cone_groups: cone_groups(slew),
             weights,
             time_bounds: slew.final_time,
-            route_frame: RouteFrame::new(
-                &rotate(&slew.initial, &slew.sensor_axis),
-                &rotate(&slew.target, &slew.sensor_axis),
-                &slew.keep_out,
-            ),
+            route_frame: RouteFrame::new(&slew.initial, &slew.target, &slew.cones),
         }
     }
 
     /// The route of a particle's path past the cones (`domain::route`), from
     /// `ROUTE_SAMPLES` samples; no allocation.
     pub fn route(&self, particle: &[f64]) -> Route {
-        let mut sensor = [[0.0; 3]; ROUTE_SAMPLES];
         let mut attitude = [[0.0; 4]; ROUTE_SAMPLES];
-        for (i, (s, q)) in sensor.iter_mut().zip(attitude.iter_mut()).enumerate() {
+        for (i, q) in attitude.iter_mut().enumerate() {
             let u = i as f64 / (ROUTE_SAMPLES - 1) as f64;
             let state = self.relative_state(&self.angles_at(particle, u));
             *q = multiply(&self.initial, &state.rotation);
-            *s = rotate(&self.initial, &state.sensor);
         }
-        self.route_frame.route(&sensor, &attitude)
+        self.route_frame.route(&attitude)
     }
 
     /// The frame routes are read in, to describe them.
