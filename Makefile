@@ -36,9 +36,10 @@ rooms:
 	python3 tools/check_rooms.py stages/lgl/src
 	python3 tools/check_rooms.py stages/swarm/src
 
-# The plans of every fixture (`slew pipeline` on fixtures/cases and fixtures/random, and `make
-# pipeline`) against the recorded fingerprints: tf, status, switch times, segments, executed
-# plan, to 1e-12 on the processor they were recorded on (1e-6 elsewhere, as the tool says).
+# The plans of every fixture (`slew pipeline` on fixtures/cases, fixtures/random and
+# fixtures/mission, and `make pipeline`) against the recorded fingerprints: tf, status, switch
+# times, segments, executed plan, to 1e-12 on the processor they were recorded on (1e-6
+# elsewhere, as the tool says).
 # After a change that is meant to change plans, `make regression-record` and
 # say why in the commit.
 REGRESSION := $(OUT)/regression
@@ -47,7 +48,7 @@ regression: regression-run
 
 regression-run: build
 	@rm -rf $(REGRESSION) && mkdir -p $(REGRESSION)
-	@$(SLEW) pipeline fixtures/cases fixtures/random --out-dir $(REGRESSION)/fixtures > $(REGRESSION)/log.txt 2>&1
+	@$(SLEW) pipeline fixtures/cases fixtures/random fixtures/mission --out-dir $(REGRESSION)/fixtures > $(REGRESSION)/log.txt 2>&1
 	@$(MAKE) -s pipeline OUT=$(REGRESSION)/make_pipeline >> $(REGRESSION)/log.txt 2>&1
 
 regression-record: regression-run

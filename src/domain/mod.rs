@@ -4,12 +4,13 @@
 
 pub mod attitude;
 pub mod clearance;
+pub mod cone;
 pub mod error;
 pub mod integrate;
 pub mod json;
-pub mod cone;
 pub mod passage;
 pub mod pointing;
+pub mod rate_limit;
 pub mod route;
 pub mod scenario;
 pub mod start;

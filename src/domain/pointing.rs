@@ -126,7 +126,15 @@ pub(crate) fn pointing(file: &str, f: PointingFile) -> Result<Pointing> {
                 axis,
             });
             let label = |cone: &str| cone.to_string();
-            keep_out(file, &mut out, f.keep_out, SHORTHAND_SENSOR, axis, "", label)?;
+            keep_out(
+                file,
+                &mut out,
+                f.keep_out,
+                SHORTHAND_SENSOR,
+                axis,
+                "",
+                label,
+            )?;
         }
     }
     for (i, entry) in f.keep_in.iter().enumerate() {
@@ -179,8 +187,13 @@ fn keep_out(
                 format!("expected an angle strictly between 0 and 90 degrees, got {a}"),
             ));
         }
-        out.cones
-            .push(Cone::keep_out(&label(&name), sensor, axis, d, a.to_radians()));
+        out.cones.push(Cone::keep_out(
+            &label(&name),
+            sensor,
+            axis,
+            d,
+            a.to_radians(),
+        ));
         out.fields.push(field);
     }
     Ok(())
@@ -351,11 +364,15 @@ mod tests {
         ];
         for (text, field, words) in cases {
             let e = Scenario::parse("t.json", &text).unwrap_err().to_string();
-            assert!(e.starts_with("t.json") && e.contains(field), "{e} should name {field}");
+            assert!(
+                e.starts_with("t.json") && e.contains(field),
+                "{e} should name {field}"
+            );
             assert!(e.contains(words), "{e} should say {words}");
         }
         let empty = TWO_SENSORS.replace(
-            &TWO_SENSORS[TWO_SENSORS.find("\"sensors\"").unwrap()..TWO_SENSORS.find("\"keep_in\"").unwrap()],
+            &TWO_SENSORS[TWO_SENSORS.find("\"sensors\"").unwrap()
+                ..TWO_SENSORS.find("\"keep_in\"").unwrap()],
             "\"sensors\": [],\n        ",
         );
         let e = Scenario::parse("t.json", &empty).unwrap_err().to_string();

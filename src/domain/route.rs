@@ -113,7 +113,9 @@ impl Route {
 /// Total angle swept about `axis` by a path of unit vectors, radians (right-handed about the
 /// axis); steps through the axis itself (or its opposite) add nothing.
 pub fn sweep(path: &[Vector3], axis: &Vector3) -> f64 {
-    path.windows(2).map(|pair| step(&pair[0], &pair[1], axis)).sum()
+    path.windows(2)
+        .map(|pair| step(&pair[0], &pair[1], axis))
+        .sum()
 }
 
 /// [`sweep`] of the body axis `body` carried by a path of attitudes, without building the

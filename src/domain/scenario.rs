@@ -9,16 +9,15 @@
 use serde::Deserialize;
 use serde_json::Value;
 
-use crate::domain::attitude::{
-    angle_between, from_axis_angle, norm, rotate, Quaternion, Vector3,
-};
+use crate::domain::attitude::{angle_between, from_axis_angle, norm, rotate, Quaternion, Vector3};
+use crate::domain::cone::Cone;
 use crate::domain::error::{Result, SlewError};
 use crate::domain::json::{parse_strict, read_strict};
-use crate::domain::cone::Cone;
 use crate::domain::pointing::{
     direction, ends_clear, object_paths, pointing, ConeFile, KeepInFile, PointingFile, Sensor,
     SensorFile,
 };
+use crate::domain::rate_limit::{rate_limit, rates_allowed, RateLimit};
 
 /// The widest spread of the principal inertias, and of the torque limits, as a ratio of the
 /// largest to the smallest: past it the normalised problem is so badly scaled that its
@@ -71,6 +70,8 @@ struct ScenarioFile {
     sensors: Option<Vec<SensorFile>>,
     #[serde(default)]
     keep_in: Vec<KeepInFile>,
+    #[serde(default)]
+    rate_limit: Option<Value>,
     final_time: FinalTimeFile,
     #[serde(default)]
     ipso: Option<Value>,
@@ -130,6 +131,8 @@ pub struct Scenario {
     pub sensors: Vec<Sensor>,
     /// Every pointing constraint, keep-out and keep-in, in the one form of `domain::cone`.
     pub cones: Vec<Cone>,
+    /// The bound on the body rates, rad per time unit, if any.
+    pub rate_limit: Option<RateLimit>,
     /// Bounds on the final time.
     pub final_time: (f64, f64),
     /// Stage-one settings, kept as given for stage one to read (`stage_one::IpsoSettings`).
@@ -267,6 +270,24 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
         &constraints,
         [("initial", &initial), ("target", &target)],
     )?;
+    let rate_limit = match &f.rate_limit {
+        Some(v) => {
+            let (i_ref, m_ref) = reference_scales(&inertia, &torque_limit);
+            let range = (
+                (i_ref / m_ref).sqrt(),
+                1.0 / NORMALISED_TIME_RANGE.1,
+                MAX_NORMALISED_RATE,
+            );
+            Some(rates_allowed(
+                file,
+                rate_limit(file, v)?,
+                range,
+                [&initial_rates, &final_rates],
+                (angle_between(&initial, &target), hi),
+            )?)
+        }
+        None => None,
+    };
     Ok(Scenario {
         file: file.to_string(),
         name: f.name,
@@ -281,6 +302,7 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
         sensor_axis: constraints.sensors[0].axis,
         sensors: constraints.sensors,
         cones: constraints.cones,
+        rate_limit,
         final_time: (lo, hi),
         ipso: f.ipso,
         lgl: f.lgl,

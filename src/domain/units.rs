@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::domain::attitude::{Quaternion, Vector3};
 use crate::domain::cone::Cone;
+use crate::domain::rate_limit::RateLimit;
 use crate::domain::scenario::{reference_scales, Scenario};
 
 /// Conversion between the scenario's units and the solvers' normalised ones.
@@ -80,6 +81,8 @@ pub struct NormalisedSlew {
     pub sensor_axis: Vector3,
     /// Every pointing constraint (`domain::cone`), each on its own body axis.
     pub cones: Vec<Cone>,
+    /// The rate limit, normalised (rad per normalised time unit).
+    pub rate_limit: Option<RateLimit>,
     /// Final-time bounds, normalised.
     pub final_time: (f64, f64),
     /// The conversion back to scenario units.
@@ -100,6 +103,7 @@ impl NormalisedSlew {
             final_rates: per(&scenario.final_rates, 1.0 / scaling.time),
             sensor_axis: scenario.sensor_axis,
             cones: scenario.cones.clone(),
+            rate_limit: scenario.rate_limit.map(|l| l.scaled(scaling.time)),
             final_time: (
                 scenario.final_time.0 / scaling.time,
                 scenario.final_time.1 / scaling.time,
@@ -174,7 +178,13 @@ pub struct Violations {
     pub worst_torque_excess: Vector3,
     /// Worst intrusion per cone.
     pub cone_intrusion_deg: Vec<ConeIntrusion>,
-    /// No torque excess and no cone intrusion at the samples.
+    /// With a rate limit: `sum over samples of` its excess (`RateLimit::excess`), normalised.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_penalty: Option<f64>,
+    /// With a rate limit: the largest share of it used at a sample (above 1 exceeds it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_limit_usage: Option<f64>,
+    /// No torque excess, no cone intrusion and no rate above the limit at the samples.
     pub feasible: bool,
 }
 
@@ -207,6 +217,14 @@ impl Violations {
                 }
             })
             .collect();
+        let rates = slew.rate_limit.map(|limit| {
+            trajectory
+                .rates
+                .iter()
+                .fold((0.0, 0.0f64), |(sum, worst), w| {
+                    (sum + limit.excess(w), worst.max(limit.usage(w)))
+                })
+        });
         Self {
             samples: trajectory.t.len(),
             tf: trajectory.t.last().copied().unwrap_or(0.0) * slew.scaling.time,
@@ -214,7 +232,11 @@ impl Violations {
             cone_penalty,
             worst_torque_excess: worst,
             cone_intrusion_deg,
-            feasible: torque_penalty == 0.0 && cone_penalty == 0.0,
+            rate_penalty: rates.map(|r| r.0),
+            rate_limit_usage: rates.map(|r| r.1),
+            feasible: torque_penalty == 0.0
+                && cone_penalty == 0.0
+                && rates.is_none_or(|r| r.0 == 0.0),
         }
     }
 }

@@ -122,6 +122,7 @@ impl Objective for DirectShooting {
         let mut x = [w0[0], w0[1], w0[2], e0[0], e0[1], e0[2], e0[3]];
         let inertia = &self.slew.inertia;
         let mut cone = self.cone_excess(&e0);
+        let mut rate = 0.0;
         for step in 0..self.steps {
             let u0 = self.stage_torque(particle, 2 * step);
             let um = self.stage_torque(particle, 2 * step + 1);
@@ -135,6 +136,9 @@ impl Objective for DirectShooting {
             }
             if (step + 1) % self.steps_per_sample == 0 {
                 cone += self.cone_excess(&State::from_slice(&x).q);
+                if let Some(limit) = &self.slew.rate_limit {
+                    rate += limit.excess(&[x[0], x[1], x[2]]);
+                }
             }
         }
         let e = State::from_slice(&x).q;
@@ -148,7 +152,9 @@ impl Objective for DirectShooting {
         // feasibility-first comparison from ever weighing tf.
         Fitness {
             cost: self.weights.time * tf + self.end_weight * (attitude_error + rate_error),
-            violation: self.weights.cone * cone,
+            // The torque is bounded by construction; the rate limit is priced as the inverse
+            // method prices it, with the torque weight (0 without a limit: unchanged).
+            violation: self.weights.cone * cone + self.weights.torque * rate,
         }
     }
 }

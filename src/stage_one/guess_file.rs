@@ -185,6 +185,7 @@ impl Guess {
                     &[scenario.final_time.0, scenario.final_time.1],
                 ),
             ),
+            ("rate_limit", own.rate_limit != scenario.rate_limit),
             (
                 "keep_out` / `sensors` / `keep_in",
                 own.cones.len() != scenario.cones.len()

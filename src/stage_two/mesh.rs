@@ -57,6 +57,67 @@ pub fn switch_times(solution: &OcpSolution) -> Vec<f64> {
     merged
 }
 
+/// A node whose rate uses at least this share of the rate limit is on a constrained arc (a
+/// coast at the limit): a coarse first mesh smears the corners where the coast begins and
+/// ends, and its nodes there use 98 to 99.9 % of the limit.
+const ON_LIMIT: f64 = 0.99;
+
+/// The joints of the next mesh: the switch times, and under a rate limit the junctions of
+/// every arc at the limit (a coast), where the torque jumps from a bang to the gyroscopic
+/// torque that holds the rate, with the sign changes inside such an arc dropped: there the
+/// torque is small and of any sign, and its sign changes are no switches. Without a rate
+/// limit, [`switch_times`].
+pub(crate) fn mesh_joints(slew: &NormalisedSlew, solution: &OcpSolution) -> Vec<f64> {
+    let switches = switch_times(solution);
+    let Some(limit) = slew.rate_limit else {
+        return switches;
+    };
+    let mut on: Vec<bool> = solution
+        .states
+        .iter()
+        .map(|x| limit.usage(&[x[0], x[1], x[2]]) >= ON_LIMIT)
+        .collect();
+    // A node a little below the limit between two on it (a coarse segment's interior node
+    // near a joint) does not split the arc.
+    for i in 1..on.len().saturating_sub(1) {
+        if on[i - 1] && on[i + 1] {
+            on[i] = true;
+        }
+    }
+    let mut arcs: Vec<(f64, f64)> = Vec::new();
+    let mut i = 0;
+    while i < on.len() {
+        if !on[i] {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i + 1 < on.len() && on[i + 1] {
+            i += 1;
+        }
+        if i > start {
+            arcs.push((solution.times[start], solution.times[i]));
+        }
+        i += 1;
+    }
+    let tf = solution.tf;
+    let margin = SWITCH_MERGE_FRACTION * tf;
+    let mut joints: Vec<f64> = switches
+        .into_iter()
+        .filter(|t| !arcs.iter().any(|(a, b)| *t > a - margin && *t < b + margin))
+        .collect();
+    for (a, b) in arcs {
+        for t in [a, b] {
+            if t > margin && t < tf - margin {
+                joints.push(t);
+            }
+        }
+    }
+    joints.sort_by(f64::total_cmp);
+    joints.dedup_by(|a, b| (*a - *b).abs() < margin);
+    joints
+}
+
 /// A mesh of free segments between the switch times, `nodes` nodes each.
 pub(crate) fn arc_mesh(switches: &[f64], tf: f64, nodes: usize) -> Mesh {
     let mut edges = vec![0.0];

@@ -28,6 +28,11 @@ pub const CONE_TOLERANCE_DEG: f64 = 0.05;
 /// issue 13's goal). The path itself is integrated far more accurately (tolerance 1e-10).
 pub const CERTIFIED_GOAL_DEG: f64 = 1e-4;
 
+/// A plan whose command table's path uses more than this share above its rate limit at a
+/// sample of the dense grid is not feasible: the nodes keep the limit exactly, and between
+/// them the path may rise above it by this much (a gyro's range is never known better).
+pub const RATE_TOLERANCE: f64 = 1e-3;
+
 /// One solve of the refinement.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -148,6 +153,10 @@ pub struct Plan {
     /// it), or measures an intrusion to within 1e-4 deg (absent in plans written before it).
     #[serde(default)]
     pub cone_clearance_certified_deg: Vec<ConeIntrusion>,
+    /// With a rate limit: the largest share of it the command table's path uses on the dense
+    /// grid (at most `1 + RATE_TOLERANCE` in a feasible plan).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_limit_usage: Option<f64>,
     /// Which way round each cone.
     pub passages: Vec<Passage>,
     /// The executed path's route (`domain::route`): `short` or `long`, then the side of each
@@ -237,6 +246,20 @@ pub(crate) fn assemble_plan(
         CERTIFIED_GOAL_DEG,
     )?;
     let (executed_path, interpolated) = dense_paths(slew, &s, &interpolant, &execution, settings)?;
+    let rate_limit_usage = match slew.rate_limit {
+        Some(limit) => {
+            let stops: Vec<f64> = executed_path.t.clone();
+            let (states, _) =
+                propagate(slew, &|t| command.at(t), &stops, settings.verify_tolerance)?;
+            Some(
+                states
+                    .iter()
+                    .map(|x| limit.usage(&[x[0], x[1], x[2]]))
+                    .fold(0.0, f64::max),
+            )
+        }
+        None => None,
+    };
     let clearance = Violations::measure(&interpolated, slew).cone_intrusion_deg;
     let clearance_executed = Violations::measure(&executed_path, slew).cone_intrusion_deg;
     let within = |c: &[ConeIntrusion]| c.iter().all(|c| c.worst_deg <= CONE_TOLERANCE_DEG);
@@ -252,6 +275,7 @@ pub(crate) fn assemble_plan(
         feasible: within(&clearance)
             && within(&clearance_executed)
             && certified.iter().all(|c| c.worst_deg <= CERTIFIED_GOAL_DEG)
+            && rate_limit_usage.is_none_or(|u| u <= 1.0 + RATE_TOLERANCE)
             && verified,
         verified,
         scenario_file: scenario.file.clone(),
@@ -300,6 +324,7 @@ pub(crate) fn assemble_plan(
         cone_clearance_deg: clearance,
         cone_clearance_executed_deg: clearance_executed,
         cone_clearance_certified_deg: certified,
+        rate_limit_usage,
         passages: passages(&executed_path.quaternion, &slew.cones),
         route: {
             let frame = RouteFrame::new(&slew.initial, &slew.target, &slew.cones);

@@ -57,7 +57,12 @@ impl Passes<'_> {
             let mut optimised: Vec<Optimised> = tried
                 .iter()
                 .filter_map(|bang| optimise(self.slew, bang, from.tf, margins))
-                .filter(|o| o.worst_intrusion_deg < 0.0 && o.tf >= lower && o.tf <= upper)
+                .filter(|o| {
+                    o.worst_intrusion_deg < 0.0
+                        && o.worst_rate_usage <= 1.0
+                        && o.tf >= lower
+                        && o.tf <= upper
+                })
                 .collect();
             optimised.sort_by(|a, b| a.tf.total_cmp(&b.tf));
             let mut next = Vec::new();

@@ -8,6 +8,7 @@ use slew_lgl::{OptimalControlProblem, ProblemBounds};
 use crate::domain::attitude::{
     cross, dot, quaternion_rate, rate_derivative, Quaternion, State, Vector3,
 };
+use crate::domain::rate_limit::RateLimit;
 use crate::domain::units::NormalisedSlew;
 
 /// The slew as an optimal-control problem.
@@ -18,6 +19,9 @@ pub struct AttitudeProblem {
     cone_sensors: Vec<Vector3>,
     cone_axes: Vec<Vector3>,
     cone_bound: Vec<f64>,
+    /// The rate limit, normalised: per axis as bounds on the rate states, on the norm as the
+    /// path row `|w|^2 / l^2 - 1 <= 0` after the cones' rows.
+    rate_limit: Option<RateLimit>,
     initial: [f64; 7],
     target: [f64; 7],
     final_time: (f64, f64),
@@ -52,6 +56,7 @@ impl AttitudeProblem {
                         .cos()
                 })
                 .collect(),
+            rate_limit: slew.rate_limit,
             initial: [w0[0], w0[1], w0[2], e0[0], e0[1], e0[2], e0[3]],
             target: [
                 wf[0],
@@ -162,12 +167,16 @@ impl OptimalControlProblem for AttitudeProblem {
     }
 
     fn path_count(&self) -> usize {
-        self.cone_axes.len()
+        self.cone_axes.len() + usize::from(matches!(self.rate_limit, Some(RateLimit::Norm(_))))
     }
 
     fn path(&self, x: &[f64], _u: &[f64], g: &mut [f64]) {
         for (p, (d, b)) in self.cone_axes.iter().zip(&self.cone_sensors).enumerate() {
             g[p] = cone_form(&x[3..7], d, b).0 - self.cone_bound[p];
+        }
+        if let Some(RateLimit::Norm(l)) = self.rate_limit {
+            // Scaled by l^2 so the row is of order one whatever the limit.
+            g[self.cone_axes.len()] = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) / (l * l) - 1.0;
         }
     }
 
@@ -178,15 +187,25 @@ impl OptimalControlProblem for AttitudeProblem {
             let (_, grad) = cone_form(&x[3..7], d, b);
             gx[p * 7 + 3..p * 7 + 7].copy_from_slice(&grad);
         }
+        if let Some(RateLimit::Norm(l)) = self.rate_limit {
+            let p = self.cone_axes.len();
+            for i in 0..3 {
+                gx[p * 7 + i] = 2.0 * x[i] / (l * l);
+            }
+        }
     }
 
     fn bounds(&self) -> ProblemBounds {
         let t = self.torque_limit;
-        // Rates and quaternion components are unbounded: the SQP's proximal term keeps its
-        // steps finite, and every bound row costs the QP time.
+        // Rates and quaternion components are unbounded but for a per-axis rate limit: the
+        // SQP's proximal term keeps its steps finite, and every bound row costs the QP time.
+        let mut state_upper = vec![f64::INFINITY; 7];
+        if let Some(RateLimit::PerAxis(l)) = self.rate_limit {
+            state_upper[..3].copy_from_slice(&l);
+        }
         ProblemBounds {
-            state_lower: vec![f64::NEG_INFINITY; 7],
-            state_upper: vec![f64::INFINITY; 7],
+            state_lower: state_upper.iter().map(|v| -v).collect(),
+            state_upper,
             control_lower: vec![-t[0], -t[1], -t[2]],
             control_upper: t.to_vec(),
             initial_state: self.initial.iter().map(|v| Some(*v)).collect(),
@@ -210,6 +229,7 @@ mod tests {
                 "keep_out": [{"name": "sun", "direction": [-0.5, 0.866, 0.3], "half_angle_deg": 20}]}],
             "keep_in": [{"name": "antenna", "axis": [0.2, 0, 1], "direction": [0.3, 0, 1],
                 "half_angle_deg": 60}],
+            "rate_limit": 0.7,
             "final_time": {"min": 1, "max": 9}}"#,
         )
         .unwrap();
@@ -267,34 +287,57 @@ mod tests {
     }
 
     #[test]
-    fn cone_gradients_match_central_differences_and_each_cones_axis() {
-        // A keep-out cone of one sensor and a keep-in cone of another body axis.
+    fn path_gradients_match_central_differences_and_each_cones_axis() {
+        // A keep-out cone of one sensor, a keep-in cone of another body axis, and the norm
+        // rate limit's row.
         let p = problem();
+        assert_eq!(p.path_count(), 3);
         let h = 1e-6;
         for (x, u) in points() {
-            let mut g = [0.0; 2];
+            let mut g = [0.0; 3];
             p.path(&x, &u, &mut g);
             let q = [x[3], x[4], x[5], x[6]];
             for k in 0..2 {
                 let s = crate::domain::attitude::rotate(&q, &p.cone_sensors[k]);
                 assert!((g[k] + p.cone_bound[k] - dot(&s, &p.cone_axes[k])).abs() < 1e-12);
             }
-            let mut gx = [0.0; 14];
-            let mut gu = [0.0; 6];
+            let l = 0.7 * (3.2f64 / 1.2).sqrt(); // the limit in normalised units
+            let w2 = x[0] * x[0] + x[1] * x[1] + x[2] * x[2];
+            assert!((g[2] - (w2 / (l * l) - 1.0)).abs() < 1e-12);
+            let mut gx = [0.0; 21];
+            let mut gu = [0.0; 9];
             p.path_jacobian(&x, &u, &mut gx, &mut gu);
             for c in 0..7 {
                 let (mut xp, mut xm) = (x, x);
                 xp[c] += h;
                 xm[c] -= h;
-                let (mut gp, mut gm) = ([0.0; 2], [0.0; 2]);
+                let (mut gp, mut gm) = ([0.0; 3], [0.0; 3]);
                 p.path(&xp, &u, &mut gp);
                 p.path(&xm, &u, &mut gm);
-                for r in 0..2 {
+                for r in 0..3 {
                     let fd = (gp[r] - gm[r]) / (2.0 * h);
                     assert!((fd - gx[r * 7 + c]).abs() < 1e-8, "dg{r}/dx{c}");
                 }
             }
             assert!(gu.iter().all(|v| *v == 0.0));
         }
+    }
+
+    #[test]
+    fn a_per_axis_rate_limit_bounds_the_rate_states() {
+        let s = Scenario::parse(
+            "t.json",
+            r#"{"name": "t", "inertia": [2, 2, 2], "torque_limit": 2,
+            "initial": {"quaternion": [0, 0, 0, 1]}, "target": {"axis": [0, 0, 1], "angle_deg": 90},
+            "rate_limit": [0.1, 0.2, 0.3], "final_time": {"min": 1, "max": 90}}"#,
+        )
+        .unwrap();
+        let p = AttitudeProblem::new(&NormalisedSlew::new(&s), &[], &[0.0, 0.0, 0.0, 1.0]);
+        assert_eq!(p.path_count(), 0);
+        let b = p.bounds();
+        // The time unit is sqrt(2 / 2) = 1: the limits are as written.
+        assert_eq!(&b.state_upper[..3], &[0.1, 0.2, 0.3]);
+        assert_eq!(&b.state_lower[..3], &[-0.1, -0.2, -0.3]);
+        assert!(b.state_upper[3..].iter().all(|v| v.is_infinite()));
     }
 }

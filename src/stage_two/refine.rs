@@ -10,7 +10,7 @@ use crate::domain::error::{Result, SlewError};
 use crate::domain::scenario::Scenario;
 use crate::domain::start::Start;
 use crate::domain::units::NormalisedSlew;
-use crate::stage_two::mesh::{arc_mesh, switch_times, worst_intrusion};
+use crate::stage_two::mesh::{arc_mesh, mesh_joints, worst_intrusion};
 use crate::stage_two::plan::{assemble_plan, PassLog, Plan, CONE_TOLERANCE_DEG, EXTREMAL_METHOD};
 use crate::stage_two::problem::AttitudeProblem;
 use crate::stage_two::settings::LglSettings;
@@ -346,7 +346,11 @@ impl Passes<'_> {
             if !settings.switch_refinement || from.status == SqpStatus::Infeasible || self.late() {
                 break;
             }
-            let mesh = arc_mesh(&switch_times(&from), from.tf, settings.nodes_per_arc);
+            let mesh = arc_mesh(
+                &mesh_joints(self.slew, &from),
+                from.tf,
+                settings.nodes_per_arc,
+            );
             let sampled = |s: f64| from.sample(s * from.tf);
             let last = pass == settings.switch_passes;
             let refined = self.solve(
@@ -370,7 +374,9 @@ impl Passes<'_> {
             if converged || best.outcome.solution.status != SqpStatus::Converged {
                 best.outcome = refined.clone();
             }
-            if converged {
+            // Under a rate limit a converged pass is read again: the first solve smears the
+            // coast's corners (rate_limited.json: 50.288, then 50.23600; analytic 50.23599).
+            if converged && self.slew.rate_limit.is_none() {
                 break;
             }
             from = refined.solution;

@@ -70,6 +70,8 @@ pub struct Optimised {
     /// The worst cone intrusion (degrees, cone `k` widened by `margins[k]`) at the
     /// integration's steps: negative is clear. `NEG_INFINITY` without cones.
     pub worst_intrusion_deg: f64,
+    /// The largest share of the rate limit used at the integration's steps (0 without one).
+    pub worst_rate_usage: f64,
 }
 
 /// The structure: which axis each parameter belongs to, first signs and limits.
@@ -266,7 +268,7 @@ pub fn optimise(
                 return None;
             }
             let torque = structure.torque(&p);
-            let worst_intrusion_deg = worst_intrusion(&structure, &p, margins);
+            let (worst_intrusion_deg, worst_rate_usage) = worst_intrusion(&structure, &p, margins);
             return Some(Optimised {
                 torque,
                 tf: p[n - 1],
@@ -275,6 +277,7 @@ pub fn optimise(
                 iterations: iteration,
                 multipliers: std::array::from_fn(|i| lambda[i]),
                 worst_intrusion_deg,
+                worst_rate_usage,
             });
         }
         if iteration == MAX_NEWTON {
@@ -363,18 +366,23 @@ fn minimum_along_constraints(hessian: &DMatrix<f64>, jacobian: &DMatrix<f64>) ->
         .all(|&e| e >= -1e-6 * scale)
 }
 
-/// The worst intrusion (degrees) into the widened cones at the integration's steps.
-fn worst_intrusion(structure: &Structure, p: &[f64], margins: &[f64]) -> f64 {
+/// The worst intrusion (degrees) into the widened cones at the integration's steps, and the
+/// largest share of the rate limit used there.
+fn worst_intrusion(structure: &Structure, p: &[f64], margins: &[f64]) -> (f64, f64) {
     let slew = structure.slew;
     let mut worst = f64::NEG_INFINITY;
+    let mut usage = 0.0f64;
     structure.integrate(p, &mut |x| {
         let n = norm(&x[3..7]);
         let q = [x[3] / n, x[4] / n, x[5] / n, x[6] / n];
         for (cone, margin) in slew.cones.iter().zip(margins) {
             worst = worst.max(cone.intrusion_deg(&cone.pointing(&q)) + margin);
         }
+        if let Some(limit) = &slew.rate_limit {
+            usage = usage.max(limit.usage(&[x[0], x[1], x[2]]));
+        }
     });
-    worst
+    (worst, usage)
 }
 
 #[cfg(test)]

@@ -333,7 +333,11 @@ fn write_figures(
     let paths = crate::report::plots::sensor_paths(
         &scenario.sensors,
         &[
-            ("F: refined from no guess", &f_plan.quaternion, &f_plan.sensor),
+            (
+                "F: refined from no guess",
+                &f_plan.quaternion,
+                &f_plan.sensor,
+            ),
             (
                 "G: refined from the stage-one guess",
                 &g_plan.quaternion,

@@ -9,8 +9,8 @@ mod sphere;
 use std::fmt::Write;
 
 use slew::domain::attitude::{cross, rotate, unit, Quaternion, Vector3};
-use slew::domain::pointing::Sensor;
 use slew::domain::cone::{Cone, ConeKind};
+use slew::domain::pointing::Sensor;
 
 pub(super) const WIDTH: f64 = 900.0;
 pub(super) const HEIGHT: f64 = 480.0;

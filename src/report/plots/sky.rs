@@ -6,8 +6,8 @@ use slew::domain::attitude::Vector3;
 use slew::domain::cone::Cone;
 
 use super::{
-    az_el, cone_centre, cone_label, cone_outline, escape, header, pieces, to_px, CONE_COLOURS, HEIGHT, LEFT, PATH_COLOURS,
-    PLOT_H, PLOT_W, TOP,
+    az_el, cone_centre, cone_label, cone_outline, escape, header, pieces, to_px, CONE_COLOURS,
+    HEIGHT, LEFT, PATH_COLOURS, PLOT_H, PLOT_W, TOP,
 };
 
 /// The sky map: every cone outlined and labelled, every `(label, sensor path)` drawn, start

@@ -40,12 +40,22 @@ impl InverseDynamics {
             }
             let mut torques = [[0.0f64; LANES]; 3];
             let mut rotations = [[0.0f64; 4]; LANES];
+            let mut rates = [[0.0f64; 3]; LANES];
             for lane in 0..LANES {
                 let state = self.relative_state(&angles[lane]);
                 for i in 0..3 {
                     torques[i][lane] = state.torques[i];
                 }
                 rotations[lane] = state.rotation;
+                rates[lane] = state.rates;
+            }
+            // The rate limit is priced like the torque limit (issue 14: "stage one prices it
+            // like the torque limit"); without one nothing is added, so those sums are
+            // unchanged to the bit.
+            if let Some(limit) = &self.rate_limit {
+                for lane in 0..LANES {
+                    torque_excess[lane] += mask[lane] * limit.excess(&rates[lane]);
+                }
             }
             for i in 0..3 {
                 for lane in 0..LANES {

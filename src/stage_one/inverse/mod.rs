@@ -142,6 +142,8 @@ pub struct InverseDynamics {
     /// (`R(q0)^T d`) and `cos` of its half-angle, so the kernel turns each axis once per sample
     /// and needs it only relative to the start.
     cone_groups: Vec<ConeGroup>,
+    /// The rate limit, normalised, priced with the torque excess.
+    rate_limit: Option<crate::domain::rate_limit::RateLimit>,
     weights: Weights,
     time_bounds: (f64, f64),
     /// What routes are measured against (inertial frame).
@@ -181,6 +183,7 @@ impl InverseDynamics {
             inertia: slew.inertia,
             torque_limit: slew.torque_limit,
             cone_groups: cone_groups(slew),
+            rate_limit: slew.rate_limit,
             weights,
             time_bounds: slew.final_time,
             route_frame: RouteFrame::new(&slew.initial, &slew.target, &slew.cones),
