@@ -21,9 +21,17 @@ const HOSTILE: [f64; 18] = [
     1.7e308, -1e300, 3.0,
 ];
 
-fn fixtures() -> Vec<Value> {
+/// The fixtures the found cases index (kept as they were when found: their indices are into
+/// this list).
+const FOUND_DIRS: [&str; 2] = ["fixtures/cases", "fixtures/random"];
+
+/// The fixtures the fuzz mutates: those, and the mission constraints' (several sensors,
+/// keep-in cones, rate limits).
+const FUZZ_DIRS: [&str; 3] = ["fixtures/cases", "fixtures/random", "fixtures/mission"];
+
+fn fixtures(dirs: &[&str]) -> Vec<Value> {
     let mut out = Vec::new();
-    for dir in ["fixtures/cases", "fixtures/random"] {
+    for dir in dirs {
         let mut files: Vec<_> = std::fs::read_dir(format!("{}/{dir}", env!("CARGO_MANIFEST_DIR")))
             .unwrap()
             .map(|e| e.unwrap().path())
@@ -171,7 +179,7 @@ proptest! {
         kind in 0usize..6,
         number in 0usize..HOSTILE.len(),
     ) {
-        let all = fixtures();
+        let all = fixtures(&FUZZ_DIRS);
         let mut v = all[which % all.len()].clone();
         let mut at = Vec::new();
         places(&v, String::new(), &mut at);
@@ -188,7 +196,7 @@ const FOUND: [(usize, usize, usize, usize); 1] = [(216, 31898, 0, 6)];
 
 #[test]
 fn cases_found_by_long_runs_stay_fixed() {
-    let all = fixtures();
+    let all = fixtures(&FOUND_DIRS);
     for (which, place, kind, number) in FOUND {
         let mut v = all[which % all.len()].clone();
         let mut at = Vec::new();

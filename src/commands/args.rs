@@ -229,6 +229,11 @@ pub enum Command {
         /// Folder for slew_000.json, slew_001.json, ...
         #[arg(long)]
         out: String,
+        /// Add mission constraints to each slew (drawn after it, from the same stream, so the
+        /// slew itself is unchanged): a star tracker with its own Sun cone (half of the
+        /// slews), a keep-in antenna (a third), a binding rate limit (a third).
+        #[arg(long)]
+        mission: bool,
     },
     /// Print every setting of the scenario's `ipso` and `lgl` sections with its default (JSON).
     Defaults,

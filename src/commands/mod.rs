@@ -79,7 +79,12 @@ pub fn run() -> Result<()> {
         ),
         Command::Verify { file, tolerance } => verify::run(&file, tolerance),
         Command::Stats(a) => stats::command(&a),
-        Command::Corpus { count, seed, out } => corpus::run(count, seed, &out),
+        Command::Corpus {
+            count,
+            seed,
+            out,
+            mission,
+        } => corpus::run(count, seed, &out, mission),
         Command::Export {
             plan,
             rate,

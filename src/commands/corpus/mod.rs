@@ -17,7 +17,10 @@
 //!   three times in five) or beside it (up to 10 deg beyond the edge), and never within
 //!   [`END_CLEARANCE_DEG`] of the start or target sensor direction;
 //! - final-time bounds from the slew's own scales: from half the proven lower bound on its
-//!   minimum time (`domain::scenario::largest_rotation`) to four times its eigenaxis time.
+//!   minimum time (`domain::scenario::largest_rotation`) to four times its eigenaxis time;
+//! - with `--mission`, mission constraints on top ([`mission`]).
+
+mod mission;
 
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
@@ -44,8 +47,9 @@ pub const TIME_UNIT_S: (f64, f64) = (5.0, 100.0);
 /// half-angle): a slew must be able to leave its start and reach its target.
 pub const END_CLEARANCE_DEG: f64 = 3.0;
 
-/// Draws `count` slews from `seed` and writes them to `out/slew_NNN.json`.
-pub fn run(count: usize, seed: u64, out: &str) -> Result<()> {
+/// Draws `count` slews from `seed` (with mission constraints if `mission`) and writes them to
+/// `out/slew_NNN.json`.
+pub fn run(count: usize, seed: u64, out: &str, mission: bool) -> Result<()> {
     if !(1..=MAX_COUNT).contains(&count) {
         return Err(SlewError::input(
             "--count",
@@ -55,7 +59,13 @@ pub fn run(count: usize, seed: u64, out: &str) -> Result<()> {
     }
     // Every file is drawn and checked before any is written.
     let slews: Vec<Value> = (0..count)
-        .map(|i| draw_valid(seed, i))
+        .map(|i| {
+            if mission {
+                mission::draw_valid(seed, i)
+            } else {
+                draw_valid(seed, i)
+            }
+        })
         .collect::<Result<_>>()?;
     std::fs::create_dir_all(out).map_err(|e| SlewError::Io {
         file: out.into(),
@@ -71,6 +81,11 @@ pub fn run(count: usize, seed: u64, out: &str) -> Result<()> {
 /// Slew `index` of `seed`: drawn until it passes the scenario checks (a cone over an end, a
 /// window the torques cannot meet), each attempt from its own stream.
 fn draw_valid(seed: u64, index: usize) -> Result<Value> {
+    draw_valid_with(seed, index).map(|(value, _)| value)
+}
+
+/// The same, and the stream it was drawn from, positioned after it.
+fn draw_valid_with(seed: u64, index: usize) -> Result<(Value, Xoshiro256PlusPlus)> {
     for attempt in 0..100u64 {
         let stream = seed
             .wrapping_mul(0x9e37_79b9_7f4a_7c15)
@@ -78,7 +93,7 @@ fn draw_valid(seed: u64, index: usize) -> Result<Value> {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(stream);
         let value = draw(&mut rng, seed, index);
         if Scenario::from_value("corpus", value.clone()).is_ok() {
-            return Ok(value);
+            return Ok((value, rng));
         }
     }
     Err(SlewError::Bug(format!(
