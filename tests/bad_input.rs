@@ -700,9 +700,9 @@ fn refine_refuses_a_guess_for_another_slew_or_of_the_wrong_shape() {
 
 #[test]
 fn a_queue_with_a_scenario_the_pipeline_cannot_plan_is_refused_before_any_work() {
-    // The pipeline's swarm plans rest-to-rest slews; a moving start is found before planning.
+    // A start turning faster than the scenario's own rate limit is found before planning.
     let moving = GOOD
-        .replace(r#""name": "t""#, r#""name": "moving""#)
+        .replace(r#""name": "t""#, r#""name": "moving", "rate_limit": 0.001"#)
         .replace(
             r#""initial": {"quaternion": [0, 0, 0, 1]}"#,
             r#""initial": {"quaternion": [0, 0, 0, 1], "rates": [0.01, 0, 0]}"#,

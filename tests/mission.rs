@@ -79,8 +79,8 @@ fn derivative(inertia: &V3, x: &[f64; 7], u: &V3) -> [f64; 7] {
 }
 
 /// Flies a plan's command table (torque linear between breakpoints) by RK4 with at least
-/// `steps` steps, split at the breakpoints, from the scenario's initial attitude at rest; the
-/// attitude after every step.
+/// `steps` steps, split at the breakpoints, from the scenario's initial state; the attitude
+/// after every step.
 fn fly(plan: &Value, steps: usize) -> Vec<Q> {
     fly_states(plan, steps)
         .iter()
@@ -103,7 +103,11 @@ fn fly_states(plan: &Value, steps: usize) -> Vec<[f64; 7]> {
         .map(v3)
         .collect();
     let q0 = numbers(&scenario["initial"]["quaternion"]);
-    let mut x = [0.0, 0.0, 0.0, q0[0], q0[1], q0[2], q0[3]];
+    let w0 = match scenario["initial"].get("rates") {
+        Some(w) => v3(w),
+        None => [0.0; 3],
+    };
+    let mut x = [w0[0], w0[1], w0[2], q0[0], q0[1], q0[2], q0[3]];
     let h_max = t[t.len() - 1] / steps as f64;
     let mut out = vec![x];
     for k in 0..t.len() - 1 {
@@ -331,4 +335,41 @@ fn a_binding_rate_limit_coasts_between_the_geodesic_and_the_eigenaxis_times() {
         assert!((h[k] + 1.0).abs() < 0.01, "t {}: H = {}", t[k], h[k]);
     }
     assert!(coast >= 5, "{coast} nodes on the coast");
+}
+
+#[test]
+fn moving_end_states_are_planned_and_their_tables_fly_to_the_target_state() {
+    // Tumbling at 2 deg/s about [1, 1, 1] / sqrt 3, brought to rest 60 deg away; and from rest
+    // to a target turning at 1 deg/s about z. The pipeline plans both with the direct swarm
+    // (`stage_one::method_for`), stage two imposes both end states exactly.
+    let p = plans("moving", &["tumbling_start", "target_rate"]);
+    for plan in &p {
+        flies(plan);
+        let name = &plan["scenario_name"];
+        let flown = fly_states(plan, STEPS);
+        let end = flown[flown.len() - 1];
+        let n = (end[3] * end[3] + end[4] * end[4] + end[5] * end[5] + end[6] * end[6]).sqrt();
+        let attitude = [end[3] / n, end[4] / n, end[5] / n, end[6] / n];
+        assert!(end_error_deg(&[attitude], plan) < 0.01, "{name}");
+        let target = match plan["scenario"]["target"].get("rates") {
+            Some(w) => v3(w),
+            None => [0.0; 3],
+        };
+        // 1e-4 rad/s: the command table's rate tolerance (1e-4 normalised, the time unit
+        // here being sqrt(150 / 1) = 12 s, so tighter still in rad/s).
+        for i in 0..3 {
+            assert!(
+                (end[i] - target[i]).abs() < 1e-4,
+                "{name}: w{i} {} vs {}",
+                end[i],
+                target[i]
+            );
+        }
+    }
+    // The tumbling start: the plan's first rates are the tumble, not rest.
+    let w0 = v3(&p[0]["rates"][0]);
+    assert!(
+        (w0[0] - 2f64.to_radians() / 3f64.sqrt()).abs() < 1e-9,
+        "{w0:?}"
+    );
 }

@@ -9,7 +9,7 @@ use rayon::prelude::*;
 use slew::domain::error::{Result, SlewError};
 use slew::domain::start::Start;
 use slew::domain::units::NormalisedSlew;
-use slew::stage_one::{self, Budget, Method};
+use slew::stage_one::{self, Budget};
 use slew::stage_two::plan::RouteTried;
 use slew::stage_two::start::long_way_start;
 use slew::stage_two::{eigenaxis_start, explore, finish, Explored};
@@ -92,7 +92,6 @@ pub fn run(
     let mut taken = std::collections::HashMap::new();
     for loaded in &scenarios {
         let s = &loaded.scenario;
-        stage_one::check_method(s, Method::Inverse)?;
         if let Some(first) = taken.insert(folder_name(&s.name), s.file.clone()) {
             return Err(SlewError::input(
                 &s.file,
@@ -148,7 +147,7 @@ pub fn plan(
         "{}: stage one (seed {seed}, {} particles x {} iterations)",
         scenario.name, ipso.swarm.particles, ipso.swarm.iterations
     );
-    let guess = stage_one::run(scenario, Method::Inverse, &ipso, &mut ())?;
+    let guess = stage_one::run(scenario, stage_one::method_for(scenario), &ipso, &mut ())?;
     let slew = NormalisedSlew::new(scenario);
     let starts = starts(&guess, &slew, &lgl, guess_path)?;
     eprintln!(

@@ -345,9 +345,6 @@ pub fn run(
         .iter()
         .map(|f| crate::commands::load::load_with_budget(f, deadline))
         .collect::<Result<_>>()?;
-    for l in &loaded {
-        slew::stage_one::check_method(&l.scenario, slew::stage_one::Method::Inverse)?;
-    }
     let mut rows = Vec::with_capacity(files.len());
     for (file, l) in files.iter().zip(&loaded) {
         let planned = plan(l, seed, budget, deadline, "(survey: not written)")?;

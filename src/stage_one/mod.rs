@@ -63,6 +63,21 @@ fn run_swarm<O: Objective>(
     Ok((outcome, elapsed))
 }
 
+/// The method the pipeline plans `scenario` with: the inverse-dynamics swarm (end conditions
+/// exact, 27x the dissertation's C++ per core) for rest-to-rest slews, which it alone cannot
+/// leave, and the direct swarm (torques integrated forward from the initial state, so a
+/// tumbling start is exact, the end state a penalty stage two then imposes exactly) where an
+/// end rate is not zero. Measured on fixtures/mission's tumbling_start and target_rate: both
+/// guesses feasible, both plans converged and verified from them (docs/scenario-format.md).
+pub fn method_for(scenario: &Scenario) -> Method {
+    let at_rest = |w: &[f64; 3]| w.iter().all(|&v| v == 0.0);
+    if at_rest(&scenario.initial_rates) && at_rest(&scenario.final_rates) {
+        Method::Inverse
+    } else {
+        Method::Direct
+    }
+}
+
 /// Whether `method` can plan `scenario`: the inverse-dynamics swarm plans rest-to-rest slews
 /// only (its clamped splines fix zero end rates). A queue checks this before planning any.
 pub fn check_method(scenario: &Scenario, method: Method) -> Result<()> {

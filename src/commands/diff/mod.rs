@@ -16,7 +16,7 @@ use crate::report::write::write_json_atomic;
 use slew::domain::attitude::{angle_between, norm, Quaternion};
 use slew::domain::error::{Result, SlewError};
 use slew::domain::units::NormalisedSlew;
-use slew::stage_one::{self, Budget, Method};
+use slew::stage_one::{self, Budget};
 use slew::stage_two::{refine, Plan};
 
 /// One side of the comparison.
@@ -200,7 +200,7 @@ pub fn run(
     })?;
     let ipso = budget.run_settings(&base, seed);
     eprintln!("{}: stage one (seed {seed})", scenario.name);
-    let guess = stage_one::run(&scenario, Method::Inverse, &ipso, &mut ())?;
+    let guess = stage_one::run(&scenario, stage_one::method_for(&scenario), &ipso, &mut ())?;
     let guess_path = format!("{out_dir}/guess.json");
     crate::report::write::write_result_atomic(&guess_path, &guess, "stage one's guess")?;
     eprintln!("{}: stage two from the guess (G)", scenario.name);
@@ -312,7 +312,7 @@ fn unconstrained_bound(
     );
     let mut free = scenario.clone();
     free.cones.clear();
-    let free_guess = stage_one::run(&free, Method::Inverse, ipso, &mut ())?;
+    let free_guess = stage_one::run(&free, stage_one::method_for(&free), ipso, &mut ())?;
     let plan = refine(
         &free,
         Some(&free_guess.start(&NormalisedSlew::new(&free), "unconstrained")?),

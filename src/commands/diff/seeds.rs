@@ -6,7 +6,7 @@ use super::{side, Diff};
 use crate::report::write::write_json_atomic;
 use slew::domain::error::Result;
 use slew::domain::units::NormalisedSlew;
-use slew::stage_one::{self, Budget, Method};
+use slew::stage_one::{self, Budget};
 use slew::stage_two::refine;
 
 /// One seed of the multi-seed comparison.
@@ -67,7 +67,7 @@ pub fn across_seeds(
         // Each seed's G within the deadline, as in `run`.
         let clock = std::time::Instant::now();
         let ipso = budget.run_settings(&base, seed);
-        let guess = stage_one::run(&scenario, Method::Inverse, &ipso, &mut ())?;
+        let guess = stage_one::run(&scenario, stage_one::method_for(&scenario), &ipso, &mut ())?;
         let mut lgl = base_lgl.clone();
         if deadline.is_some() {
             lgl.deadline_s =
