@@ -30,7 +30,8 @@ pub const CERTIFIED_GOAL_DEG: f64 = 1e-4;
 
 /// A plan whose command table's path uses more than this share above its rate limit at a
 /// sample of the dense grid is not feasible: the nodes keep the limit exactly, and between
-/// them the path may rise above it by this much (a gyro's range is never known better).
+/// them the executed path may rise above it by this much. A sampled check, not a proof like
+/// the cones' certified clearance; no pass tightens the limit where it fails.
 pub const RATE_TOLERANCE: f64 = 1e-3;
 
 /// One solve of the refinement.
