@@ -82,13 +82,13 @@ fn derivative(inertia: &V3, x: &[f64; 7], u: &V3) -> [f64; 7] {
 /// `steps` steps, split at the breakpoints, from the scenario's initial state; the attitude
 /// after every step.
 fn fly(plan: &Value, steps: usize) -> Vec<Q> {
-    fly_states(plan, steps)
-        .iter()
-        .map(|x| {
-            let n = (x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6]).sqrt();
-            [x[3] / n, x[4] / n, x[5] / n, x[6] / n]
-        })
-        .collect()
+    fly_states(plan, steps).iter().map(attitude).collect()
+}
+
+/// The unit attitude of a state `[w, q]`.
+fn attitude(x: &[f64; 7]) -> Q {
+    let n = (x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6]).sqrt();
+    [x[3] / n, x[4] / n, x[5] / n, x[6] / n]
 }
 
 /// The same, every state `[w, q]`.
@@ -304,13 +304,7 @@ fn a_binding_rate_limit_coasts_between_the_geodesic_and_the_eigenaxis_times() {
     let rate = |x: &[f64; 7]| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
     let peak = flown.iter().map(rate).fold(0.0, f64::max);
     assert!(peak <= w_max * (1.0 + 1e-3), "{peak} vs {w_max}");
-    let attitudes: Vec<Q> = flown
-        .iter()
-        .map(|x| {
-            let n = (x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6]).sqrt();
-            [x[3] / n, x[4] / n, x[5] / n, x[6] / n]
-        })
-        .collect();
+    let attitudes: Vec<Q> = flown.iter().map(attitude).collect();
     assert!(end_error_deg(&attitudes, plan) < 0.01);
     let usage = plan["rate_limit_usage"].as_f64().unwrap();
     assert!(
@@ -348,9 +342,7 @@ fn moving_end_states_are_planned_and_their_tables_fly_to_the_target_state() {
         let name = &plan["scenario_name"];
         let flown = fly_states(plan, STEPS);
         let end = flown[flown.len() - 1];
-        let n = (end[3] * end[3] + end[4] * end[4] + end[5] * end[5] + end[6] * end[6]).sqrt();
-        let attitude = [end[3] / n, end[4] / n, end[5] / n, end[6] / n];
-        assert!(end_error_deg(&[attitude], plan) < 0.01, "{name}");
+        assert!(end_error_deg(&[attitude(&end)], plan) < 0.01, "{name}");
         let target = match plan["scenario"]["target"].get("rates") {
             Some(w) => v3(w),
             None => [0.0; 3],

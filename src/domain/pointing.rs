@@ -142,13 +142,7 @@ pub(crate) fn pointing(file: &str, f: PointingFile) -> Result<Pointing> {
         let name = named(file, &field, &entry.name)?;
         let axis = direction(file, &format!("{field}.axis"), entry.axis)?;
         let d = direction(file, &format!("{field}.direction"), entry.direction)?;
-        let a = entry.half_angle_deg;
-        if !(a.is_finite() && a > 0.0 && a < 180.0) {
-            return Err(err(
-                &format!("{field}.half_angle_deg"),
-                format!("expected an angle strictly between 0 and 180 degrees, got {a}"),
-            ));
-        }
+        let a = half_angle(file, &field, entry.half_angle_deg, 180.0)?;
         out.sensors.push(Sensor {
             name: name.clone(),
             axis,
@@ -179,14 +173,7 @@ fn keep_out(
         };
         let name = named(file, &field, &cone.name)?;
         let d = direction(file, &format!("{field}.direction"), cone.direction)?;
-        let a = cone.half_angle_deg;
-        if !(a.is_finite() && a > 0.0 && a < 90.0) {
-            return Err(SlewError::input(
-                file,
-                format!("{field}.half_angle_deg"),
-                format!("expected an angle strictly between 0 and 90 degrees, got {a}"),
-            ));
-        }
+        let a = half_angle(file, &field, cone.half_angle_deg, 90.0)?;
         out.cones.push(Cone::keep_out(
             &label(&name),
             sensor,
@@ -259,6 +246,18 @@ pub(crate) fn object_paths(raw: &Value) -> Vec<(String, &Value)> {
     out
 }
 
+/// A half-angle strictly between 0 and `max` degrees, in degrees.
+fn half_angle(file: &str, field: &str, a: f64, max: f64) -> Result<f64> {
+    if a.is_finite() && a > 0.0 && a < max {
+        return Ok(a);
+    }
+    Err(SlewError::input(
+        file,
+        format!("{field}.half_angle_deg"),
+        format!("expected an angle strictly between 0 and {max} degrees, got {a}"),
+    ))
+}
+
 fn named(file: &str, field: &str, name: &str) -> Result<String> {
     if name.trim().is_empty() {
         return Err(SlewError::input(
@@ -315,7 +314,7 @@ mod tests {
         assert_eq!(s.cones[1].axis, [0.0, 1.0, 0.0]);
         assert_eq!(s.cones[2].kind, ConeKind::KeepIn);
         assert!((s.cones[2].half_angle.to_degrees() - 110.0).abs() < 1e-9);
-        assert_eq!(s.sensor_axis, [1.0, 0.0, 0.0], "the first sensor's");
+        assert_eq!(s.sensor_axis(), [1.0, 0.0, 0.0], "the first sensor's");
         let sensors: Vec<&str> = s.sensors.iter().map(|c| c.name.as_str()).collect();
         assert_eq!(sensors, ["telescope", "tracker", "antenna"]);
     }

@@ -124,9 +124,6 @@ pub struct Scenario {
     pub initial_rates: Vector3,
     /// Final body rates (rad per time unit).
     pub final_rates: Vector3,
-    /// The first sensor's unit axis in the body frame: the one whose inertial direction the
-    /// `sensor` series of guesses and plans follow.
-    pub sensor_axis: Vector3,
     /// The sensors, then the keep-in entries' axes (`domain::pointing`).
     pub sensors: Vec<Sensor>,
     /// Every pointing constraint, keep-out and keep-in, in the one form of `domain::cone`.
@@ -166,9 +163,15 @@ impl Scenario {
         validate(file, parsed, raw)
     }
 
+    /// The first sensor's unit axis in the body frame: the one whose inertial direction the
+    /// `sensor` series of guesses and plans follow (validation gives every scenario one).
+    pub fn sensor_axis(&self) -> Vector3 {
+        self.sensors[0].axis
+    }
+
     /// Sensor direction (inertial) at attitude `q`.
     pub fn sensor_direction(&self, q: &Quaternion) -> Vector3 {
-        rotate(q, &self.sensor_axis)
+        rotate(q, &self.sensor_axis())
     }
 
     /// The angle of the rotation from the initial to the target attitude, in degrees.
@@ -299,7 +302,6 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
         target,
         initial_rates,
         final_rates,
-        sensor_axis: constraints.sensors[0].axis,
         sensors: constraints.sensors,
         cones: constraints.cones,
         rate_limit,
@@ -583,7 +585,7 @@ mod tests {
     #[test]
     fn a_good_file_parses_with_defaults() {
         let s = Scenario::parse("b.json", CASE_B).unwrap();
-        assert_eq!(s.sensor_axis, [1.0, 0.0, 0.0]);
+        assert_eq!(s.sensor_axis(), [1.0, 0.0, 0.0]);
         assert_eq!(s.torque_limit, [1.0; 3]);
         assert!((s.slew_angle_deg() - 135.0).abs() < 1e-9);
         assert_eq!(crate::domain::units::Scaling::of(&s).time, 1.0);

@@ -101,7 +101,7 @@ impl NormalisedSlew {
             target: scenario.target,
             initial_rates: per(&scenario.initial_rates, 1.0 / scaling.time),
             final_rates: per(&scenario.final_rates, 1.0 / scaling.time),
-            sensor_axis: scenario.sensor_axis,
+            sensor_axis: scenario.sensor_axis(),
             cones: scenario.cones.clone(),
             rate_limit: scenario.rate_limit.map(|l| l.scaled(scaling.time)),
             final_time: (

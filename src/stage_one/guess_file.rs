@@ -176,7 +176,7 @@ impl Guess {
             ),
             (
                 "sensor_axis",
-                !close(&own.sensor_axis, &scenario.sensor_axis),
+                !close(&own.sensor_axis(), &scenario.sensor_axis()),
             ),
             (
                 "final_time",

@@ -22,7 +22,7 @@ use slew::domain::attitude::{
 use slew::domain::error::{Result, SlewError};
 use slew::domain::scenario::Scenario;
 
-use super::{degrees_between, direction, uniform, END_CLEARANCE_DEG};
+use super::{about_axis, degrees_between, direction, uniform, END_CLEARANCE_DEG};
 
 /// Slew `index` of `seed` with mission constraints.
 pub(super) fn draw_valid(seed: u64, index: usize) -> Result<Value> {
@@ -107,11 +107,7 @@ fn with_constraints(base: &Value, rng: &mut Xoshiro256PlusPlus) -> Value {
         let inertia = vector(&base["inertia"]);
         let torque = vector(&base["torque_limit"]);
         let (axis, angle) = to_axis_angle(&multiply(&conjugate(&q0), &qf));
-        let i_axis: f64 = (0..3).map(|j| inertia[j] * axis[j] * axis[j]).sum();
-        let m_axis = (0..3)
-            .filter(|&j| axis[j].abs() > 1e-12)
-            .map(|j| torque[j] / axis[j].abs())
-            .fold(f64::INFINITY, f64::min);
+        let (i_axis, m_axis) = about_axis(&inertia, &torque, &axis);
         let alpha = m_axis / i_axis;
         let limit = uniform(rng, 0.3, 0.9) * (angle * alpha).sqrt();
         let coast = angle / limit + limit / alpha;
@@ -182,11 +178,7 @@ mod tests {
                 limits += 1;
                 // It binds: below the eigenaxis bang-bang's peak.
                 let (axis, angle) = to_axis_angle(&multiply(&conjugate(&s.initial), &s.target));
-                let i_axis: f64 = (0..3).map(|j| s.inertia[j] * axis[j] * axis[j]).sum();
-                let m_axis = (0..3)
-                    .filter(|&j| axis[j].abs() > 1e-12)
-                    .map(|j| s.torque_limit[j] / axis[j].abs())
-                    .fold(f64::INFINITY, f64::min);
+                let (i_axis, m_axis) = about_axis(&s.inertia, &s.torque_limit, &axis);
                 assert!(limit.largest_norm() < (angle * m_axis / i_axis).sqrt());
             }
         }

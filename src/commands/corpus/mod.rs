@@ -252,13 +252,19 @@ fn time_bounds(inertia: &Vector3, torque: &Vector3, axis: &Vector3, angle: f64) 
     let reach = |t: f64| largest_rotation(inertia, torque, (0.0, 0.0), t);
     // Rest to rest the bound is `|M| t^2 / (4 I_min)`: invert it at the angle.
     let lower = 2.0 * (angle / reach(2.0)).sqrt();
+    let (i_axis, m_axis) = about_axis(inertia, torque, axis);
+    let eigenaxis = 2.0 * (angle * i_axis / m_axis).sqrt();
+    (0.5 * lower, 4.0 * eigenaxis)
+}
+
+/// The inertia about the unit `axis`, and the largest torque along it within the box.
+fn about_axis(inertia: &[f64], torque: &[f64], axis: &Vector3) -> (f64, f64) {
     let i_axis: f64 = (0..3).map(|j| inertia[j] * axis[j] * axis[j]).sum();
     let m_axis = (0..3)
         .filter(|&j| axis[j].abs() > 1e-12)
         .map(|j| torque[j] / axis[j].abs())
         .fold(f64::INFINITY, f64::min);
-    let eigenaxis = 2.0 * (angle * i_axis / m_axis).sqrt();
-    (0.5 * lower, 4.0 * eigenaxis)
+    (i_axis, m_axis)
 }
 
 #[cfg(test)]
