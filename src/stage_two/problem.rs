@@ -210,6 +210,7 @@ impl OptimalControlProblem for AttitudeProblem {
             control_upper: t.to_vec(),
             initial_state: self.initial.iter().map(|v| Some(*v)).collect(),
             final_state: self.final_conditions(),
+            final_linear: Vec::new(),
             final_time: self.final_time,
         }
     }

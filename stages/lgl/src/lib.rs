@@ -45,6 +45,6 @@ mod transcription;
 pub use error::SettingsError;
 pub use nodes::LglRule;
 pub use observer::{Control, Every, Observer};
-pub use problem::{OptimalControlProblem, ProblemBounds};
+pub use problem::{LinearCondition, OptimalControlProblem, ProblemBounds};
 pub use settings::{HessianKind, Mesh, QpRefinement, SegmentLengths, SqpSettings};
 pub use sqp::{solve, InitialGuess, IterationLog, OcpSolution, SolveInfo, SqpOutcome, SqpStatus};

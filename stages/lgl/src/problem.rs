@@ -1,6 +1,8 @@
 //! The optimal-control problem the engine solves: minimum final time subject to dynamics
 //! `x' = f(x, u)`, path constraints `g(x, u) <= 0`, box bounds on states and controls, fixed
-//! initial and final state components and bounds on the final time.
+//! initial and final state components, linear conditions `a . x(tf) = b` on the final state
+//! (a target manifold: the transversality conditions on the costates then come with their
+//! multipliers) and bounds on the final time.
 
 /// A minimum-time optimal-control problem. Jacobians are dense, row-major.
 pub trait OptimalControlProblem: Sync {
@@ -39,6 +41,18 @@ pub struct ProblemBounds {
     pub initial_state: Vec<Option<f64>>,
     /// Final state components that are fixed.
     pub final_state: Vec<Option<f64>>,
+    /// Linear conditions on the final state, beside the fixed components: each row
+    /// `coefficients . x(tf) = value`, with `state_dim` coefficients.
+    pub final_linear: Vec<LinearCondition>,
     /// Bounds on the final time (`0 < min < max`).
     pub final_time: (f64, f64),
+}
+
+/// One linear condition `coefficients . x(tf) = value` on the final state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinearCondition {
+    /// One coefficient per state.
+    pub coefficients: Vec<f64>,
+    /// The right-hand side.
+    pub value: f64,
 }

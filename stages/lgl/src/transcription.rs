@@ -35,7 +35,8 @@ pub struct Transcription<'a, P: OptimalControlProblem> {
     pub(crate) control_nodes: usize,
     pub(crate) mesh: Mesh,
     pub(crate) bounds: ProblemBounds,
-    /// Equality rows: defects, fixed fractions, boundary conditions.
+    /// Equality rows: defects, fixed fractions, boundary conditions (fixed components, then
+    /// the linear final conditions).
     pub(crate) equality_rows: usize,
     /// Rows of path constraints (the first inequality rows).
     pub(crate) path_rows: usize,
@@ -242,6 +243,15 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
         for &(i, v) in &self.fixed_boundary {
             rows.emit(i, 1.0);
             rows.equality(z[i] - v);
+        }
+        let last = self.x_index(self.state_nodes - 1, 0);
+        for condition in &self.bounds.final_linear {
+            let mut value = -condition.value;
+            for (j, a) in condition.coefficients.iter().enumerate() {
+                rows.emit(last + j, *a);
+                value += a * z[last + j];
+            }
+            rows.equality(value);
         }
         let equality_rows = rows.row;
         self.path_constraints(z, &mut rows);

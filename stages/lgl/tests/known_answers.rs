@@ -307,3 +307,84 @@ fn a_time_limit_ends_the_solve_with_status_deadline() {
     let e = solve(&p, &free(2, 8), &g, &bad, &mut ()).unwrap_err();
     assert_eq!(e.field, "time_limit");
 }
+
+/// The double integrator of `rest_to_rest_over_two` with the end condition replaced by the
+/// linear one `x(tf) - v(tf) = 1` (both components free).
+struct ToALine(DoubleIntegrator);
+
+impl slew_lgl::OptimalControlProblem for ToALine {
+    fn state_dim(&self) -> usize {
+        2
+    }
+    fn control_dim(&self) -> usize {
+        1
+    }
+    fn dynamics(&self, x: &[f64], u: &[f64], f: &mut [f64]) {
+        self.0.dynamics(x, u, f)
+    }
+    fn dynamics_jacobian(&self, x: &[f64], u: &[f64], fx: &mut [f64], fu: &mut [f64]) {
+        self.0.dynamics_jacobian(x, u, fx, fu)
+    }
+    fn bounds(&self) -> slew_lgl::ProblemBounds {
+        slew_lgl::ProblemBounds {
+            final_state: vec![None, None],
+            final_linear: vec![slew_lgl::LinearCondition {
+                coefficients: vec![1.0, -1.0],
+                value: 1.0,
+            }],
+            ..self.0.bounds()
+        }
+    }
+}
+
+#[test]
+fn a_linear_end_condition_gives_its_transversality_and_known_optimum() {
+    // From rest, reach the line x - v = 1. The transversality condition puts the end costate
+    // on the line's normal, lambda(tf) = nu (1, -1); lambda_x is constant and lambda_v(t) =
+    // nu (tf - t - 1), so u switches from +1 to -1 one time unit before the end. Then x - v
+    // = ts^2 / 2 + 1 / 2 at the end: ts = 1, tf = 2, ending at rest at x = 1 (full thrust
+    // alone needs 1 + sqrt 3).
+    let p = ToALine(rest_to_rest_over_two());
+    let guess = |s: f64| (vec![2.0 * s, s], vec![0.0]);
+    let g = InitialGuess {
+        tf: 3.0,
+        at: &guess,
+    };
+    // One polynomial segment cannot switch: its optimum lies a little above 2 (as in
+    // `one_fixed_segment_approaches_the_optimum_from_above`).
+    let (s, info) = run_on(&p, &Mesh::uniform(1, 20), &g);
+    assert_eq!(s.status, SqpStatus::Converged, "{:?}", info.log.last());
+    assert!(s.tf > 2.0 - 1e-6 && s.tf < 2.02, "tf {}", s.tf);
+    let end = s.states.last().unwrap();
+    assert!((end[0] - end[1] - 1.0).abs() < 1e-7, "{end:?}");
+    assert!(
+        (end[0] - 1.0).abs() < 1e-3 && end[1].abs() < 1e-3,
+        "{end:?}"
+    );
+    // Transversality, from the costates the defects' multipliers give (not the end row's).
+    let lambda = s.costates_fitted.last().unwrap();
+    assert!(
+        (lambda[0] + lambda[1]).abs() < 1e-3 * lambda[0].abs(),
+        "lambda(tf) {lambda:?}"
+    );
+    // With a free joint the switch is found and tf is 2 to 1e-5, but the end's one free
+    // direction is priced by curvature the clipped Hessian mostly drops (`curvature_weight`),
+    // so the SQP creeps there instead of converging: why stage two chooses the roll of a
+    // roll-free target in one solve and fixes it for the rest (docs/method.md).
+    let (s, _) = run_on(&p, &free(2, 8), &g);
+    assert!((s.tf - 2.0).abs() < 1e-5, "tf {}", s.tf);
+    assert!(
+        (s.durations[0] - 1.0).abs() < 1e-2,
+        "switch {}",
+        s.durations[0]
+    );
+}
+
+fn run_on(
+    p: &impl slew_lgl::OptimalControlProblem,
+    mesh: &Mesh,
+    g: &InitialGuess,
+) -> (OcpSolution, SolveInfo) {
+    let out = solve(p, mesh, g, &SqpSettings::default(), &mut ()).expect("valid input");
+    (out.solution, out.info)
+}
