@@ -49,11 +49,11 @@ fn rejects(label: &str, text: &str, expected: &[&str]) {
     );
 }
 
-#[test]
-fn the_good_file_is_accepted() {
-    let dir = scratch("good");
+/// Runs a short `slew pso` on `text`, which must succeed.
+fn accepts(label: &str, text: &str) {
+    let dir = scratch(label);
     let scenario = dir.join("scenario.json");
-    std::fs::write(&scenario, GOOD).unwrap();
+    std::fs::write(&scenario, text).unwrap();
     let o = run(&[
         "pso",
         scenario.to_str().unwrap(),
@@ -63,7 +63,12 @@ fn the_good_file_is_accepted() {
         "5",
         "--quiet",
     ]);
-    assert!(o.status.success(), "{:?}", common::text(&o));
+    assert!(o.status.success(), "{label}: {:?}", common::text(&o));
+}
+
+#[test]
+fn the_good_file_is_accepted() {
+    accepts("good", GOOD);
 }
 
 #[test]
@@ -815,4 +820,64 @@ fn an_interrupt_leaves_finished_files_and_no_partial_one() {
             );
         }
     }
+}
+
+#[test]
+fn a_roll_free_target_names_its_fields() {
+    let free = |target: &str| GOOD.replace(r#"{"axis": [0, 0, 1], "angle_deg": 135}"#, target);
+    // Accepted: the shorthand's sensor is called "sensor".
+    accepts(
+        "roll-free-good",
+        &free(r#"{"sensor": "sensor", "direction": [0, 0, 1]}"#),
+    );
+    rejects(
+        "roll-free-no-direction",
+        &free(r#"{"sensor": "sensor"}"#),
+        &["target.direction", "missing"],
+    );
+    rejects(
+        "roll-free-no-sensor",
+        &free(r#"{"direction": [0, 1, 0]}"#),
+        &["target.sensor", "missing"],
+    );
+    rejects(
+        "roll-free-unknown-sensor",
+        &free(r#"{"sensor": "tracker", "direction": [0, 1, 0]}"#),
+        &["target.sensor", "tracker"],
+    );
+    rejects(
+        "roll-free-zero-direction",
+        &free(r#"{"sensor": "sensor", "direction": [0, 0, 0]}"#),
+        &["target.direction"],
+    );
+    rejects(
+        "roll-free-and-quaternion",
+        &free(r#"{"sensor": "sensor", "direction": [0, 1, 0], "quaternion": [0, 0, 0, 1]}"#),
+        &["target", "not both"],
+    );
+    rejects(
+        "roll-free-initial",
+        &GOOD.replace(
+            r#""initial": {"quaternion": [0, 0, 0, 1]}"#,
+            r#""initial": {"sensor": "sensor", "direction": [0, 1, 0]}"#,
+        ),
+        &["initial.sensor", "only the target"],
+    );
+    // Into the Sun's cone: the sensor's end direction is the target, whatever the roll.
+    rejects(
+        "roll-free-into-a-cone",
+        &free(r#"{"sensor": "sensor", "direction": [0.5, 0.8660254037844386, 0]}"#),
+        &["keep_out[0]", "inside"],
+    );
+    // A keep-in axis normal to the sensor cannot come within 10 deg of the sensor's target
+    // direction at any roll.
+    rejects(
+        "roll-free-no-roll-clears",
+        &free(r#"{"sensor": "sensor", "direction": [0, 0, 1]}"#).replace(
+            r#""final_time""#,
+            r#""keep_in": [{"name": "antenna", "axis": [0, 0, 1], "direction": [0, 0, 1],
+                "half_angle_deg": 10}], "final_time""#,
+        ),
+        &["target", "no roll"],
+    );
 }

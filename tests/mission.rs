@@ -365,3 +365,86 @@ fn moving_end_states_are_planned_and_their_tables_fly_to_the_target_state() {
         "{w0:?}"
     );
 }
+
+#[test]
+fn a_roll_free_target_chooses_the_roll_no_fixed_roll_beats() {
+    // A symmetric body (I1 = I2) whose telescope is its symmetry axis, pointed 100 deg away
+    // with the roll free.
+    let plan = &plans("roll_free", &["roll_free"])[0];
+    flies(plan);
+    let roll = &plan["roll"];
+    let direction = v3(&roll["direction"]);
+    let axis = [0.0, 0.0, 1.0];
+    // The flown table ends with the telescope on the direction, at rest, at the roll the
+    // plan states.
+    let states = fly_states(plan, STEPS);
+    let end = states[states.len() - 1];
+    let q = attitude(&end);
+    assert!(angle_deg(&rotate(&q, &axis), &direction) < 0.01, "{roll}");
+    assert!(end[..3].iter().all(|w| w.abs() < 1e-4), "{end:?}");
+    let stated: Vec<f64> = numbers(&roll["target_quaternion"]);
+    let d: f64 = q.iter().zip(&stated).map(|(a, b)| a * b).sum();
+    assert!(2.0 * d.abs().min(1.0).acos().to_degrees() < 0.01, "{roll}");
+    assert!(
+        angle_deg(
+            &rotate(&[stated[0], stated[1], stated[2], stated[3]], &axis),
+            &direction
+        ) < 1e-6
+    );
+    // The transversality condition holds at the chosen roll.
+    assert!(roll["transversality"].as_f64().unwrap() < 1e-2, "{roll}");
+
+    // Every fixed roll, every 5 deg, planned as a fixed target: none is faster, and the roll
+    // chosen is within the scan's spacing of one tied for best.
+    let out = scratch("roll_free_scan").join("scan.json");
+    let o = run(&[
+        "roll-scan",
+        "fixtures/mission/roll_free.json",
+        "--step-deg",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let scan = read_json(&out);
+    let free_tf = scan["roll_free"]["tf"].as_f64().unwrap();
+    let fixed = scan["fixed"].as_array().unwrap();
+    assert_eq!(fixed.len(), 72);
+    let good = |r: &Value| r["status"] == "converged" && r["feasible"] == true;
+    assert!(fixed.iter().filter(|r| good(r)).count() >= 60, "{scan}");
+    for r in fixed.iter().filter(|r| good(r)) {
+        assert!(
+            r["tf"].as_f64().unwrap() >= free_tf - 1e-6,
+            "{r} vs {free_tf}"
+        );
+    }
+    assert!(
+        scan["roll_difference_deg"].as_f64().unwrap().abs() <= 5.0,
+        "{scan}"
+    );
+    // An independent check of the scan itself: the body, its sensor and the two directions
+    // are symmetric under the reflection x -> -x, which takes roll phi to -phi. To 1e-4: a
+    // mirror pair's meshes need not mirror each other (each solve finds its own switches),
+    // and a plan not flown as switches keeps the collocation's error in tf (3e-5 seen).
+    let tf_at = |roll: f64| {
+        fixed
+            .iter()
+            .find(|r| (r["roll_deg"].as_f64().unwrap() - roll).abs() < 1e-9 && good(r))
+            .map(|r| r["tf"].as_f64().unwrap())
+    };
+    let mut pairs = 0;
+    for k in 1..36 {
+        let roll = 5.0 * k as f64;
+        if let (Some(a), Some(b)) = (tf_at(roll), tf_at(-roll)) {
+            assert!((a - b).abs() < 1e-4 * a, "roll {roll}: {a} vs {b}");
+            pairs += 1;
+        }
+    }
+    assert!(pairs >= 30, "{pairs}");
+    // Roll zero (the shortest turn of the sensor) is the slowest of its neighbours here: the
+    // free roll saves more than 10 % on it.
+    assert!(
+        scan["saved_against_roll_zero"].as_f64().unwrap() > 0.1 * free_tf,
+        "{scan}"
+    );
+}

@@ -186,6 +186,18 @@ pub enum Command {
     },
     /// Run statistics of stage one over swarm sizes and seeds (the dissertation's table).
     Stats(StatsArgs),
+    /// A roll-free slew against every fixed roll: the best fixed roll, the optimiser's roll
+    /// and the time it saves (stage two from no guess for each).
+    RollScan {
+        /// Scenario file whose target is roll-free (`sensor` with `direction`).
+        scenario: String,
+        /// Spacing of the fixed rolls, degrees.
+        #[arg(long, default_value_t = 5.0)]
+        step_deg: f64,
+        /// Write the scan as JSON here (whole or not at all).
+        #[arg(long)]
+        out: Option<String>,
+    },
     /// Resample a plan's command table as a zero-order hold at a controller's rate, and say
     /// what the resampling costs at the target and at the cones.
     Export {

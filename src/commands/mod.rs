@@ -10,6 +10,7 @@ pub mod load;
 pub mod pipeline;
 pub mod pso;
 pub mod refine;
+pub mod roll_scan;
 pub mod stats;
 pub mod survey;
 pub mod verify;
@@ -85,6 +86,11 @@ pub fn run() -> Result<()> {
             out,
             mission,
         } => corpus::run(count, seed, &out, mission),
+        Command::RollScan {
+            scenario,
+            step_deg,
+            out,
+        } => roll_scan::run(&scenario, step_deg, out.as_deref()).map(|_| ()),
         Command::Export {
             plan,
             rate,

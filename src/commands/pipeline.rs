@@ -326,7 +326,7 @@ fn finish_in_turn(
             });
             continue;
         }
-        match finish(scenario, e, lgl, &mut ()) {
+        match finish(e, lgl, &mut ()) {
             Ok(p) => {
                 if p.feasible && p.status == SqpStatus::Converged {
                     let tf = NormalisedSlew::new(scenario).scaling.from_time(p.tf);

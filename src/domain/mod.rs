@@ -11,6 +11,7 @@ pub mod json;
 pub mod passage;
 pub mod pointing;
 pub mod rate_limit;
+pub mod roll;
 pub mod route;
 pub mod scenario;
 pub mod start;

@@ -18,6 +18,7 @@ use crate::domain::pointing::{
     SensorFile,
 };
 use crate::domain::rate_limit::{rate_limit, rates_allowed, RateLimit};
+use crate::domain::roll::{roll_free_target, Body, RollFree};
 
 /// The widest spread of the principal inertias, and of the torque limits, as a ratio of the
 /// largest to the smallest: past it the normalised problem is so badly scaled that its
@@ -92,6 +93,12 @@ struct AttitudeFile {
     angle_deg: Option<f64>,
     #[serde(default)]
     rates: Option<[f64; 3]>,
+    /// A roll-free target: the sensor to point (`domain::roll`).
+    #[serde(default)]
+    sensor: Option<String>,
+    /// A roll-free target: the inertial direction to point it at.
+    #[serde(default)]
+    direction: Option<[f64; 3]>,
 }
 
 #[derive(Deserialize)]
@@ -118,8 +125,11 @@ pub struct Scenario {
     pub torque_limit: Vector3,
     /// Initial attitude (unit).
     pub initial: Quaternion,
-    /// Target attitude (unit).
+    /// Target attitude (unit). For a roll-free target, the one at its start roll until stage
+    /// two has chosen the roll ([`Scenario::with_roll`]), then the one at the chosen roll.
     pub target: Quaternion,
+    /// The roll-free target, if the file's target is a sensor direction.
+    pub roll_free: Option<RollFree>,
     /// Initial body rates (rad per time unit).
     pub initial_rates: Vector3,
     /// Final body rates (rad per time unit).
@@ -178,6 +188,19 @@ impl Scenario {
     pub fn slew_angle_deg(&self) -> f64 {
         angle_between(&self.initial, &self.target).to_degrees()
     }
+
+    /// The scenario with a roll-free target fixed at the roll of the target nearest `q` (its
+    /// projection onto the circle of targets): what stage two refines after choosing the roll,
+    /// and what a plan's verification flies to. The scenario itself without a roll-free target.
+    pub fn with_roll(&self, q: &Quaternion) -> Scenario {
+        let mut fixed = self.clone();
+        if let Some(r) = &mut fixed.roll_free {
+            let roll = r.roll_of(q);
+            r.chosen = Some(roll);
+            fixed.target = r.at(roll);
+        }
+        fixed
+    }
 }
 
 /// The fields that are objects must be written as objects: serde would read `"final_time":
@@ -223,7 +246,11 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
     rigid_body(file, &inertia)?;
     let torque_limit = torque_limit(file, &f.torque_limit)?;
     let (initial, initial_rates) = attitude(file, "initial", &f.initial)?;
-    let (target, final_rates) = attitude(file, "target", &f.target)?;
+    let pointed = pointed_sensor(file, &f.target)?;
+    let (target, final_rates) = match &pointed {
+        Some(_) => (initial, end_rates(file, "target", &f.target)?),
+        None => attitude(file, "target", &f.target)?,
+    };
     let constraints = pointing(
         file,
         PointingFile {
@@ -234,6 +261,21 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
             raw: &raw,
         },
     )?;
+    let roll_free = match pointed {
+        Some((sensor, d)) => Some(roll_free_target(
+            file,
+            "target",
+            (&sensor, d),
+            &initial,
+            &constraints,
+            Body {
+                inertia: &inertia,
+                torque_limit: &torque_limit,
+            },
+        )?),
+        None => None,
+    };
+    let target = roll_free.as_ref().map_or(target, |r| r.at(r.start_roll));
     let (lo, hi) = (f.final_time.min, f.final_time.max);
     for (field, v) in [("final_time.min", lo), ("final_time.max", hi)] {
         if !(v.is_finite() && v > 0.0) {
@@ -300,6 +342,7 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
         torque_limit,
         initial,
         target,
+        roll_free,
         initial_rates,
         final_rates,
         sensors: constraints.sensors,
@@ -505,8 +548,62 @@ fn torque_limit(file: &str, value: &Value) -> Result<Vector3> {
     }
 }
 
+/// A target given as `{"sensor", "direction"}` (roll-free): the sensor's name and the unit
+/// direction; `None` for a whole attitude. Neither field may stand alone or beside a whole
+/// attitude's fields.
+fn pointed_sensor(file: &str, a: &AttitudeFile) -> Result<Option<(String, Vector3)>> {
+    let err =
+        |sub: &str, message: &str| Err(SlewError::input(file, format!("target{sub}"), message));
+    match (&a.sensor, a.direction) {
+        (None, None) => Ok(None),
+        (Some(_), None) => err(
+            ".direction",
+            "missing: `sensor` needs `direction` beside it",
+        ),
+        (None, Some(_)) => err(".sensor", "missing: `direction` needs `sensor` beside it"),
+        (Some(name), Some(d)) => {
+            if a.quaternion.is_some() || a.axis.is_some() || a.angle_deg.is_some() {
+                return err(
+                    "",
+                    "give either a whole attitude (`quaternion`, or `axis` with `angle_deg`) or \
+                     a roll-free one (`sensor` with `direction`), not both",
+                );
+            }
+            Ok(Some((
+                name.clone(),
+                direction(file, "target.direction", d)?,
+            )))
+        }
+    }
+}
+
+fn end_rates(file: &str, field: &str, a: &AttitudeFile) -> Result<Vector3> {
+    let rates = a.rates.unwrap_or([0.0; 3]);
+    if rates.iter().any(|x| !x.is_finite()) {
+        return Err(SlewError::input(
+            file,
+            format!("{field}.rates"),
+            format!("expected finite numbers, got {rates:?}"),
+        ));
+    }
+    Ok(rates)
+}
+
 fn attitude(file: &str, field: &str, a: &AttitudeFile) -> Result<(Quaternion, Vector3)> {
     let err = |sub: &str, message: String| SlewError::input(file, format!("{field}{sub}"), message);
+    if a.sensor.is_some() || a.direction.is_some() {
+        let sub = if a.sensor.is_some() {
+            ".sensor"
+        } else {
+            ".direction"
+        };
+        return Err(err(
+            sub,
+            "only the target may be a sensor direction (roll-free); expected `quaternion` or \
+             `axis` with `angle_deg`"
+                .into(),
+        ));
+    }
     let q = match (a.quaternion, a.axis, a.angle_deg) {
         (Some(q), None, None) => {
             if q.iter().any(|x| !x.is_finite()) {
@@ -563,14 +660,7 @@ fn attitude(file: &str, field: &str, a: &AttitudeFile) -> Result<(Quaternion, Ve
             ))
         }
     };
-    let rates = a.rates.unwrap_or([0.0; 3]);
-    if rates.iter().any(|x| !x.is_finite()) {
-        return Err(err(
-            ".rates",
-            format!("expected finite numbers, got {rates:?}"),
-        ));
-    }
-    Ok((q, rates))
+    Ok((q, end_rates(file, field, a)?))
 }
 
 #[cfg(test)]

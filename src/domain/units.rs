@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::domain::attitude::{Quaternion, Vector3};
 use crate::domain::cone::Cone;
 use crate::domain::rate_limit::RateLimit;
+use crate::domain::roll::RollFree;
 use crate::domain::scenario::{reference_scales, Scenario};
 
 /// Conversion between the scenario's units and the solvers' normalised ones.
@@ -73,6 +74,9 @@ pub struct NormalisedSlew {
     pub initial: Quaternion,
     /// Target attitude.
     pub target: Quaternion,
+    /// The roll-free target, if any (`domain::roll`): stage two frees the roll until it is
+    /// chosen.
+    pub roll_free: Option<RollFree>,
     /// Initial rates, normalised.
     pub initial_rates: Vector3,
     /// Final rates, normalised.
@@ -99,6 +103,7 @@ impl NormalisedSlew {
             torque_limit: per(&scenario.torque_limit, scaling.torque),
             initial: scenario.initial,
             target: scenario.target,
+            roll_free: scenario.roll_free.clone(),
             initial_rates: per(&scenario.initial_rates, 1.0 / scaling.time),
             final_rates: per(&scenario.final_rates, 1.0 / scaling.time),
             sensor_axis: scenario.sensor_axis(),

@@ -16,6 +16,7 @@ pub mod plan_file;
 mod polish;
 pub mod problem;
 pub mod refine;
+pub mod roll;
 pub mod settings;
 pub mod start;
 mod strict;

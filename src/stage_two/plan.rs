@@ -17,6 +17,7 @@ use crate::stage_two::command::{flies, tabulate, CommandTable};
 use crate::stage_two::executed::{ExecutedPlan, ExecutedTorque, SATURATION};
 use crate::stage_two::execution::execution;
 use crate::stage_two::mesh::switch_times;
+use crate::stage_two::roll::{roll_report, RollReport};
 use crate::stage_two::settings::LglSettings;
 
 /// A plan whose continuous path enters a cone by more than this is not feasible (degrees):
@@ -158,6 +159,9 @@ pub struct Plan {
     /// grid (at most `1 + RATE_TOLERANCE` in a feasible plan).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rate_limit_usage: Option<f64>,
+    /// With a roll-free target: the roll chosen, and the transversality condition's residual.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub roll: Option<RollReport>,
     /// Which way round each cone.
     pub passages: Vec<Passage>,
     /// The executed path's route (`domain::route`): `short` or `long`, then the side of each
@@ -268,6 +272,10 @@ pub(crate) fn assemble_plan(
     let max_err = |h: &[f64]| h.iter().fold(0.0f64, |a, v| a.max((v + 1.0).abs()));
     let to7 = |v: &Vec<f64>| -> [f64; 7] { std::array::from_fn(|i| v[i]) };
     let quaternions: Vec<Quaternion> = s.states.iter().map(|x| State::from_slice(x).q).collect();
+    let roll = slew.roll_free.as_ref().map(|r| {
+        let end = s.costates_fitted.last().map_or([0.0; 7], to7);
+        roll_report(r, &end, &command_verification.final_quaternion)
+    });
     Ok(Plan {
         stage: "lgl".into(),
         status: s.status,
@@ -326,6 +334,7 @@ pub(crate) fn assemble_plan(
         cone_clearance_executed_deg: clearance_executed,
         cone_clearance_certified_deg: certified,
         rate_limit_usage,
+        roll,
         passages: passages(&executed_path.quaternion, &slew.cones),
         route: {
             let frame = RouteFrame::new(&slew.initial, &slew.target, &slew.cones);

@@ -3,6 +3,7 @@
 
 use serde_json::Value;
 
+use crate::domain::attitude::{angle_between, norm};
 use crate::domain::error::{Result, SlewError};
 use crate::domain::scenario::Scenario;
 use crate::domain::units::NormalisedSlew;
@@ -40,6 +41,7 @@ impl Plan {
             self.scenario.clone(),
         )?;
         LglSettings::from_scenario(&scenario)?;
+        let scenario = self.chosen_roll(path, scenario)?;
         let slew = NormalisedSlew::new(&scenario);
         self.check_sizes(path)?;
         let s = slew.scaling;
@@ -71,6 +73,39 @@ impl Plan {
         let v = table.verify(&slew, end, tolerance)?;
         let met = flies(&v, &s);
         Ok((v, met))
+    }
+
+    /// A roll-free scenario with its target fixed at the plan's roll (`roll.target_quaternion`,
+    /// which must point the sensor at the scenario's direction); any other scenario as it is.
+    fn chosen_roll(&self, path: &str, scenario: Scenario) -> Result<Scenario> {
+        let Some(free) = &scenario.roll_free else {
+            return Ok(scenario);
+        };
+        let Some(roll) = &self.roll else {
+            return Err(SlewError::input(
+                path,
+                "roll",
+                "missing: the scenario's target is roll-free, so the plan must say the roll it \
+                 chose",
+            ));
+        };
+        let q = roll.target_quaternion;
+        let fixed = scenario.with_roll(&q);
+        // The stored target, projected onto the circle of targets, must be itself.
+        if !(q.iter().all(|v| v.is_finite())
+            && (norm(&q) - 1.0).abs() < 1e-9
+            && angle_between(&q, &fixed.target) < 1e-9)
+        {
+            return Err(SlewError::input(
+                path,
+                "roll.target_quaternion",
+                format!(
+                    "expected a unit quaternion pointing '{}' at {:?}, got {q:?}",
+                    free.sensor, free.direction
+                ),
+            ));
+        }
+        Ok(fixed)
     }
 
     /// The command table: as many torques as times, every number finite, times non-decreasing

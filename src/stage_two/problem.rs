@@ -3,7 +3,7 @@
 //! keep-out cones as path constraints `d . R(e) b - cos(a + margin) <= 0`, all in normalised
 //! units. Jacobians are exact (tested against central differences).
 
-use slew_lgl::{OptimalControlProblem, ProblemBounds};
+use slew_lgl::{LinearCondition, OptimalControlProblem, ProblemBounds};
 
 use crate::domain::attitude::{
     cross, dot, quaternion_rate, rate_derivative, Quaternion, State, Vector3,
@@ -24,6 +24,10 @@ pub struct AttitudeProblem {
     rate_limit: Option<RateLimit>,
     initial: [f64; 7],
     target: [f64; 7],
+    /// For a roll-free target whose roll is not yet chosen, the two quaternions orthogonal to
+    /// the plane of its circle of targets: the end condition is `n . e(tf) = 0` for both
+    /// instead of `e(tf) = target` (`domain::roll`).
+    roll_free: Option<[Quaternion; 2]>,
     final_time: (f64, f64),
 }
 
@@ -67,6 +71,11 @@ impl AttitudeProblem {
                 sign * q[2],
                 sign * q[3],
             ],
+            roll_free: slew
+                .roll_free
+                .as_ref()
+                .filter(|r| r.chosen.is_none())
+                .map(|r| r.normals()),
             final_time: slew.final_time,
         }
     }
@@ -76,6 +85,10 @@ impl AttitudeProblem {
     /// implied; imposing it as well makes the constraints (nearly) dependent, the multipliers
     /// non-unique and huge, and the Hessian of the Lagrangian erratic.
     fn final_conditions(&self) -> Vec<Option<f64>> {
+        if self.roll_free.is_some() {
+            // The rates only: the quaternion's end is the two rows of `final_linear`.
+            return (0..7).map(|i| (i < 3).then_some(self.target[i])).collect();
+        }
         let largest = (3..7)
             .max_by(|&a, &b| self.target[a].abs().total_cmp(&self.target[b].abs()))
             .unwrap_or(6);
@@ -210,7 +223,15 @@ impl OptimalControlProblem for AttitudeProblem {
             control_upper: t.to_vec(),
             initial_state: self.initial.iter().map(|v| Some(*v)).collect(),
             final_state: self.final_conditions(),
-            final_linear: Vec::new(),
+            final_linear: self
+                .roll_free
+                .iter()
+                .flatten()
+                .map(|n| LinearCondition {
+                    coefficients: vec![0.0, 0.0, 0.0, n[0], n[1], n[2], n[3]],
+                    value: 0.0,
+                })
+                .collect(),
             final_time: self.final_time,
         }
     }

@@ -38,13 +38,15 @@ pub fn refine(
         }
     };
     let explored = explore(scenario, start, settings, observer)?;
-    finish(scenario, explored, settings, observer)
+    finish(explored, settings, observer)
 }
 
 /// A refinement after its first solves (uniform mesh, switch meshes), before the cones are
 /// tightened and the plan is chosen: what [`finish`] goes on from. `slew pipeline` explores
 /// several starts side by side and finishes the most promising.
 pub struct Explored {
+    /// The scenario refined: a roll-free target's roll fixed where the first solve chose it.
+    scenario: Scenario,
     label: String,
     end_hint: Quaternion,
     clock: std::time::Instant,
@@ -80,6 +82,11 @@ impl Explored {
 }
 
 /// The first solves of a refinement from `start`: the uniform mesh, then the switch meshes.
+/// For a roll-free target the uniform solve leaves the roll free (`domain::roll`) and every
+/// later solve keeps the roll it chose: a free end direction is priced by curvature the SQP's
+/// clipped Hessian mostly drops, so solves with it creep where fixed-roll ones converge
+/// (`slew_lgl`'s test `a_linear_end_condition_...`), and the optimal roll, once found,
+/// is the optimum of the fixed-roll problem too.
 pub fn explore(
     scenario: &Scenario,
     start: &Start,
@@ -87,7 +94,7 @@ pub fn explore(
     observer: &mut dyn Observer,
 ) -> Result<Explored> {
     let clock = std::time::Instant::now();
-    let slew = NormalisedSlew::new(scenario);
+    let free = NormalisedSlew::new(scenario);
     let deadline = clock
         + std::time::Duration::from_secs_f64(
             settings
@@ -96,7 +103,7 @@ pub fn explore(
         );
     let mut passes = Passes {
         deadline,
-        slew: &slew,
+        slew: &free,
         file: &scenario.file,
         end_hint: start.end,
         observer,
@@ -104,15 +111,45 @@ pub fn explore(
         iterations: 0,
         qp_solves: 0,
     };
-    let margins = vec![settings.cone_margin_deg; slew.cones.len()];
+    let margins = vec![settings.cone_margin_deg; free.cones.len()];
+    let rolling = scenario
+        .roll_free
+        .as_ref()
+        .is_some_and(|r| r.chosen.is_none());
     let first = passes.solve(
         &Mesh::uniform(settings.segments, settings.nodes),
-        "uniform",
+        if rolling {
+            "uniform, roll free"
+        } else {
+            "uniform"
+        },
         &settings.sqp,
         &margins,
         start.tf,
         &*start.at,
     )?;
+    let scenario = match first.solution.states.last() {
+        Some(x) if rolling => scenario.with_roll(&[x[3], x[4], x[5], x[6]]),
+        _ => scenario.clone(),
+    };
+    let slew = NormalisedSlew::new(&scenario);
+    let Passes {
+        observer,
+        log,
+        iterations,
+        qp_solves,
+        ..
+    } = passes;
+    let mut passes = Passes {
+        deadline,
+        slew: &slew,
+        file: &scenario.file,
+        end_hint: start.end,
+        observer,
+        log,
+        iterations,
+        qp_solves,
+    };
     // Every solve's end point is a candidate plan: a pass that fails may still end on a plan
     // that flies (clear of the cones and verified), and a later pass is not always better.
     let mut candidates = vec![Attempt {
@@ -150,6 +187,7 @@ pub fn explore(
         best.extremal = true;
     }
     Ok(Explored {
+        scenario: scenario.clone(),
         label: start.label.clone(),
         end_hint: start.end,
         clock,
@@ -166,14 +204,13 @@ pub fn explore(
 /// The rest of a refinement: the cones tightened by the dense-grid intrusion, the plan
 /// chosen among every solve's end point, then the strict-clearance passes.
 pub fn finish(
-    scenario: &Scenario,
     explored: Explored,
     settings: &LglSettings,
     observer: &mut dyn Observer,
 ) -> Result<Plan> {
-    let slew = NormalisedSlew::new(scenario);
     let finishing = std::time::Instant::now();
     let Explored {
+        scenario,
         label,
         end_hint,
         clock,
@@ -185,6 +222,7 @@ pub fn finish(
         qp_solves,
         explore_s,
     } = explored;
+    let (scenario, slew) = (&scenario, NormalisedSlew::new(&scenario));
     let mut passes = Passes {
         deadline,
         slew: &slew,
