@@ -7,7 +7,6 @@ use serde::Serialize;
 
 use slew::domain::attitude::{rotate, State, Vector3};
 use slew::domain::error::{Result, SlewError};
-use slew::domain::scenario::Scenario;
 use slew::domain::units::{ConeIntrusion, NormalisedSlew, Trajectory, Violations};
 use slew::domain::verify::{propagate, Verification};
 use slew::stage_two::command::CommandTable;
@@ -108,10 +107,7 @@ pub fn run(plan_path: &str, rate: f64, format: Format, out: Option<&str>) -> Res
             ),
         ));
     }
-    let scenario = Scenario::from_value(
-        &format!("{plan_path} (embedded scenario)"),
-        plan.scenario.clone(),
-    )?;
+    let scenario = plan.scenario_as_planned(plan_path)?;
     let slew = NormalisedSlew::new(&scenario);
     let scaling = slew.scaling;
     let held = plan.command.zero_order_hold(1.0 / rate);

@@ -105,6 +105,14 @@ pub fn plan_summary(p: &Plan) -> String {
             c.name, c.worst_deg, e.worst_deg
         );
     }
+    if let Some(r) = &p.roll {
+        let _ = writeln!(
+            s,
+            "  roll free: '{}' pointed to {:.3e} deg at roll {:.3} deg (started at {:.1}), \
+             transversality {:.1e}",
+            r.sensor, r.pointing_error_deg, r.roll_deg, r.start_roll_deg, r.transversality
+        );
+    }
     let v = &p.verification;
     let _ = writeln!(
         s,

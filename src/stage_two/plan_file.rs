@@ -36,12 +36,8 @@ impl Plan {
     /// Re-verifies this plan, read from `path`: its executable torque rebuilt from its nodes,
     /// integrated forward; the verification, and whether it meets the target.
     pub fn reverify(&self, path: &str, tolerance: f64) -> Result<(Verification, bool)> {
-        let scenario = Scenario::from_value(
-            &format!("{path} (embedded scenario)"),
-            self.scenario.clone(),
-        )?;
+        let scenario = self.scenario_as_planned(path)?;
         LglSettings::from_scenario(&scenario)?;
-        let scenario = self.chosen_roll(path, scenario)?;
         let slew = NormalisedSlew::new(&scenario);
         self.check_sizes(path)?;
         let s = slew.scaling;
@@ -73,6 +69,16 @@ impl Plan {
         let v = table.verify(&slew, end, tolerance)?;
         let met = flies(&v, &s);
         Ok((v, met))
+    }
+
+    /// The embedded scenario (read from `path`) as the plan was made for it: a roll-free
+    /// target fixed at the plan's roll.
+    pub fn scenario_as_planned(&self, path: &str) -> Result<Scenario> {
+        let scenario = Scenario::from_value(
+            &format!("{path} (embedded scenario)"),
+            self.scenario.clone(),
+        )?;
+        self.chosen_roll(path, scenario)
     }
 
     /// A roll-free scenario with its target fixed at the plan's roll (`roll.target_quaternion`,

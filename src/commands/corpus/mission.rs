@@ -7,7 +7,9 @@
 //!   the middle of its start and target directions, U[5, 25] deg wider than it needs at the
 //!   ends;
 //! - a third: a norm rate limit of U[0.3, 0.9] times the eigenaxis bang-bang's peak rate (so it
-//!   binds), the final-time window widened to hold twice its bang-coast-bang time.
+//!   binds), the final-time window widened to hold twice its bang-coast-bang time;
+//! - a quarter: a roll-free target, the telescope pointed where the slew's target attitude
+//!   points it, the roll left free (drawn last, so the other draws are those without it).
 //!
 //! Each is kept only where the scenario checks pass (no cone over an end); otherwise the
 //! constraints are drawn again.
@@ -116,6 +118,19 @@ fn with_constraints(base: &Value, rng: &mut Xoshiro256PlusPlus) -> Value {
         v["final_time"]["max"] = json!(max.max(2.0 * coast));
         added.push("a binding rate limit");
     }
+    if rng.random::<f64>() < 0.25 {
+        let name = if v.get("sensors").is_some() {
+            "telescope"
+        } else {
+            slew::domain::pointing::SHORTHAND_SENSOR
+        };
+        let rates = base["target"].get("rates").cloned();
+        v["target"] = json!({"sensor": name, "direction": rotate(&qf, &sensor)});
+        if let Some(rates) = rates {
+            v["target"]["rates"] = rates;
+        }
+        added.push("a roll-free target");
+    }
     if !added.is_empty() {
         let described = base["description"].as_str().unwrap_or_default();
         v["description"] = json!(format!("{described} Mission: {}.", added.join(", ")));
@@ -163,15 +178,25 @@ mod tests {
 
     #[test]
     fn mission_slews_are_the_plain_ones_with_valid_constraints_added() {
-        let (mut trackers, mut antennas, mut limits) = (0, 0, 0);
+        let (mut trackers, mut antennas, mut limits, mut roll_free) = (0, 0, 0, 0);
         for i in 0..60 {
             let plain = super::super::draw_valid(7, i).unwrap();
             let mission = draw_valid(7, i).unwrap();
             assert_eq!(mission, draw_valid(7, i).unwrap(), "reproducible");
-            for key in ["inertia", "torque_limit", "initial", "target"] {
+            for key in ["inertia", "torque_limit", "initial"] {
                 assert_eq!(plain[key], mission[key], "slew {i}: {key}");
             }
             let s = Scenario::from_value("t", mission.clone()).unwrap();
+            let plain_s = Scenario::from_value("t", plain.clone()).unwrap();
+            match &s.roll_free {
+                // The telescope pointed where the plain target points it.
+                Some(r) => {
+                    roll_free += 1;
+                    let d = plain_s.sensor_direction(&plain_s.target);
+                    assert!(degrees_between(&d, &r.direction) < 1e-9, "slew {i}");
+                }
+                None => assert_eq!(plain["target"], mission["target"], "slew {i}"),
+            }
             trackers += usize::from(s.sensors.iter().any(|x| x.name == "tracker"));
             antennas += usize::from(!mission["keep_in"].is_null());
             if let Some(limit) = s.rate_limit {
@@ -186,5 +211,6 @@ mod tests {
         assert!((18..=42).contains(&trackers), "{trackers}");
         assert!((10..=30).contains(&antennas), "{antennas}");
         assert!((10..=30).contains(&limits), "{limits}");
+        assert!((7..=23).contains(&roll_free), "{roll_free}");
     }
 }
