@@ -128,9 +128,14 @@ pub fn explore(
         start.tf,
         &*start.at,
     )?;
-    let scenario = match first.solution.states.last() {
-        Some(x) if rolling => scenario.with_roll(&[x[3], x[4], x[5], x[6]]),
-        _ => scenario.clone(),
+    // The end the free roll reached is also the sign hint of the fixed target: the start's
+    // end may lie more than half a turn of roll away, where the other sign is nearer.
+    let (scenario, end_hint) = match first.solution.states.last() {
+        Some(x) if rolling => {
+            let end = [x[3], x[4], x[5], x[6]];
+            (scenario.with_roll(&end), end)
+        }
+        _ => (scenario.clone(), start.end),
     };
     let slew = NormalisedSlew::new(&scenario);
     let Passes {
@@ -144,7 +149,7 @@ pub fn explore(
         deadline,
         slew: &slew,
         file: &scenario.file,
-        end_hint: start.end,
+        end_hint,
         observer,
         log,
         iterations,
@@ -189,7 +194,7 @@ pub fn explore(
     Ok(Explored {
         scenario: scenario.clone(),
         label: start.label.clone(),
-        end_hint: start.end,
+        end_hint,
         clock,
         deadline,
         candidates,
