@@ -64,42 +64,40 @@ fn run_swarm<O: Objective>(
 }
 
 /// The method the pipeline plans `scenario` with: the inverse-dynamics swarm (end conditions
-/// exact, 27x the dissertation's C++ per core) for rest-to-rest slews, which it alone cannot
-/// leave, and the direct swarm (torques integrated forward from the initial state, so a
-/// tumbling start is exact, the end state a penalty stage two then imposes exactly) where an
-/// end rate is not zero. Measured on fixtures/mission's tumbling_start and target_rate: both
-/// guesses feasible, both plans converged and verified from them (docs/scenario-format.md).
+/// exact, 27x the dissertation's C++ per core), its splines' end slopes set from the end rates
+/// where they are not zero; the direct swarm (torques integrated forward from the initial
+/// state) only where the inverse one cannot meet the end rates (a rotation too small for the
+/// axis's slopes to turn them). Measured on 8 corpus slews given a tumbling start (30 % of the
+/// eigenaxis peak rate, random axis) and fixtures/mission's tumbling_start and target_rate,
+/// stage two refining each guess: the inverse swarm's stage one 3 to 7 times faster (2.9 to
+/// 10.3 s against 13 to 31 s), its guesses refined to converged, flying plans on 7 of 8
+/// against 5 of 8 (the same tf on 4, the direct guess 4 % faster on one), both fixtures to the
+/// same optimum (docs/scenario-format.md, "Moving end states").
 pub fn method_for(scenario: &Scenario) -> Method {
-    let at_rest = |w: &[f64; 3]| w.iter().all(|&v| v == 0.0);
-    if at_rest(&scenario.initial_rates) && at_rest(&scenario.final_rates) {
+    if InverseDynamics::meets_end_rates(&NormalisedSlew::new(scenario)) {
         Method::Inverse
     } else {
         Method::Direct
     }
 }
 
-/// Whether `method` can plan `scenario`: the inverse-dynamics swarm plans rest-to-rest slews
-/// only (its clamped splines fix zero end rates). A queue checks this before planning any.
+/// Whether `method` can plan `scenario`: the inverse-dynamics swarm meets end rates through
+/// its splines' end slopes (`InverseDynamics::meets_end_rates`), except where the rotation is
+/// too small for the axis's slopes to turn them. A queue checks this before planning any.
 pub fn check_method(scenario: &Scenario, method: Method) -> Result<()> {
-    if method == Method::Direct {
+    if method == Method::Direct || InverseDynamics::meets_end_rates(&NormalisedSlew::new(scenario))
+    {
         return Ok(());
     }
-    for (field, rates) in [
-        ("initial.rates", scenario.initial_rates),
-        ("target.rates", scenario.final_rates),
-    ] {
-        if rates.iter().any(|&w| w != 0.0) {
-            return Err(SlewError::input(
-                &scenario.file,
-                field,
-                format!(
-                    "the inverse-dynamics swarm plans rest-to-rest slews (its clamped splines \
-                     fix zero end rates); expected [0, 0, 0], got {rates:?} (use --method direct)"
-                ),
-            ));
-        }
-    }
-    Ok(())
+    Err(SlewError::input(
+        &scenario.file,
+        "target",
+        format!(
+            "the inverse-dynamics swarm cannot meet these end rates: the rotation ({:.3e} deg) \
+             is too small for its splines' slopes to turn them (use --method direct)",
+            scenario.slew_angle_deg()
+        ),
+    ))
 }
 
 fn run_inverse(

@@ -2,8 +2,10 @@
 //! docs/method.md, section 3).
 //!
 //! A particle is `[alpha P1..Pn, beta P1..Pn, theta P1..Pn, tf]`. Each angle is a clamped
-//! cubic spline with control points `[v0, v0, P1..Pn, vf, vf]`, so its slope is zero at both
-//! ends and the slew is rest-to-rest by construction. The relative rotation
+//! cubic spline with control points `[v0, v0 + s0, P1..Pn, vf - sf, vf]`, so its value and
+//! slope at both ends are fixed: rest to rest (the dissertation's construction) `s0 = sf = 0`;
+//! with end rates the slopes are set from them (`EndSlopes`, the construction generalised:
+//! the first and last free control points follow from the end rates). The relative rotation
 //! `r = [lambda sin(theta/2), cos(theta/2)]`, `lambda = F [cos b cos a, cos b sin a, sin b]`, is
 //! unit exactly; the attitude is `q = q0 (x) r`, whose body rates equal those of `r`. Rates and
 //! torques follow by differentiation, so the end conditions hold exactly and no integrator runs.
@@ -101,6 +103,13 @@ pub struct RelativeState {
     pub sensor: Vector3,
 }
 
+/// The angles' time derivatives `(alpha', beta', theta')` at the start and at the end.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct EndSlopes {
+    start: Vector3,
+    end: Vector3,
+}
+
 /// The cones of one body axis, for the kernel.
 struct ConeGroup {
     axis: Vector3,
@@ -133,6 +142,8 @@ pub struct InverseDynamics {
     frame: [Vector3; 3],
     start: Vector3,
     end: Vector3,
+    /// The angles' time derivatives at both ends, which the end rates fix.
+    slopes: EndSlopes,
     initial: Quaternion,
     sensor_axis: Vector3,
     inertia: Vector3,
@@ -170,14 +181,14 @@ impl InverseDynamics {
         // eigenaxis frame) puts the eigenaxis slew (every axis control point zero) at the
         // centre of the search space.
         let (frame, angle) = eigenaxis_frame(&slew.initial, &slew.target);
-
-        Self {
+        let mut f = Self {
             spline,
             samples,
             free,
             frame,
             start: [0.0, 0.0, 0.0],
             end: [0.0, 0.0, angle],
+            slopes: EndSlopes::default(),
             initial: slew.initial,
             sensor_axis: slew.sensor_axis,
             inertia: slew.inertia,
@@ -187,7 +198,67 @@ impl InverseDynamics {
             weights,
             time_bounds: slew.final_time,
             route_frame: RouteFrame::new(&slew.initial, &slew.target, &slew.cones),
+        };
+        if let Some((start, slopes)) = f.end_slopes(&slew.initial_rates, &slew.final_rates) {
+            f.start = start;
+            f.slopes = slopes;
         }
+        f
+    }
+
+    /// Where the angles start and their slopes at both ends for end rates `w0` and `wf`
+    /// (normalised, body frame); `None` at rest, or where the end rates cannot be met (the
+    /// rotation angle too near zero for the axis's slopes to turn the rate: see
+    /// [`InverseDynamics::meets_end_rates`]).
+    ///
+    /// At `theta = 0` the rates are `lambda theta'` whatever the axis's slopes, so a start
+    /// rate puts the axis along it (alpha, beta from `F^T w0 / |w0|`) with `theta' = |w0|`. At
+    /// the end the axis is the eigenaxis (alpha = beta = 0) and `theta` the slew angle, where
+    /// the rates are linear in `(alpha', beta', theta')`: the three slopes solve `M s = wf`,
+    /// `M`'s columns the rates of unit slopes (`relative_state`).
+    fn end_slopes(&self, w0: &Vector3, wf: &Vector3) -> Option<(Vector3, EndSlopes)> {
+        if w0.iter().chain(wf).all(|&v| v == 0.0) {
+            return None;
+        }
+        let speed = crate::domain::attitude::norm(w0);
+        let start = if speed > 0.0 {
+            let [c0, c1, c2] = &self.frame;
+            let d = |c: &Vector3| (c[0] * w0[0] + c[1] * w0[1] + c[2] * w0[2]) / speed;
+            let (x, y, z) = (d(c0), d(c1), d(c2));
+            [y.atan2(x), z.clamp(-1.0, 1.0).asin(), 0.0]
+        } else {
+            [0.0; 3]
+        };
+        let theta = self.end[2];
+        let column = |k: usize| {
+            let mut angles = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [theta, 0.0, 0.0]];
+            angles[k][1] = 1.0;
+            self.relative_state(&angles).rates
+        };
+        let m =
+            nalgebra::Matrix3::from_columns(&[0, 1, 2].map(|k| nalgebra::Vector3::from(column(k))));
+        // The axis's columns scale with sin(theta / 2): below about 1e-6 the slopes would
+        // need to be huge, and the spline would not be a slew any more.
+        if m.determinant().abs() < 1e-12 {
+            return None;
+        }
+        let end = m.lu().solve(&nalgebra::Vector3::from(*wf))?;
+        Some((
+            start,
+            EndSlopes {
+                start: [0.0, 0.0, speed],
+                end: [end[0], end[1], end[2]],
+            },
+        ))
+    }
+
+    /// Whether the splines meet `slew`'s end rates (always at rest; with end rates, unless
+    /// the rotation is too small for the axis's slopes to turn the end rate).
+    pub fn meets_end_rates(slew: &NormalisedSlew) -> bool {
+        let f = Self::new(slew, 1, 2, WeightSet::Cpp.weights());
+        let at_rest = |w: &Vector3| w.iter().all(|&v| v == 0.0);
+        (at_rest(&slew.initial_rates) && at_rest(&slew.final_rates))
+            || f.slopes != EndSlopes::default()
     }
 
     /// The route of a particle's path past the cones (`domain::route`), from
@@ -250,10 +321,13 @@ impl InverseDynamics {
     #[inline(always)]
     fn fill_control_points(&self, particle: &[f64], k: usize, p: &mut [f64]) {
         let n = self.free;
+        // A clamped cubic's slope at 0 is `3 (p1 - p0) / h` in u, h = 1 / (n + 1) the knot
+        // spacing, and `d/dt = (1 / tf) d/du`; the same at 1. At rest both steps are zero.
+        let step = self.final_time(particle) / (3.0 * (n + 1) as f64);
         p[0] = self.start[k];
-        p[1] = self.start[k];
+        p[1] = self.start[k] + step * self.slopes.start[k];
         p[2..2 + n].copy_from_slice(&particle[k * n..(k + 1) * n]);
-        p[2 + n] = self.end[k];
+        p[2 + n] = self.end[k] - step * self.slopes.end[k];
         p[3 + n] = self.end[k];
     }
 

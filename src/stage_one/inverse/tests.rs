@@ -168,3 +168,45 @@ fn an_eigenaxis_slew_through_a_cone_is_not_seeded() {
     assert!(!f.evaluate(&f.eigenaxis_particle(), &mut ()).is_feasible());
     assert!(f.seeds().is_empty());
 }
+
+#[test]
+fn end_rates_hold_exactly_and_the_derivatives_still_match_differences() {
+    // A tumbling start and a target rate, both off every axis that matters here.
+    let s = slew(
+        r#"{"axis": [0.2, -0.4, 0.9], "angle_deg": 150, "rates": [0.05, -0.02, 0.03]}"#,
+        r#"{"axis": [1, 1, 0], "angle_deg": 40, "rates": [0.1, 0.2, -0.05]}"#,
+    );
+    assert!(InverseDynamics::meets_end_rates(&s));
+    let f = InverseDynamics::new(&s, 6, 25, WeightSet::Matlab.weights());
+    for tf in [2.0, 3.7, 8.5] {
+        let mut p = particle(6);
+        p[18] = tf;
+        let t = f.trajectory(&p, &[0.0, 1.0]);
+        assert!(angle_between(&t.quaternion[0], &s.initial) < 1e-12);
+        assert!(angle_between(&t.quaternion[1], &s.target) < 1e-12);
+        for (w, want) in t.rates.iter().zip([s.initial_rates, s.final_rates]) {
+            for i in 0..3 {
+                assert!((w[i] - want[i]).abs() < 1e-12, "tf {tf}: {w:?} vs {want:?}");
+            }
+        }
+        // The kinematics e' = 1/2 e (x) w hold along the way (central differences of e).
+        let h = 1e-6;
+        for i in 1..20 {
+            let u = i as f64 / 20.0 + 0.003;
+            let t = f.trajectory(&p, &[u - h / tf, u, u + h / tf]);
+            let kin = quaternion_rate(&t.quaternion[1], &t.rates[1]);
+            for k in 0..4 {
+                let fd = (t.quaternion[2][k] - t.quaternion[0][k]) / (2.0 * h);
+                assert!((fd - kin[k]).abs() < 1e-6, "u {u}: {fd} vs {}", kin[k]);
+            }
+        }
+    }
+    // At rest nothing changes: the same control points as the dissertation's construction.
+    let rest = oblique_slew();
+    let g = InverseDynamics::new(&rest, 6, 25, WeightSet::Matlab.weights());
+    let points = g.all_control_points(&particle(6));
+    for k in 0..3 {
+        assert_eq!(points[k][0], points[k][1]);
+        assert_eq!(points[k][8], points[k][9]);
+    }
+}
