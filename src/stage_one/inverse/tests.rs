@@ -48,12 +48,17 @@ fn rates_and_torques_match_finite_differences_of_the_attitude() {
         r#"{"quaternion": [0, 0, 0, 1]}"#,
     );
     let f = InverseDynamics::new(&s, 6, 25, WeightSet::Matlab.weights());
-    let p = particle(6);
-    let tf = f.final_time(&p);
+    derivatives_match_differences(&f, &s, &particle(6));
+}
+
+/// Along particle `p` of `f`, `e'` and `w'` by central differences of the trajectory equal
+/// `1/2 e (x) w` and the torque through Euler's equations.
+fn derivatives_match_differences(f: &InverseDynamics, s: &NormalisedSlew, p: &[f64]) {
+    let tf = f.final_time(p);
     let h = 1e-6;
     for i in 1..40 {
         let u = i as f64 / 40.0 + 0.003;
-        let t = f.trajectory(&p, &[u - h / tf, u, u + h / tf]);
+        let t = f.trajectory(p, &[u - h / tf, u, u + h / tf]);
         // e' by central differences must equal 1/2 e (x) w.
         let kin = quaternion_rate(&t.quaternion[1], &t.rates[1]);
         for k in 0..4 {
@@ -189,17 +194,7 @@ fn end_rates_hold_exactly_and_the_derivatives_still_match_differences() {
                 assert!((w[i] - want[i]).abs() < 1e-12, "tf {tf}: {w:?} vs {want:?}");
             }
         }
-        // The kinematics e' = 1/2 e (x) w hold along the way (central differences of e).
-        let h = 1e-6;
-        for i in 1..20 {
-            let u = i as f64 / 20.0 + 0.003;
-            let t = f.trajectory(&p, &[u - h / tf, u, u + h / tf]);
-            let kin = quaternion_rate(&t.quaternion[1], &t.rates[1]);
-            for k in 0..4 {
-                let fd = (t.quaternion[2][k] - t.quaternion[0][k]) / (2.0 * h);
-                assert!((fd - kin[k]).abs() < 1e-6, "u {u}: {fd} vs {}", kin[k]);
-            }
-        }
+        derivatives_match_differences(&f, &s, &p);
     }
     // At rest nothing changes: the same control points as the dissertation's construction.
     let rest = oblique_slew();
