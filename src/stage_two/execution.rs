@@ -57,9 +57,13 @@ fn switch_plan(
     tolerance: f64,
 ) -> Result<Option<ExecutedPlan>> {
     let torques: Vec<Vector3> = s.controls.iter().map(|u| [u[0], u[1], u[2]]).collect();
-    let Some(bang) =
-        SwitchedTorque::from_nodes(&s.times, &torques, slew.torque_limit, BANG_SATURATION)
-    else {
+    let Some(bang) = SwitchedTorque::from_nodes(
+        &s.times,
+        &torques,
+        slew.torque_limit,
+        BANG_SATURATION,
+        slew.rate_limit.is_some(),
+    ) else {
         return Ok(None);
     };
     let (corrected, _) =

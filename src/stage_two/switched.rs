@@ -41,25 +41,45 @@ impl SwitchedTorque {
     /// From the torques at the node `times` (joints appear twice, once per segment): a switch
     /// wherever an axis changes sign between consecutive nodes, at the linear zero crossing.
     /// `None` if an axis is unsaturated away from its switches (a singular or constrained arc:
-    /// that torque is not bang-bang), judged by `saturation`, a share of the limit.
+    /// that torque is not bang-bang), judged by `saturation`, a share of the limit. With
+    /// `ramps_only`, a sign change excuses its neighbours only where it is a ramp, full torque
+    /// of the old sign within three nodes before and of the new within three after: along a coast at a rate limit the torques are zeros whose signs alternate
+    /// (-0.0 against 0.0), and read as switches they fly the coast at full torque (twice the
+    /// rate limit, measured on a spherical body's oblique bang-coast-bang). Without a rate
+    /// limit the rule stays as it was: measured, it also turned the Bilimoria-Wie eigenaxis
+    /// extremal's flown switch list (3.54526, feasible) into an interpolant that is not.
     pub fn from_nodes(
         times: &[f64],
         torques: &[Vector3],
         limit: Vector3,
         saturation: f64,
+        ramps_only: bool,
     ) -> Option<Self> {
         let mut switches: [Vec<f64>; 3] = Default::default();
         let mut first_sign = [1.0; 3];
         for j in 0..3 {
             let sign_of = |u: f64| if u >= 0.0 { 1.0 } else { -1.0 };
             first_sign[j] = sign_of(torques.first()?[j]);
-            // Nodes within two of a sign change may sit on the ramp collocation puts there.
+            // Nodes within two of a sign change may sit on the ramp collocation puts there
+            // (with `ramps_only`, only where it is a ramp between full torques).
+            let saturated = |u: f64| u.abs() >= saturation * limit[j];
             let mut crossing = vec![false; times.len()];
             for i in 1..times.len() {
                 let (a, b) = (torques[i - 1][j], torques[i][j]);
                 if sign_of(a) != sign_of(b) {
-                    for near in crossing.iter_mut().take(i + 2).skip(i.saturating_sub(2)) {
-                        *near = true;
+                    let window = i.saturating_sub(2)..(i + 2).min(times.len());
+                    // A ramp: full torque of the old sign just before, of the new just after.
+                    let full = |range: std::ops::Range<usize>, sign: f64| {
+                        torques[range]
+                            .iter()
+                            .any(|u| saturated(u[j]) && sign_of(u[j]) == sign)
+                    };
+                    let ramp = full(i.saturating_sub(3)..i, sign_of(a))
+                        && full(i..(i + 3).min(times.len()), sign_of(b));
+                    if !ramps_only || ramp {
+                        for near in &mut crossing[window] {
+                            *near = true;
+                        }
                     }
                     let (ta, tb) = (times[i - 1], times[i]);
                     let t = if tb > ta {
@@ -73,7 +93,7 @@ impl SwitchedTorque {
             let unsaturated_elsewhere = torques
                 .iter()
                 .zip(&crossing)
-                .any(|(u, &near)| !near && u[j].abs() < saturation * limit[j]);
+                .any(|(u, &near)| !near && !saturated(u[j]));
             if unsaturated_elsewhere {
                 return None;
             }
@@ -287,7 +307,7 @@ mod tests {
             u(-1.0, 1.0, 1.0),
             u(-1.0, 1.0, 1.0),
         ];
-        let plan = SwitchedTorque::from_nodes(&times, &torques, [1.0; 3], 0.98).unwrap();
+        let plan = SwitchedTorque::from_nodes(&times, &torques, [1.0; 3], 0.98, false).unwrap();
         assert_eq!(plan.first_sign, [1.0, -1.0, 1.0]);
         assert!((plan.switches[0][0] - 0.5).abs() < 1e-15);
         assert_eq!(plan.switches[1], vec![1.0]);
@@ -297,6 +317,25 @@ mod tests {
         // An unsaturated node away from any switch: not a bang-bang torque.
         let mut singular = torques;
         singular[5][2] = 0.5;
-        assert!(SwitchedTorque::from_nodes(&times, &singular, [1.0; 3], 0.98).is_none());
+        assert!(SwitchedTorque::from_nodes(&times, &singular, [1.0; 3], 0.98, false).is_none());
+    }
+
+    #[test]
+    fn a_coast_of_signed_zeros_is_no_switch_list_with_ramps_only() {
+        // Full torque, a coast of zeros whose signs alternate in the last bits (as collocation
+        // leaves them at a rate limit), full reverse torque: every coast node is within two
+        // of a sign change, so the old rule reads a switch list.
+        let times: Vec<f64> = (0..12).map(|i| i as f64).collect();
+        let mut torques = vec![[1.0; 3]; 3];
+        torques.extend((0..6).map(|i| [if i % 2 == 0 { -1e-13 } else { 1e-13 }; 3]));
+        torques.extend(vec![[-1.0; 3]; 3]);
+        assert!(SwitchedTorque::from_nodes(&times, &torques, [1.0; 3], 0.9, false).is_some());
+        assert!(SwitchedTorque::from_nodes(&times, &torques, [1.0; 3], 0.9, true).is_none());
+        // A real ramp, saturated nodes on both sides within two, still reads as a switch.
+        let ramp = [
+            [1.0; 3], [1.0; 3], [0.4; 3], [-0.5; 3], [-1.0; 3], [-1.0; 3],
+        ];
+        let plan = SwitchedTorque::from_nodes(&times[..6], &ramp, [1.0; 3], 0.9, true).unwrap();
+        assert_eq!(plan.switches[0].len(), 1);
     }
 }
