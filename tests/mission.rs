@@ -282,7 +282,7 @@ fn a_keep_in_cone_holds_an_antenna_towards_the_earth_at_a_cost() {
 
 #[test]
 fn a_binding_rate_limit_coasts_between_the_geodesic_and_the_eigenaxis_times() {
-    let p = plans("rate-limit", &["rate_limited"]);
+    let p = plans("rate-limit", &["rate_limited", "rate_limited_oblique"]);
     let plan = &p[0];
     flies(plan);
     // 90 deg about the principal z axis: I = 150, u_max = 1, w_max = 2 deg/s.
@@ -298,19 +298,7 @@ fn a_binding_rate_limit_coasts_between_the_geodesic_and_the_eigenaxis_times() {
         "{} not in [{geodesic}, {eigenaxis}]",
         tf(plan)
     );
-    // The command table, flown here, keeps the limit (to the plan's stated 1e-3 share) and
-    // reaches the target.
-    let flown = fly_states(plan, STEPS);
-    let rate = |x: &[f64; 7]| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
-    let peak = flown.iter().map(rate).fold(0.0, f64::max);
-    assert!(peak <= w_max * (1.0 + 1e-3), "{peak} vs {w_max}");
-    let attitudes: Vec<Q> = flown.iter().map(attitude).collect();
-    assert!(end_error_deg(&attitudes, plan) < 0.01);
-    let usage = plan["rate_limit_usage"].as_f64().unwrap();
-    assert!(
-        usage <= 1.0 + 1e-3 && (usage - peak / w_max).abs() < 1e-3,
-        "{usage}"
-    );
+    keeps_the_limit(plan, w_max);
     // It coasts at the limit between the bang arcs (each w_max I / u_max = 5.2 s of about 50),
     // with the Hamiltonian flat at -1 there (every node from 5 % past the first arc's end to 5 %
     // before the last one's start).
@@ -329,6 +317,36 @@ fn a_binding_rate_limit_coasts_between_the_geodesic_and_the_eigenaxis_times() {
         assert!((h[k] + 1.0).abs() < 0.01, "t {}: H = {}", t[k], h[k]);
     }
     assert!(coast >= 5, "{coast} nodes on the coast");
+
+    // A sphere turned about its body diagonal: no gyroscopic torque, so the optimum is the
+    // eigenaxis bang-coast-bang, the diagonal's full-torque acceleration sqrt(3) / I, with
+    // zero torque on the coast (flown as such, not as a switch list at full torque).
+    let oblique = &p[1];
+    flies(oblique);
+    let alpha = 3f64.sqrt() / inertia;
+    let exact = geodesic + w_max / alpha;
+    assert!(
+        (tf(oblique) / exact - 1.0).abs() < 1e-6,
+        "{} vs {exact}",
+        tf(oblique)
+    );
+    keeps_the_limit(oblique, w_max);
+}
+
+/// The plan's command table, flown here, keeps the norm rate limit `w_max` (to the plan's
+/// stated 1e-3 share, which must agree with the flown peak) and reaches the target.
+fn keeps_the_limit(plan: &Value, w_max: f64) {
+    let flown = fly_states(plan, STEPS);
+    let rate = |x: &[f64; 7]| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+    let peak = flown.iter().map(rate).fold(0.0, f64::max);
+    assert!(peak <= w_max * (1.0 + 1e-3), "{peak} vs {w_max}");
+    let attitudes: Vec<Q> = flown.iter().map(attitude).collect();
+    assert!(end_error_deg(&attitudes, plan) < 0.01);
+    let usage = plan["rate_limit_usage"].as_f64().unwrap();
+    assert!(
+        usage <= 1.0 + 1e-3 && (usage - peak / w_max).abs() < 1e-3,
+        "{usage}"
+    );
 }
 
 #[test]
