@@ -138,23 +138,7 @@ pub fn explore(
         _ => (scenario.clone(), start.end),
     };
     let slew = NormalisedSlew::new(&scenario);
-    let Passes {
-        observer,
-        log,
-        iterations,
-        qp_solves,
-        ..
-    } = passes;
-    let mut passes = Passes {
-        deadline,
-        slew: &slew,
-        file: &scenario.file,
-        end_hint,
-        observer,
-        log,
-        iterations,
-        qp_solves,
-    };
+    let mut passes = passes.for_slew(&slew, &scenario.file, end_hint);
     // Every solve's end point is a candidate plan: a pass that fails may still end on a plan
     // that flies (clear of the cones and verified), and a later pass is not always better.
     let mut candidates = vec![Attempt {
@@ -305,6 +289,30 @@ pub(super) struct Passes<'a> {
     pub(super) log: Vec<PassLog>,
     iterations: usize,
     qp_solves: usize,
+}
+
+impl<'a> Passes<'a> {
+    /// The same count, log and observer, going on with `slew` (a roll-free target's roll fixed).
+    fn for_slew<'b>(
+        self,
+        slew: &'b NormalisedSlew,
+        file: &'b str,
+        end_hint: Quaternion,
+    ) -> Passes<'b>
+    where
+        'a: 'b,
+    {
+        Passes {
+            deadline: self.deadline,
+            slew,
+            file,
+            end_hint,
+            observer: self.observer,
+            log: self.log,
+            iterations: self.iterations,
+            qp_solves: self.qp_solves,
+        }
+    }
 }
 
 impl Passes<'_> {
