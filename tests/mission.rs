@@ -93,6 +93,11 @@ fn attitude(x: &[f64; 7]) -> Q {
 
 /// The same, every state `[w, q]`.
 fn fly_states(plan: &Value, steps: usize) -> Vec<[f64; 7]> {
+    fly_timed(plan, steps).into_iter().map(|(_, x)| x).collect()
+}
+
+/// The same, every state `[w, q]` with its time.
+fn fly_timed(plan: &Value, steps: usize) -> Vec<(f64, [f64; 7])> {
     let scenario = &plan["scenario"];
     let inertia = v3(&scenario["inertia"]);
     let t = numbers(&plan["command"]["t"]);
@@ -109,7 +114,7 @@ fn fly_states(plan: &Value, steps: usize) -> Vec<[f64; 7]> {
     };
     let mut x = [w0[0], w0[1], w0[2], q0[0], q0[1], q0[2], q0[3]];
     let h_max = t[t.len() - 1] / steps as f64;
-    let mut out = vec![x];
+    let mut out = vec![(0.0, x)];
     for k in 0..t.len() - 1 {
         let (a, b) = (t[k], t[k + 1]);
         if b <= a {
@@ -129,7 +134,7 @@ fn fly_states(plan: &Value, steps: usize) -> Vec<[f64; 7]> {
             let k3 = derivative(&inertia, &add(&x, &k2, h / 2.0), &at(s + h / 2.0));
             let k4 = derivative(&inertia, &add(&x, &k3, h), &at(s + h));
             x = std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]));
-            out.push(x);
+            out.push((s + h, x));
         }
     }
     out
@@ -282,7 +287,14 @@ fn a_keep_in_cone_holds_an_antenna_towards_the_earth_at_a_cost() {
 
 #[test]
 fn a_binding_rate_limit_coasts_between_the_geodesic_and_the_eigenaxis_times() {
-    let p = plans("rate-limit", &["rate_limited", "rate_limited_oblique"]);
+    let p = plans(
+        "rate-limit",
+        &[
+            "rate_limited",
+            "rate_limited_oblique",
+            "rate_limited_asymmetric",
+        ],
+    );
     let plan = &p[0];
     flies(plan);
     // 90 deg about the principal z axis: I = 150, u_max = 1, w_max = 2 deg/s.
@@ -331,6 +343,37 @@ fn a_binding_rate_limit_coasts_between_the_geodesic_and_the_eigenaxis_times() {
         tf(oblique)
     );
     keeps_the_limit(oblique, w_max);
+
+    // An asymmetric body turned 60 deg about an oblique axis (no closed form): the coast steers
+    // the rate along the limit against the gyroscopic torque. Above the geodesic bound, below
+    // the eigenaxis formula phi / w + w / alpha (alpha = 0.006 rad/s^2, the third axis's; 44.36
+    // s; measured 43.23 s), the limit binding on most of the slew.
+    let general = &p[2];
+    flies(general);
+    let w_max = general["scenario"]["rate_limit"].as_f64().unwrap();
+    let theta = 60f64.to_radians();
+    let alpha = 1.0 / (250.0 * 2.0 / 3.0);
+    let (geodesic, formula) = (theta / w_max, theta / w_max + w_max / alpha);
+    assert!(
+        tf(general) >= geodesic && tf(general) <= formula,
+        "{} not in [{geodesic}, {formula}]",
+        tf(general)
+    );
+    keeps_the_limit(general, w_max);
+    let flown = fly_timed(general, STEPS);
+    let near_limit: f64 = flown
+        .windows(2)
+        .filter(|p| {
+            let x = p[1].1;
+            (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt() >= 0.98 * w_max
+        })
+        .map(|p| p[1].0 - p[0].0)
+        .sum();
+    assert!(
+        near_limit >= 0.5 * tf(general),
+        "{near_limit} s of {} near the limit",
+        tf(general)
+    );
 }
 
 /// The plan's command table, flown here, keeps the norm rate limit `w_max` (to the plan's

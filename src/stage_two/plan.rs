@@ -35,6 +35,16 @@ pub const CERTIFIED_GOAL_DEG: f64 = 1e-4;
 /// the cones' certified clearance; no pass tightens the limit where it fails.
 pub const RATE_TOLERANCE: f64 = 1e-3;
 
+/// A rate limit held as the scenario gives it.
+fn unscaled() -> f64 {
+    1.0
+}
+
+/// See [`unscaled`].
+fn is_unscaled(share: &f64) -> bool {
+    *share == 1.0
+}
+
 /// One solve of the refinement.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -52,6 +62,10 @@ pub struct PassLog {
     /// The widening of each cone (degrees; absent in plans written before per-cone margins).
     #[serde(default)]
     pub cone_margins_deg: Vec<f64>,
+    /// The share of the rate limit the solve was held to (below 1 when a strict-clearance
+    /// pass tightened it; absent when 1).
+    #[serde(default = "unscaled", skip_serializing_if = "is_unscaled")]
+    pub rate_limit_share: f64,
     /// How it ended.
     pub status: SqpStatus,
     /// Final time (scenario units).

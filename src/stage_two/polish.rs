@@ -14,6 +14,7 @@ use crate::domain::attitude::Vector3;
 use crate::domain::error::Result;
 use crate::stage_two::extremal::{extremal, WrongSign};
 use crate::stage_two::plan::PassLog;
+use crate::stage_two::problem::Tightening;
 use crate::stage_two::refine::Passes;
 use crate::stage_two::settings::LglSettings;
 use crate::stage_two::switch_time::{optimise, Optimised};
@@ -28,7 +29,7 @@ const MAX_SWITCHES: usize = 16;
 const INSERTIONS: usize = 2;
 
 impl Passes<'_> {
-    /// The switch-time pass from `from`, with cone `k` widened by `margins[k]` degrees:
+    /// The switch-time pass from `from`, with the cones widened by `tightening`:
     /// `Some` with the optimised plan as a converged solution when the torques of `from` are
     /// bang-bang, the switch times of one of the structures they suggest converge to a
     /// minimum inside the final-time bounds whose path is clear of the widened cones, and
@@ -38,8 +39,9 @@ impl Passes<'_> {
         &mut self,
         settings: &LglSettings,
         from: &OcpSolution,
-        margins: &[f64],
+        tightening: &Tightening,
     ) -> Result<Option<SqpOutcome>> {
+        let margins = &tightening.cones_deg[..];
         if self.late() {
             return Ok(None);
         }
@@ -88,8 +90,9 @@ impl Passes<'_> {
             mesh: "switch times".into(),
             segments: solution.durations.len(),
             nodes: solution.times.len(),
-            cone_margin_deg: margins.iter().copied().fold(0.0, f64::max),
+            cone_margin_deg: tightening.largest_cone_deg(),
             cone_margins_deg: margins.to_vec(),
+            rate_limit_share: tightening.rate_share,
             status: SqpStatus::Converged,
             tf: self.slew.scaling.to_time(o.tf),
             iterations: o.iterations,

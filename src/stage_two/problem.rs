@@ -11,6 +11,33 @@ use crate::domain::attitude::{
 use crate::domain::rate_limit::RateLimit;
 use crate::domain::units::NormalisedSlew;
 
+/// How far a solve tightens the scenario's path constraints, so that the executed path,
+/// which departs from the nodes between them, keeps the scenario's own: cone `k` widened by
+/// `cones_deg[k]` degrees (a missing entry is zero), the rate limit multiplied by
+/// `rate_share` (1 leaves it as the scenario says).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tightening {
+    /// Widening of each cone, degrees.
+    pub cones_deg: Vec<f64>,
+    /// The share of the rate limit held, in (0, 1].
+    pub rate_share: f64,
+}
+
+impl Tightening {
+    /// Every cone widened by `cones_deg[k]`, the rate limit as it is.
+    pub fn cones(cones_deg: Vec<f64>) -> Self {
+        Self {
+            cones_deg,
+            rate_share: 1.0,
+        }
+    }
+
+    /// The largest cone widening (degrees), 0 without cones.
+    pub fn largest_cone_deg(&self) -> f64 {
+        self.cones_deg.iter().copied().fold(0.0, f64::max)
+    }
+}
+
 /// The slew as an optimal-control problem.
 pub struct AttitudeProblem {
     inertia: Vector3,
@@ -32,10 +59,9 @@ pub struct AttitudeProblem {
 }
 
 impl AttitudeProblem {
-    /// The problem for `slew`, with cone `k` widened by `margins_deg[k]` (a missing entry is
-    /// zero) and the target quaternion's sign chosen nearest to `target_hint` (q and -q are
-    /// one attitude).
-    pub fn new(slew: &NormalisedSlew, margins_deg: &[f64], target_hint: &Quaternion) -> Self {
+    /// The problem for `slew`, its cones and rate limit tightened by `tightening`, and the
+    /// target quaternion's sign chosen nearest to `target_hint` (q and -q are one attitude).
+    pub fn new(slew: &NormalisedSlew, tightening: &Tightening, target_hint: &Quaternion) -> Self {
         let q = slew.target;
         let sign = if dot4(&q, target_hint) < 0.0 {
             -1.0
@@ -53,14 +79,14 @@ impl AttitudeProblem {
                 .iter()
                 .enumerate()
                 .map(|(k, c)| {
-                    let margin_deg = margins_deg.get(k).copied().unwrap_or(0.0);
+                    let margin_deg = tightening.cones_deg.get(k).copied().unwrap_or(0.0);
                     // A margin widens the keep-out form; past a half turn nothing is left.
                     (c.half_angle + margin_deg.to_radians())
                         .min(std::f64::consts::PI)
                         .cos()
                 })
                 .collect(),
-            rate_limit: slew.rate_limit,
+            rate_limit: slew.rate_limit.map(|l| l.scaled(tightening.rate_share)),
             initial: [w0[0], w0[1], w0[2], e0[0], e0[1], e0[2], e0[3]],
             target: [
                 wf[0],
@@ -208,6 +234,11 @@ impl OptimalControlProblem for AttitudeProblem {
         }
     }
 
+    /// The norm rate row `|w|^2 / l^2 - 1` is convex; the cones' forms are not.
+    fn path_row_is_convex(&self, p: usize) -> bool {
+        p == self.cone_axes.len()
+    }
+
     fn bounds(&self) -> ProblemBounds {
         let t = self.torque_limit;
         // Rates and quaternion components are unbounded but for a per-axis rate limit: the
@@ -255,7 +286,11 @@ mod tests {
             "final_time": {"min": 1, "max": 9}}"#,
         )
         .unwrap();
-        AttitudeProblem::new(&NormalisedSlew::new(&s), &[], &[0.0, 0.0, 0.0, 1.0])
+        AttitudeProblem::new(
+            &NormalisedSlew::new(&s),
+            &Tightening::cones(Vec::new()),
+            &[0.0, 0.0, 0.0, 1.0],
+        )
     }
 
     /// Pseudo-random states and controls from a fixed sequence.
@@ -272,6 +307,44 @@ mod tests {
                 )
             })
             .collect()
+    }
+
+    /// The Hessian of path row `row` at `(x, u)` in the states, by central differences of
+    /// `path_jacobian` (no row depends on the torques).
+    fn path_hessian(p: &AttitudeProblem, row: usize, x: &[f64; 7]) -> nalgebra::DMatrix<f64> {
+        let (h, n) = (1e-6, p.path_count());
+        let mut out = nalgebra::DMatrix::zeros(7, 7);
+        for c in 0..7 {
+            let (mut xp, mut xm) = (*x, *x);
+            xp[c] += h;
+            xm[c] -= h;
+            let (mut gp, mut gm, mut gu) = (vec![0.0; n * 7], vec![0.0; n * 7], vec![0.0; n * 3]);
+            p.path_jacobian(&xp, &[0.0; 3], &mut gp, &mut gu);
+            p.path_jacobian(&xm, &[0.0; 3], &mut gm, &mut gu);
+            for r in 0..7 {
+                out[(r, c)] = (gp[row * 7 + r] - gm[row * 7 + r]) / (2.0 * h);
+            }
+        }
+        0.5 * (&out + out.transpose())
+    }
+
+    #[test]
+    fn the_rows_flagged_convex_are_and_the_cone_rows_are_not() {
+        let p = problem();
+        for row in 0..p.path_count() {
+            let smallest = points()
+                .iter()
+                .map(|(x, _)| path_hessian(&p, row, x).symmetric_eigenvalues().min())
+                .fold(f64::INFINITY, f64::min);
+            if p.path_row_is_convex(row) {
+                // Rounding of the differences only: the norm row is exactly quadratic.
+                assert!(smallest > -1e-6, "row {row}: {smallest}");
+            } else {
+                // A cone's form `d . R(e) b` is an indefinite quadratic form in `e`.
+                assert!(smallest < -1e-3, "row {row}: {smallest}");
+            }
+        }
+        assert!(p.path_row_is_convex(p.path_count() - 1), "the rate row");
     }
 
     #[test]
@@ -354,7 +427,11 @@ mod tests {
             "rate_limit": [0.1, 0.2, 0.3], "final_time": {"min": 1, "max": 90}}"#,
         )
         .unwrap();
-        let p = AttitudeProblem::new(&NormalisedSlew::new(&s), &[], &[0.0, 0.0, 0.0, 1.0]);
+        let p = AttitudeProblem::new(
+            &NormalisedSlew::new(&s),
+            &Tightening::cones(Vec::new()),
+            &[0.0, 0.0, 0.0, 1.0],
+        );
         assert_eq!(p.path_count(), 0);
         let b = p.bounds();
         // The time unit is sqrt(2 / 2) = 1: the limits are as written.

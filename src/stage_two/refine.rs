@@ -12,7 +12,7 @@ use crate::domain::start::Start;
 use crate::domain::units::NormalisedSlew;
 use crate::stage_two::mesh::{arc_mesh, mesh_joints, worst_intrusion};
 use crate::stage_two::plan::{assemble_plan, PassLog, Plan, CONE_TOLERANCE_DEG, EXTREMAL_METHOD};
-use crate::stage_two::problem::AttitudeProblem;
+use crate::stage_two::problem::{AttitudeProblem, Tightening};
 use crate::stage_two::settings::LglSettings;
 use crate::stage_two::start::eigenaxis_start;
 
@@ -111,7 +111,7 @@ pub fn explore(
         iterations: 0,
         qp_solves: 0,
     };
-    let margins = vec![settings.cone_margin_deg; free.cones.len()];
+    let margins = Tightening::cones(vec![settings.cone_margin_deg; free.cones.len()]);
     let rolling = scenario
         .roll_free
         .as_ref()
@@ -273,7 +273,7 @@ enum Grid {
 #[derive(Clone)]
 pub(crate) struct Attempt {
     pub(super) outcome: SqpOutcome,
-    pub(super) margins: Vec<f64>,
+    pub(super) margins: Tightening,
     /// Made by the switch-time pass: its costates are integrated, not fitted.
     pub(super) extremal: bool,
 }
@@ -316,13 +316,13 @@ impl<'a> Passes<'a> {
 }
 
 impl Passes<'_> {
-    /// One solve on `mesh` with cone `k` widened by `margins[k]` degrees, from `(tf, at)`.
+    /// One solve on `mesh` with the cones and rate limit tightened by `margins`, from `(tf, at)`.
     pub(super) fn solve(
         &mut self,
         mesh: &Mesh,
         label: &str,
         sqp: &SqpSettings,
-        margins: &[f64],
+        margins: &Tightening,
         tf: f64,
         at: &dyn Fn(f64) -> (Vec<f64>, Vec<f64>),
     ) -> Result<SqpOutcome> {
@@ -349,8 +349,9 @@ impl Passes<'_> {
             mesh: label.to_string(),
             segments: mesh.segments(),
             nodes: mesh.degrees.iter().map(|d| d + 1).sum(),
-            cone_margin_deg: margins.iter().copied().fold(0.0, f64::max),
-            cone_margins_deg: margins.to_vec(),
+            cone_margin_deg: margins.largest_cone_deg(),
+            cone_margins_deg: margins.cones_deg.clone(),
+            rate_limit_share: margins.rate_share,
             status: s.status,
             tf: self.slew.scaling.to_time(s.tf),
             iterations: info.iterations,
@@ -452,11 +453,15 @@ impl Passes<'_> {
             {
                 break;
             }
-            let margins: Vec<f64> = best
-                .margins
-                .iter()
-                .map(|m| m + intrusion + TIGHTENING_EXTRA_DEG)
-                .collect();
+            let margins = Tightening {
+                cones_deg: best
+                    .margins
+                    .cones_deg
+                    .iter()
+                    .map(|m| m + intrusion + TIGHTENING_EXTRA_DEG)
+                    .collect(),
+                ..best.margins.clone()
+            };
             let previous = previous.clone();
             let sampled = |s: f64| previous.sample(s * previous.tf);
             let tightened = self.solve(

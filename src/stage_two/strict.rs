@@ -6,7 +6,7 @@ use slew_lgl::{Mesh, SqpStatus};
 
 use crate::domain::error::Result;
 use crate::domain::scenario::Scenario;
-use crate::stage_two::plan::{assemble_plan, Plan, CERTIFIED_GOAL_DEG};
+use crate::stage_two::plan::{assemble_plan, Plan, CERTIFIED_GOAL_DEG, RATE_TOLERANCE};
 use crate::stage_two::refine::{refining, Attempt, Passes};
 use crate::stage_two::settings::LglSettings;
 
@@ -16,8 +16,11 @@ impl Passes<'_> {
     /// executed plan misses the target (not `verified`), solve again from it: a miss on a mesh
     /// with twice the segments; where the dip is small, with that cone widened by a little more than the
     /// dip ([`CERTIFIED_WIDENING`]); where it is large (the path cuts across the cone between two
-    /// nodes), on a mesh with twice the segments, so that nodes fall inside the cut. The
-    /// plan kept is the last one whose clearance is proven, else the best of those made.
+    /// nodes), on a mesh with twice the segments, so that nodes fall inside the cut. An
+    /// executed rate above the limit by more than [`RATE_TOLERANCE`] holds the limit lower by
+    /// the overshoot in the same solve ("certified, rate tightened" when nothing else is
+    /// wrong). The plan kept is the last one whose clearance is proven, else the best of
+    /// those made.
     pub(super) fn certified(
         &mut self,
         scenario: &Scenario,
@@ -38,24 +41,35 @@ impl Passes<'_> {
             let clear = worst <= CERTIFIED_GOAL_DEG;
             let previous = kept.outcome.solution.clone();
             let finer_allowed = previous.times.len() * 2 <= MAX_FINER_NODES;
-            if (clear && plan.verified)
+            // The executed rate above the limit by more than the tolerance (a coast at the
+            // limit flown from interpolated torques overshoots between the nodes).
+            let rate_over = plan.rate_limit_usage.filter(|u| *u > 1.0 + RATE_TOLERANCE);
+            let rate_kept = rate_over.is_none();
+            if (clear && plan.verified && rate_kept)
                 || plan.status != SqpStatus::Converged
                 || self.late()
-                || (clear && !finer_allowed)
+                || (clear && rate_kept && !finer_allowed)
             {
                 break;
             }
             let sampled = |s: f64| previous.sample(s * previous.tf);
-            let (mesh, margins, name) = if clear || worst > CUT_ACROSS_DEG {
+            let mut margins = kept.margins.clone();
+            if let Some(usage) = rate_over {
+                // The overshoot scales with the limit held, so hold the limit lower by it.
+                margins.rate_share *= (1.0 - RATE_EXTRA) / usage;
+            }
+            let (mesh, name) = if (clear && !plan.verified) || worst > CUT_ACROSS_DEG {
                 if !finer_allowed {
                     break;
                 }
                 // A path across a cone between nodes, or an executed plan that misses the
                 // target (an arc the mesh resolves too coarsely for shooting to correct).
-                (split(&previous), kept.margins.clone(), "certified, finer")
+                (split(&previous), "certified, finer")
+            } else if clear {
+                (previous.mesh.clone(), "certified, rate tightened")
             } else {
-                let margins = kept
-                    .margins
+                margins.cones_deg = margins
+                    .cones_deg
                     .iter()
                     .zip(&dips)
                     .map(|(m, d)| {
@@ -66,7 +80,7 @@ impl Passes<'_> {
                         }
                     })
                     .collect();
-                (previous.mesh.clone(), margins, "certified, tightened")
+                (previous.mesh.clone(), "certified, tightened")
             };
             let outcome = self.solve(&mesh, name, &refining, &margins, previous.tf, &sampled)?;
             if outcome.solution.status != SqpStatus::Converged {
@@ -96,6 +110,10 @@ impl Passes<'_> {
         Ok(plan)
     }
 }
+
+/// A rate-tightening solve holds the limit lower than the overshoot alone asks by this share,
+/// half of [`RATE_TOLERANCE`]: the new path's overshoot is about the old one's, not exactly.
+const RATE_EXTRA: f64 = 5e-4;
 
 /// A strict-clearance solve widens an intruded cone by this times the proven dip plus
 /// [`CERTIFIED_EXTRA_DEG`]: the new path keeps to the widened edge at the nodes and dips

@@ -22,6 +22,14 @@ pub trait OptimalControlProblem: Sync {
     fn path(&self, _x: &[f64], _u: &[f64], _g: &mut [f64]) {}
     /// `dg/dx` (`np x nx`) and `dg/du` (`np x nu`).
     fn path_jacobian(&self, _x: &[f64], _u: &[f64], _gx: &mut [f64], _gu: &mut [f64]) {}
+    /// Whether path row `p` is convex in `(x, u)` (a norm bound, say). A convex row's
+    /// curvature enters the SQP's Hessian at full weight, not scaled by
+    /// `SqpSettings::curvature_weight`: clipping drops nothing from it, so nothing is
+    /// overcharged, and scaled down it lets each QP step across the curved boundary and back
+    /// (`sqp::hessian`). Default: no row is.
+    fn path_row_is_convex(&self, _p: usize) -> bool {
+        false
+    }
     /// Bounds and boundary conditions.
     fn bounds(&self) -> ProblemBounds;
 }

@@ -135,7 +135,9 @@ pub struct SqpSettings {
     /// bilinear in state and control, say) and drops the negative half, so at full weight the
     /// model charges for moves that cost the true Lagrangian nothing and the QP takes full but
     /// short steps; with a small weight the adaptive proximal term limits the steps instead.
-    /// The measurements behind 0.03 are in the slew repository's docs/tuning.md.
+    /// The measurements behind 0.03 are in the slew repository's docs/tuning.md. Path rows the
+    /// problem calls convex ([`crate::OptimalControlProblem::path_row_is_convex`]) are not
+    /// weighted: their clipped curvature is exact, nothing in it is overcharged.
     pub curvature_weight: f64,
     /// Penalty on elastic slacks when a QP's linearisation is inconsistent. Default 1e4.
     pub elastic_penalty: f64,

@@ -28,8 +28,9 @@ pub(crate) fn symmetric_product(h: &Triplets, v: &[f64], n: usize) -> Vec<f64> {
 
 /// Per-node blocks of the Lagrangian's Hessian in `(x, u)`, by central differences of the
 /// analytic gradient, symmetrised, negative eigenvalues clipped to zero and the rest scaled by
-/// `curvature_weight`; every variable, the durations included, gets the larger of
-/// `hessian_floor` and the proximal term added on the diagonal.
+/// `curvature_weight` (the convex path rows' part at full weight); every variable, the
+/// durations included, gets the larger of `hessian_floor` and the proximal term added on the
+/// diagonal.
 pub(crate) fn hessian<P: OptimalControlProblem>(
     t: &Transcription<P>,
     z: &[f64],
@@ -86,18 +87,24 @@ fn node_block<P: OptimalControlProblem>(
     let mut point = vec![0.0; b];
     point[..nx].copy_from_slice(&z[t.x_index(s, 0)..t.x_index(s, 0) + nx]);
     point[nx..].copy_from_slice(&z[t.u_index(c, 0)..t.u_index(c, 0) + nu]);
-    let (mut plus, mut minus) = (vec![0.0; b], vec![0.0; b]);
-    let mut block = DMatrix::<f64>::zeros(b, b);
-    for a in 0..b {
-        let step = DIFFERENCE_STEP * (1.0 + point[a].abs());
-        let mut p = point.clone();
-        p[a] += step;
-        t.node_lagrangian_gradient(&p[..nx], &p[nx..], half, nu_defect, mu, &mut plus);
-        p[a] -= 2.0 * step;
-        t.node_lagrangian_gradient(&p[..nx], &p[nx..], half, nu_defect, mu, &mut minus);
-        for r in 0..b {
-            block[(r, a)] = (plus[r] - minus[r]) / (2.0 * step);
-        }
+    // The convex rows' multipliers apart: their curvature is kept at full weight, so it is
+    // added divided by the weight that scales the whole clipped block below, which keeps the
+    // clipped sum `clip(w H_rest + H_convex)`. Without such a row the block is as before.
+    let convex: Vec<bool> = (0..np).map(|p| t.problem.path_row_is_convex(p)).collect();
+    let mu_rest: Vec<f64> = mu
+        .iter()
+        .zip(&convex)
+        .map(|(m, c)| if *c { 0.0 } else { *m })
+        .collect();
+    let mu_convex: Vec<f64> = mu
+        .iter()
+        .zip(&convex)
+        .map(|(m, c)| if *c { *m } else { 0.0 })
+        .collect();
+    let none = vec![0.0; nx];
+    let mut block = differenced(t, &point, half, nu_defect, &mu_rest);
+    if mu_convex.iter().any(|m| *m != 0.0) {
+        block += differenced(t, &point, half, &none, &mu_convex) / settings.curvature_weight;
     }
     let symmetric = 0.5 * (&block + block.transpose());
     let eigen = SymmetricEigen::new(symmetric);
@@ -122,5 +129,108 @@ fn node_block<P: OptimalControlProblem>(
                 diagonal[ra] += psd[(a, a)];
             }
         }
+    }
+}
+
+/// The Hessian of node `point`'s share of the Lagrangian with defect multipliers `nu` and path
+/// multipliers `mu`: central differences of its analytic gradient, one column per variable.
+fn differenced<P: OptimalControlProblem>(
+    t: &Transcription<P>,
+    point: &[f64],
+    half: f64,
+    nu: &[f64],
+    mu: &[f64],
+) -> DMatrix<f64> {
+    let (nx, b) = (t.nx, point.len());
+    let (mut plus, mut minus) = (vec![0.0; b], vec![0.0; b]);
+    let mut block = DMatrix::<f64>::zeros(b, b);
+    let mut p = point.to_vec();
+    for a in 0..b {
+        let step = DIFFERENCE_STEP * (1.0 + point[a].abs());
+        p[a] = point[a] + step;
+        t.node_lagrangian_gradient(&p[..nx], &p[nx..], half, nu, mu, &mut plus);
+        // As `point[a] + step - 2 step`, not `point[a] - step`: the same rounding as the
+        // plans recorded in fixtures/regression.
+        p[a] -= 2.0 * step;
+        t.node_lagrangian_gradient(&p[..nx], &p[nx..], half, nu, mu, &mut minus);
+        p[a] = point[a];
+        for r in 0..b {
+            block[(r, a)] = (plus[r] - minus[r]) / (2.0 * step);
+        }
+    }
+    block
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::ProblemBounds;
+    use crate::settings::Mesh;
+    use crate::test_problems::DoubleIntegrator;
+
+    /// The double integrator with the convex path row `v^2 - 1 <= 0`, flagged convex or not.
+    struct SquaredSpeed {
+        base: DoubleIntegrator,
+        convex: bool,
+    }
+
+    impl OptimalControlProblem for SquaredSpeed {
+        fn state_dim(&self) -> usize {
+            self.base.state_dim()
+        }
+        fn control_dim(&self) -> usize {
+            self.base.control_dim()
+        }
+        fn dynamics(&self, x: &[f64], u: &[f64], f: &mut [f64]) {
+            self.base.dynamics(x, u, f);
+        }
+        fn dynamics_jacobian(&self, x: &[f64], u: &[f64], fx: &mut [f64], fu: &mut [f64]) {
+            self.base.dynamics_jacobian(x, u, fx, fu);
+        }
+        fn path_count(&self) -> usize {
+            1
+        }
+        fn path(&self, x: &[f64], _u: &[f64], g: &mut [f64]) {
+            g[0] = x[1] * x[1] - 1.0;
+        }
+        fn path_jacobian(&self, x: &[f64], _u: &[f64], gx: &mut [f64], gu: &mut [f64]) {
+            gx.copy_from_slice(&[0.0, 2.0 * x[1]]);
+            gu[0] = 0.0;
+        }
+        fn path_row_is_convex(&self, _p: usize) -> bool {
+            self.convex
+        }
+        fn bounds(&self) -> ProblemBounds {
+            self.base.bounds()
+        }
+    }
+
+    /// The speed's diagonal entry at node 1 with that node's path multiplier 2: the row's
+    /// curvature is `2 mu = 4`.
+    fn speed_curvature(convex: bool) -> f64 {
+        let problem = SquaredSpeed {
+            base: DoubleIntegrator::rest_to_rest(1.0),
+            convex,
+        };
+        let t = Transcription::new(&problem, &Mesh::uniform(1, 4));
+        let z: Vec<f64> = (0..t.variables()).map(|i| 0.1 + 0.01 * i as f64).collect();
+        let mut multipliers = vec![0.0; t.equality_rows + t.inequality_rows];
+        multipliers[t.equality_rows + 1] = 2.0;
+        let settings = SqpSettings::default();
+        let v = t.x_index(t.state_node(0, 1), 1);
+        hessian(&t, &z, &multipliers, &settings, 0.0)
+            .iter()
+            .filter(|(r, c, _)| *r == v && *c == v)
+            .map(|(_, _, x)| x)
+            .sum::<f64>()
+            - settings.hessian_floor
+    }
+
+    #[test]
+    fn a_convex_path_row_keeps_its_full_curvature() {
+        let weight = SqpSettings::default().curvature_weight;
+        // Tolerance: central differences of an exactly quadratic row, rounding only.
+        assert!((speed_curvature(true) - 4.0).abs() < 1e-6);
+        assert!((speed_curvature(false) - weight * 4.0).abs() < 1e-6);
     }
 }
