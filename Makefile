@@ -5,7 +5,7 @@ CARGO ?= cargo
 SLEW := target/release/slew
 OUT ?= out
 
-.PHONY: all build test fuzz rooms regression regression-run regression-record bench pipeline survey fmt clippy clean
+.PHONY: all build test fuzz rooms regression regression-run regression-record bench pipeline survey survey-mission fmt clippy clean
 
 all: build
 
@@ -70,6 +70,14 @@ survey: build
 	@mkdir -p $(OUT)
 	$(SLEW) survey $(CORPUS) --out $(OUT)/survey.json > $(OUT)/survey.md
 	@tail -n 9 $(OUT)/survey.md
+
+# The same on the 40 mission slews (`slew corpus --count 40 --seed 2026 --mission`, frozen in
+# fixtures/mission-corpus): trackers, keep-in antennas, rate limits, roll-free targets.
+MISSION_CORPUS ?= fixtures/mission-corpus
+survey-mission: build
+	@mkdir -p $(OUT)
+	$(SLEW) survey $(MISSION_CORPUS) --out $(OUT)/survey-mission.json > $(OUT)/survey-mission.md
+	@tail -n 9 $(OUT)/survey-mission.md
 
 # `slew diff` (not `slew pipeline`): the guess-vs-no-guess comparison (the dissertation's cases
 # F and G) on case FG, case B and the Bilimoria-Wie slew, one folder each under $(OUT) with the

@@ -509,3 +509,72 @@ fn a_roll_free_target_chooses_the_roll_no_fixed_roll_beats() {
         "{scan}"
     );
 }
+
+/// One fixture of each kind of mission constraint: several sensors, a keep-in cone, a rate
+/// limit on a general slew, a moving end state, a roll-free target.
+const ONE_OF_EACH_KIND: [&str; 5] = [
+    "two_sensors",
+    "keep_in_antenna",
+    "rate_limited_asymmetric",
+    "tumbling_start",
+    "roll_free",
+];
+
+#[test]
+fn every_kind_of_constraint_goes_through_diff_and_survey() {
+    // `slew diff` (F from no guess, G from the swarm's guess, with the on-board 300
+    // iterations): both plans written and reported with their status, and the better one
+    // converged and flying (from no guess two_sensors ends infeasible on a route through the
+    // tracker's cone, and from the short swarm's guess keep_in_antenna ends max_iterations:
+    // measured, said in diff.md, not hidden).
+    let out = scratch("diff-survey");
+    for kind in ONE_OF_EACH_KIND {
+        let dir = out.join(kind);
+        let file = format!("fixtures/mission/{kind}.json");
+        let args = [
+            "diff",
+            file.as_str(),
+            "--iterations",
+            "300",
+            "--out-dir",
+            dir.to_str().unwrap(),
+        ];
+        let o = run(&args);
+        assert!(o.status.success(), "{kind}: {:?}", text(&o));
+        let diff = read_json(&dir.join("diff.json"));
+        let plans = [
+            read_json(&dir.join("plan_f.json")),
+            read_json(&dir.join("plan_g.json")),
+        ];
+        for (side, plan) in ["f", "g"].iter().zip(&plans) {
+            assert_eq!(diff[side]["status"], plan["status"], "{kind} {side}");
+        }
+        let flying = plans.iter().filter(|p| {
+            p["status"] == "converged" && p["feasible"] == true && p["verified"] == true
+        });
+        let best = flying.min_by(|a, b| tf(a).total_cmp(&tf(b)));
+        assert!(best.is_some(), "{kind}: neither F nor G flies");
+    }
+    // `slew survey`, the pipeline's several starts: every one converged, feasible, verified.
+    let files: Vec<String> = ONE_OF_EACH_KIND
+        .iter()
+        .map(|k| format!("fixtures/mission/{k}.json"))
+        .collect();
+    let survey = out.join("survey.json");
+    let mut args: Vec<&str> = vec!["survey", "--iterations", "300"];
+    args.extend(files.iter().map(String::as_str));
+    args.extend(["--out", survey.to_str().unwrap()]);
+    let o = run(&args);
+    assert!(o.status.success(), "{:?}", text(&o));
+    let rows = read_json(&survey)["rows"].as_array().unwrap().clone();
+    assert_eq!(rows.len(), ONE_OF_EACH_KIND.len());
+    for r in &rows {
+        assert!(
+            r["status"] == "converged" && r["feasible"] == true && r["verified"] == true,
+            "{} {} feasible {}",
+            r["scenario"],
+            r["status"],
+            r["feasible"]
+        );
+    }
+}
