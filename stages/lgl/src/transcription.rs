@@ -27,6 +27,8 @@ pub struct Transcription<'a, P: OptimalControlProblem> {
     pub(crate) nx: usize,
     pub(crate) nu: usize,
     pub(crate) np: usize,
+    /// Which path rows the problem says are convex (asked once: the Hessian weights them apart).
+    pub(crate) convex_path_rows: Vec<bool>,
     pub(crate) rules: Vec<LglRule>,
     /// First state node and first control node of each segment.
     pub(crate) state_offset: Vec<usize>,
@@ -85,6 +87,7 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
             nx,
             nu,
             np,
+            convex_path_rows: (0..np).map(|p| problem.path_row_is_convex(p)).collect(),
             rules,
             state_offset,
             control_offset,

@@ -90,15 +90,15 @@ fn node_block<P: OptimalControlProblem>(
     // The convex rows' multipliers apart: their curvature is kept at full weight, so it is
     // added divided by the weight that scales the whole clipped block below, which keeps the
     // clipped sum `clip(w H_rest + H_convex)`. Without such a row the block is as before.
-    let convex: Vec<bool> = (0..np).map(|p| t.problem.path_row_is_convex(p)).collect();
+    let convex = &t.convex_path_rows;
     let mu_rest: Vec<f64> = mu
         .iter()
-        .zip(&convex)
+        .zip(convex)
         .map(|(m, c)| if *c { 0.0 } else { *m })
         .collect();
     let mu_convex: Vec<f64> = mu
         .iter()
-        .zip(&convex)
+        .zip(convex)
         .map(|(m, c)| if *c { *m } else { 0.0 })
         .collect();
     let none = vec![0.0; nx];
