@@ -32,7 +32,8 @@ pub const CERTIFIED_GOAL_DEG: f64 = 1e-4;
 /// A plan whose command table's path uses more than this share above its rate limit at a
 /// sample of the dense grid is not feasible: the nodes keep the limit exactly, and between
 /// them the executed path may rise above it by this much. A sampled check, not a proof like
-/// the cones' certified clearance; no pass tightens the limit where it fails.
+/// the cones' certified clearance; where it fails, the strict-clearance passes hold the limit
+/// lower and solve again (`stage_two::strict`).
 pub const RATE_TOLERANCE: f64 = 1e-3;
 
 /// A rate limit held as the scenario gives it.

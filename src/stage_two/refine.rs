@@ -269,7 +269,7 @@ enum Grid {
     Proven,
 }
 
-/// A solve and the widening of each cone it was solved with (degrees).
+/// A solve and how it was tightened: each cone's widening (degrees), the rate limit's share.
 #[derive(Clone)]
 pub(crate) struct Attempt {
     pub(super) outcome: SqpOutcome,
