@@ -363,10 +363,7 @@ fn a_binding_rate_limit_coasts_between_the_geodesic_and_the_eigenaxis_times() {
     let flown = fly_timed(general, STEPS);
     let near_limit: f64 = flown
         .windows(2)
-        .filter(|p| {
-            let x = p[1].1;
-            (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt() >= 0.98 * w_max
-        })
+        .filter(|p| rate_norm(&p[1].1) >= 0.98 * w_max)
         .map(|p| p[1].0 - p[0].0)
         .sum();
     assert!(
@@ -376,12 +373,16 @@ fn a_binding_rate_limit_coasts_between_the_geodesic_and_the_eigenaxis_times() {
     );
 }
 
+/// The body rate's norm of a state `[w, q]`.
+fn rate_norm(x: &[f64; 7]) -> f64 {
+    (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt()
+}
+
 /// The plan's command table, flown here, keeps the norm rate limit `w_max` (to the plan's
 /// stated 1e-3 share, which must agree with the flown peak) and reaches the target.
 fn keeps_the_limit(plan: &Value, w_max: f64) {
     let flown = fly_states(plan, STEPS);
-    let rate = |x: &[f64; 7]| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
-    let peak = flown.iter().map(rate).fold(0.0, f64::max);
+    let peak = flown.iter().map(rate_norm).fold(0.0, f64::max);
     assert!(peak <= w_max * (1.0 + 1e-3), "{peak} vs {w_max}");
     let attitudes: Vec<Q> = flown.iter().map(attitude).collect();
     assert!(end_error_deg(&attitudes, plan) < 0.01);

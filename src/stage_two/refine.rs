@@ -111,7 +111,7 @@ pub fn explore(
         iterations: 0,
         qp_solves: 0,
     };
-    let margins = Tightening::cones(vec![settings.cone_margin_deg; free.cones.len()]);
+    let tightening = Tightening::cones(vec![settings.cone_margin_deg; free.cones.len()]);
     let rolling = scenario
         .roll_free
         .as_ref()
@@ -124,7 +124,7 @@ pub fn explore(
             "uniform"
         },
         &settings.sqp,
-        &margins,
+        &tightening,
         start.tf,
         &*start.at,
     )?;
@@ -143,33 +143,34 @@ pub fn explore(
     // that flies (clear of the cones and verified), and a later pass is not always better.
     let mut candidates = vec![Attempt {
         outcome: first.clone(),
-        margins: margins.clone(),
+        tightening: tightening.clone(),
         extremal: false,
     }];
     let mut best = Attempt {
         outcome: first,
-        margins,
+        tightening,
         extremal: false,
     };
     // Bang-bang already: the switch times optimised and the joints put on them; else the
     // meshes with free joints, and the switch-time pass from where they got to.
-    let polished = match passes.switch_time_pass(settings, &best.outcome.solution, &best.margins)? {
-        Some(p) => Some(p),
-        None => {
-            passes.on_switches(settings, &mut best, &mut candidates)?;
-            let last = &candidates[candidates.len() - 1].outcome.solution;
-            if last.status == SqpStatus::Converged || candidates.len() == 1 {
-                None
-            } else {
-                let last = last.clone();
-                passes.switch_time_pass(settings, &last, &best.margins)?
+    let polished =
+        match passes.switch_time_pass(settings, &best.outcome.solution, &best.tightening)? {
+            Some(p) => Some(p),
+            None => {
+                passes.on_switches(settings, &mut best, &mut candidates)?;
+                let last = &candidates[candidates.len() - 1].outcome.solution;
+                if last.status == SqpStatus::Converged || candidates.len() == 1 {
+                    None
+                } else {
+                    let last = last.clone();
+                    passes.switch_time_pass(settings, &last, &best.tightening)?
+                }
             }
-        }
-    };
+        };
     if let Some(outcome) = polished {
         candidates.push(Attempt {
             outcome: outcome.clone(),
-            margins: best.margins.clone(),
+            tightening: best.tightening.clone(),
             extremal: true,
         });
         best.outcome = outcome;
@@ -273,7 +274,7 @@ enum Grid {
 #[derive(Clone)]
 pub(crate) struct Attempt {
     pub(super) outcome: SqpOutcome,
-    pub(super) margins: Tightening,
+    pub(super) tightening: Tightening,
     /// Made by the switch-time pass: its costates are integrated, not fitted.
     pub(super) extremal: bool,
 }
@@ -316,17 +317,17 @@ impl<'a> Passes<'a> {
 }
 
 impl Passes<'_> {
-    /// One solve on `mesh` with the cones and rate limit tightened by `margins`, from `(tf, at)`.
+    /// One solve on `mesh` with the cones and rate limit tightened by `tightening`, from `(tf, at)`.
     pub(super) fn solve(
         &mut self,
         mesh: &Mesh,
         label: &str,
         sqp: &SqpSettings,
-        margins: &Tightening,
+        tightening: &Tightening,
         tf: f64,
         at: &dyn Fn(f64) -> (Vec<f64>, Vec<f64>),
     ) -> Result<SqpOutcome> {
-        let problem = AttitudeProblem::new(self.slew, margins, &self.end_hint);
+        let problem = AttitudeProblem::new(self.slew, tightening, &self.end_hint);
         let sqp = self.within_deadline(sqp);
         let outcome = solve(
             &problem,
@@ -349,9 +350,9 @@ impl Passes<'_> {
             mesh: label.to_string(),
             segments: mesh.segments(),
             nodes: mesh.degrees.iter().map(|d| d + 1).sum(),
-            cone_margin_deg: margins.largest_cone_deg(),
-            cone_margins_deg: margins.cones_deg.clone(),
-            rate_limit_share: margins.rate_share,
+            cone_margin_deg: tightening.largest_cone_deg(),
+            cone_margins_deg: tightening.cones_deg.clone(),
+            rate_limit_share: tightening.rate_share,
             status: s.status,
             tf: self.slew.scaling.to_time(s.tf),
             iterations: info.iterations,
@@ -413,13 +414,13 @@ impl Passes<'_> {
                     "switches again"
                 },
                 if last { &refining } else { &followed },
-                &best.margins.clone(),
+                &best.tightening.clone(),
                 from.tf,
                 &sampled,
             )?;
             candidates.push(Attempt {
                 outcome: refined.clone(),
-                margins: best.margins.clone(),
+                tightening: best.tightening.clone(),
                 extremal: false,
             });
             let converged = refined.solution.status == SqpStatus::Converged;
@@ -453,14 +454,14 @@ impl Passes<'_> {
             {
                 break;
             }
-            let margins = Tightening {
+            let tightening = Tightening {
                 cones_deg: best
-                    .margins
+                    .tightening
                     .cones_deg
                     .iter()
                     .map(|m| m + intrusion + TIGHTENING_EXTRA_DEG)
                     .collect(),
-                ..best.margins.clone()
+                rate_share: best.tightening.rate_share,
             };
             let previous = previous.clone();
             let sampled = |s: f64| previous.sample(s * previous.tf);
@@ -468,13 +469,13 @@ impl Passes<'_> {
                 &previous.mesh,
                 "tightened",
                 &refining,
-                &margins,
+                &tightening,
                 previous.tf,
                 &sampled,
             )?;
             let attempt = Attempt {
                 outcome: tightened,
-                margins,
+                tightening,
                 extremal: false,
             };
             candidates.push(attempt.clone());

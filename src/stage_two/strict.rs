@@ -53,10 +53,10 @@ impl Passes<'_> {
                 break;
             }
             let sampled = |s: f64| previous.sample(s * previous.tf);
-            let mut margins = kept.margins.clone();
+            let mut tightening = kept.tightening.clone();
             if let Some(usage) = rate_over {
                 // The overshoot scales with the limit held, so hold the limit lower by it.
-                margins.rate_share *= (1.0 - RATE_EXTRA) / usage;
+                tightening.rate_share *= (1.0 - RATE_EXTRA) / usage;
             }
             let (mesh, name) = if (clear && !plan.verified) || worst > CUT_ACROSS_DEG {
                 if !finer_allowed {
@@ -68,7 +68,7 @@ impl Passes<'_> {
             } else if clear {
                 (previous.mesh.clone(), "certified, rate tightened")
             } else {
-                margins.cones_deg = margins
+                tightening.cones_deg = tightening
                     .cones_deg
                     .iter()
                     .zip(&dips)
@@ -82,13 +82,13 @@ impl Passes<'_> {
                     .collect();
                 (previous.mesh.clone(), "certified, tightened")
             };
-            let outcome = self.solve(&mesh, name, &refining, &margins, previous.tf, &sampled)?;
+            let outcome = self.solve(&mesh, name, &refining, &tightening, previous.tf, &sampled)?;
             if outcome.solution.status != SqpStatus::Converged {
                 break;
             }
             let attempt = Attempt {
                 outcome,
-                margins,
+                tightening,
                 extremal: false,
             };
             let next = assemble_plan(

@@ -43,8 +43,9 @@ impl SwitchedTorque {
     /// `None` if an axis is unsaturated away from its switches (a singular or constrained arc:
     /// that torque is not bang-bang), judged by `saturation`, a share of the limit. With
     /// `ramps_only`, a sign change excuses its neighbours only where it is a ramp, full torque
-    /// of the old sign within three nodes before and of the new within three after: along a coast at a rate limit the torques are zeros whose signs alternate
-    /// (-0.0 against 0.0), and read as switches they fly the coast at full torque (twice the
+    /// of the old sign within three nodes before and of the new within three after: along a
+    /// coast at a rate limit the torques are zeros whose signs alternate (-0.0 against 0.0),
+    /// and read as switches they fly the coast at full torque (twice the
     /// rate limit, measured on a spherical body's oblique bang-coast-bang). Without a rate
     /// limit the rule stays as it was: measured, it also turned the Bilimoria-Wie eigenaxis
     /// extremal's flown switch list (3.54526, feasible) into an interpolant that is not.

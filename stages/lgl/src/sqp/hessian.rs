@@ -91,21 +91,21 @@ fn node_block<P: OptimalControlProblem>(
     // added divided by the weight that scales the whole clipped block below, which keeps the
     // clipped sum `clip(w H_rest + H_convex)`. Without such a row the block is as before.
     let convex = &t.convex_path_rows;
-    let mu_rest: Vec<f64> = mu
-        .iter()
-        .zip(convex)
-        .map(|(m, c)| if *c { 0.0 } else { *m })
-        .collect();
-    let mu_convex: Vec<f64> = mu
-        .iter()
-        .zip(convex)
-        .map(|(m, c)| if *c { *m } else { 0.0 })
-        .collect();
-    let none = vec![0.0; nx];
-    let mut block = differenced(t, &point, half, nu_defect, &mu_rest);
-    if mu_convex.iter().any(|m| *m != 0.0) {
-        block += differenced(t, &point, half, &none, &mu_convex) / settings.curvature_weight;
-    }
+    let active_convex = mu.iter().zip(convex).any(|(m, c)| *c && *m != 0.0);
+    let block = if active_convex {
+        let (mut rest, mut kept) = (mu.to_vec(), mu.to_vec());
+        for (p, c) in convex.iter().enumerate() {
+            if *c {
+                rest[p] = 0.0;
+            } else {
+                kept[p] = 0.0;
+            }
+        }
+        differenced(t, &point, half, nu_defect, &rest)
+            + differenced(t, &point, half, &vec![0.0; nx], &kept) / settings.curvature_weight
+    } else {
+        differenced(t, &point, half, nu_defect, mu)
+    };
     let symmetric = 0.5 * (&block + block.transpose());
     let eigen = SymmetricEigen::new(symmetric);
     let clipped = eigen
