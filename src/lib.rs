@@ -4,13 +4,15 @@
 //! whose guess a Legendre-Gauss-Lobatto pseudospectral solver refines (stage two,
 //! [`stage_two`] on the `slew-lgl` engine).
 //!
-//! The library is three rooms, each using only those before it:
+//! The library is four rooms, each using only those before it (the two stages side by side):
 //! - [`domain`]: the spacecraft and the slew: scenario files, attitude kinematics and dynamics,
 //!   keep-out cones, units, forward integration and the verification of every plan;
 //! - [`stage_one`]: the swarm's two fitness functions (inverse dynamics, the direct baseline),
 //!   the run and the guess file;
 //! - [`stage_two`]: the attitude problem posed to the LGL engine, the mesh passes, the executed
-//!   torques and the plan file.
+//!   torques and the plan file;
+//! - [`pipeline`]: a scenario read with both stages' settings and planned through both, several
+//!   starts side by side, the best plan kept (what `slew pipeline` and the Python package run).
 //!
 //! ```
 //! use slew::domain::units::NormalisedSlew;
@@ -40,6 +42,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod domain;
+pub mod pipeline;
 pub mod stage_one;
 pub mod stage_two;
 

@@ -14,10 +14,11 @@ ALLOWED = {
     "domain": {"domain"},
     "stage_one": {"domain", "stage_one"},
     "stage_two": {"domain", "stage_two"},
-    "report": {"domain", "stage_one", "stage_two", "report"},
-    "commands": {"domain", "stage_one", "stage_two", "report", "commands"},
+    "pipeline": {"domain", "stage_one", "stage_two", "pipeline"},
+    "report": {"domain", "stage_one", "stage_two", "pipeline", "report"},
+    "commands": {"domain", "stage_one", "stage_two", "pipeline", "report", "commands"},
 }
-LIBRARY = {"domain", "stage_one", "stage_two"}
+LIBRARY = {"domain", "stage_one", "stage_two", "pipeline"}
 
 
 def modules(src):

@@ -230,6 +230,36 @@ pub enum Command {
         #[arg(long)]
         out: Option<String>,
     },
+    /// The slew-time table of a target catalogue: every ordered pair of targets (or the listed
+    /// pairs) planned as `slew pipeline` plans it, a row each (from, to, tf, status, feasible,
+    /// route, plan_s), appended, so that an interrupted run resumes where it stopped.
+    Table {
+        /// The catalogue (JSON: name, scenario, targets; docs/table.md).
+        catalogue: String,
+        /// Plan only these pairs: a file of `FROM,TO` lines (target names).
+        #[arg(long)]
+        pairs: Option<String>,
+        /// Take a deterministic 1/N of the pairs, I from 1 to N (cluster array jobs): pair k
+        /// of the list belongs to shard k mod N + 1.
+        #[arg(long)]
+        shard: Option<String>,
+        /// The table file: `.jsonl` (or `.json`) for JSON lines, else CSV. Rows already in it
+        /// are kept and their pairs not planned again. Default: CSV on stdout, no resuming.
+        #[arg(long)]
+        out: Option<String>,
+        /// Stage one's seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[command(flatten)]
+        budget: BudgetArgs,
+        /// Wall-clock budget per slew, seconds, as `slew pipeline --deadline` (rows may then
+        /// differ between machines).
+        #[arg(long)]
+        deadline: Option<f64>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Draw rest-to-rest slews the way missions present them and write them as scenarios.
     Corpus {
         /// How many slews.

@@ -20,7 +20,7 @@ pub fn stage_two() -> Result<()> {
     println!("| --- | --- | --- | --- | --- | --- |");
     for case in ["case_fg", "case_b"] {
         let path = format!("fixtures/cases/{case}.json");
-        let loaded = crate::commands::load::load(&path)?;
+        let loaded = slew::pipeline::load::load(&path)?;
         let (scenario, defaults) = (&loaded.scenario, loaded.lgl.clone());
         let guess = stage_one::run(scenario, Method::Inverse, &loaded.ipso, &mut ())?;
         let single = LglSettings {
@@ -53,7 +53,7 @@ pub fn run(scenario_path: &str, seconds: f64, full_run: bool) -> Result<()> {
             format!("expected a number of seconds in (0, {MAX_SECONDS}], got {seconds}"),
         ));
     }
-    let loaded = crate::commands::load::load(scenario_path)?;
+    let loaded = slew::pipeline::load::load(scenario_path)?;
     let (scenario, settings) = (loaded.scenario, loaded.ipso);
     let slew = NormalisedSlew::new(&scenario);
     let fitness = InverseDynamics::new(

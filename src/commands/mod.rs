@@ -1,4 +1,4 @@
-//! The subcommands. Each reads its scenario through [`load`], runs the library's stages and
+//! The subcommands. Each reads its scenario through `slew::pipeline::load`, runs the library's stages and
 //! writes through `report`; [`args`] holds the command line's grammar.
 
 pub mod args;
@@ -6,13 +6,13 @@ pub mod bench;
 pub mod corpus;
 pub mod diff;
 pub mod export;
-pub mod load;
 pub mod pipeline;
 pub mod pso;
 pub mod refine;
 pub mod roll_scan;
 pub mod stats;
 pub mod survey;
+pub mod table;
 pub mod verify;
 
 use clap::Parser;
@@ -97,6 +97,25 @@ pub fn run() -> Result<()> {
             format,
             out,
         } => export::run(&plan, rate, format, out.as_deref()),
+        Command::Table {
+            catalogue,
+            pairs,
+            shard,
+            out,
+            seed,
+            budget,
+            deadline,
+            quiet,
+        } => table::run(&table::TableArgs {
+            catalogue: &catalogue,
+            pairs: pairs.as_deref(),
+            shard: shard.as_deref(),
+            out: out.as_deref(),
+            seed,
+            budget: budget.checked()?,
+            deadline,
+            quiet,
+        }),
         Command::Survey {
             scenarios,
             seed,

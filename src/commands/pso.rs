@@ -6,9 +6,9 @@ use slew::domain::error::Result;
 use slew::stage_one;
 
 use crate::commands::args::{apply_swarm_args, SwarmArgs};
-use crate::commands::load::load;
 use crate::report::progress::SwarmBar;
 use crate::report::summary::guess_summary;
+use slew::pipeline::load::load;
 
 /// Plans `scenario` with the swarm (within `deadline` seconds if given); writes the guess to
 /// `out` and a summary unless `quiet`.

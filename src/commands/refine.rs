@@ -5,9 +5,9 @@ use slew::domain::units::NormalisedSlew;
 use slew::stage_one::guess_file::load_guess;
 use slew::stage_two::refine;
 
-use crate::commands::load::load_with_deadline;
 use crate::report::progress::SqpLog;
 use crate::report::summary::plan_summary;
+use slew::pipeline::load::load_with_deadline;
 
 /// The options of `slew refine`.
 pub struct RefineArgs<'a> {

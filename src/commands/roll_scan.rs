@@ -10,7 +10,7 @@ use serde::Serialize;
 use slew::domain::error::{Result, SlewError};
 use slew::stage_two::refine;
 
-use crate::commands::load::load;
+use slew::pipeline::load::load;
 
 /// One plan of the scan.
 #[derive(Debug, Clone, Serialize)]

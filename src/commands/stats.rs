@@ -233,7 +233,7 @@ const MAX_PARTICLES: usize = 100_000;
 pub fn command(a: &crate::commands::args::StatsArgs) -> Result<()> {
     use crate::commands::args::{apply_scheme, apply_weights};
     use std::io::IsTerminal;
-    let loaded = crate::commands::load::load(&a.scenario)?;
+    let loaded = slew::pipeline::load::load(&a.scenario)?;
     let (scenario, mut settings) = (loaded.scenario, loaded.ipso);
     settings.swarm.iterations = a.iterations;
     apply_scheme(&mut settings, a.scheme);

@@ -11,7 +11,8 @@ use slew::stage_one::Budget;
 use slew::stage_two::plan::Plan;
 use slew_lgl::SqpStatus;
 
-use crate::commands::pipeline::{plan, scenario_files, Planned};
+use crate::commands::pipeline::scenario_files;
+use slew::pipeline::{plan, Planned};
 
 /// One slew of the survey.
 #[derive(Debug, Clone, Serialize)]
@@ -157,7 +158,7 @@ fn executed_kind(plan: &Plan) -> String {
     }
 }
 
-fn row(file: &str, loaded: &crate::commands::load::Loaded, planned: &Planned) -> SurveyRow {
+fn row(file: &str, loaded: &slew::pipeline::load::Loaded, planned: &Planned) -> SurveyRow {
     let (guess, plan) = (&planned.guess, &planned.plan);
     SurveyRow {
         file: file.to_string(),
@@ -343,11 +344,18 @@ pub fn run(
     // Every file is read and checked before any is planned.
     let loaded: Vec<_> = files
         .iter()
-        .map(|f| crate::commands::load::load_with_budget(f, deadline))
+        .map(|f| slew::pipeline::load::load_with_budget(f, deadline))
         .collect::<Result<_>>()?;
     let mut rows = Vec::with_capacity(files.len());
     for (file, l) in files.iter().zip(&loaded) {
-        let planned = plan(l, seed, budget, deadline, "(survey: not written)")?;
+        let planned = plan(
+            l,
+            seed,
+            budget,
+            deadline,
+            "(survey: not written)",
+            &|line| eprintln!("{line}"),
+        )?;
         rows.push(row(file, l, &planned));
     }
     let survey = Survey {

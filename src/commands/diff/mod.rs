@@ -188,11 +188,11 @@ pub fn run(
     deadline: Option<f64>,
     out_dir: &str,
 ) -> Result<Diff> {
-    let crate::commands::load::Loaded {
+    let slew::pipeline::load::Loaded {
         scenario,
         ipso: base,
         mut lgl,
-    } = crate::commands::load::load_with_budget(scenario_path, deadline)?;
+    } = slew::pipeline::load::load_with_budget(scenario_path, deadline)?;
     let clock = std::time::Instant::now();
     std::fs::create_dir_all(out_dir).map_err(|e| SlewError::Io {
         file: out_dir.into(),
@@ -209,7 +209,7 @@ pub fn run(
     // own, so that the two are compared on equal budgets.
     let f_lgl = lgl.clone();
     if deadline.is_some() {
-        lgl.deadline_s = crate::commands::load::remaining(deadline, clock.elapsed().as_secs_f64());
+        lgl.deadline_s = slew::pipeline::load::remaining(deadline, clock.elapsed().as_secs_f64());
     }
     let g_plan = refine(
         &scenario,

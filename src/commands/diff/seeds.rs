@@ -56,11 +56,11 @@ pub fn across_seeds(
     first: &Diff,
     out_dir: &str,
 ) -> Result<SeedTable> {
-    let crate::commands::load::Loaded {
+    let slew::pipeline::load::Loaded {
         scenario,
         ipso: base,
         lgl: base_lgl,
-    } = crate::commands::load::load_with_budget(scenario_path, deadline)?;
+    } = slew::pipeline::load::load_with_budget(scenario_path, deadline)?;
     let mut records = Vec::new();
     for seed in seeds {
         eprintln!("{}: seed {seed}", scenario.name);
@@ -71,7 +71,7 @@ pub fn across_seeds(
         let mut lgl = base_lgl.clone();
         if deadline.is_some() {
             lgl.deadline_s =
-                crate::commands::load::remaining(deadline, clock.elapsed().as_secs_f64());
+                slew::pipeline::load::remaining(deadline, clock.elapsed().as_secs_f64());
         }
         let plan = refine(
             &scenario,

@@ -1,10 +1,11 @@
-//! Every command reads a scenario the same way: the file, then both stages' settings from
-//! it, so a malformed `ipso` or `lgl` section is refused by every subcommand alike.
+//! Every command (and the Python package) reads a scenario the same way: the file, then both
+//! stages' settings from it, so a malformed `ipso` or `lgl` section is refused by every
+//! subcommand alike.
 
-use slew::domain::error::Result;
-use slew::domain::scenario::Scenario;
-use slew::stage_one::IpsoSettings;
-use slew::stage_two::LglSettings;
+use crate::domain::error::Result;
+use crate::domain::scenario::Scenario;
+use crate::stage_one::IpsoSettings;
+use crate::stage_two::LglSettings;
 
 /// A scenario with its stages' settings, all validated.
 pub struct Loaded {
@@ -19,6 +20,12 @@ pub struct Loaded {
 /// Reads and validates the scenario file at `path` and both its settings sections.
 pub fn load(path: &str) -> Result<Loaded> {
     with_settings(Scenario::load(path)?)
+}
+
+/// A scenario given as JSON text rather than a file (`file` names it in errors), read and
+/// validated as [`load`] reads a file.
+pub fn load_text(file: &str, text: &str) -> Result<Loaded> {
+    with_settings(Scenario::parse(file, text)?)
 }
 
 /// [`load`], with stage two's deadline set from the command line (`--deadline`) if given.
@@ -56,7 +63,8 @@ pub fn remaining(deadline: Option<f64>, spent: f64) -> Option<f64> {
     deadline.map(|d| (d - spent).max(1e-3))
 }
 
-fn with_settings(scenario: Scenario) -> Result<Loaded> {
+/// A scenario already validated, with both its stages' settings read and validated.
+pub fn with_settings(scenario: Scenario) -> Result<Loaded> {
     let ipso = IpsoSettings::from_scenario(&scenario)?;
     let lgl = LglSettings::from_scenario(&scenario)?;
     Ok(Loaded {

@@ -1,0 +1,267 @@
+//! One scenario planned as `slew pipeline` plans it, in memory: stage one, then stage two
+//! from several starts side by side, the plan kept chosen among them. The command line
+//! (`pipeline`, `survey`, `table`) and the Python package plan through here.
+
+use rayon::prelude::*;
+
+use crate::domain::error::{Result, SlewError};
+use crate::domain::start::Start;
+use crate::domain::units::NormalisedSlew;
+use crate::pipeline::load::{remaining, Loaded};
+use crate::stage_one::{self, Budget};
+use crate::stage_two::plan::RouteTried;
+use crate::stage_two::start::long_way_start;
+use crate::stage_two::{eigenaxis_start, explore, finish, Explored};
+use slew_lgl::SqpStatus;
+
+/// One scenario planned as the pipeline plans it, before anything is written.
+pub struct Planned {
+    /// Stage one's guess.
+    pub guess: crate::stage_one::guess::Guess,
+    /// The plan kept.
+    pub plan: crate::stage_two::Plan,
+    /// Where the kept plan started (`RouteTried::start`): `guess`, `guess route k`, `none`,
+    /// `none, the long way`.
+    pub start: String,
+    /// Why the plan is not the one from stage one's best, for the report (empty if it is).
+    pub fallback_note: String,
+    /// Wall time of stage two (its refinements run side by side), seconds.
+    pub refine_s: f64,
+}
+
+/// Plans one scenario: stage one, then stage two from several starts side by side (rayon):
+/// stage one's best, the best particles of its other routes (`lgl.routes` in all), the
+/// eigenaxis rotation, and for large angles the eigenaxis rotation the long way round
+/// (`lgl.long_way_from_deg`). The plan kept is the fastest that is converged and feasible
+/// (else feasible, else converged, else the fastest). All within `deadline` seconds if given
+/// (each stage keeps its best so far, with status `deadline`). `guess_path` is how the plan
+/// names its guess. `progress` is told each stage as it starts (the command line prints it).
+pub fn plan(
+    loaded: &Loaded,
+    seed: u64,
+    budget: Budget,
+    deadline: Option<f64>,
+    guess_path: &str,
+    progress: &dyn Fn(&str),
+) -> Result<Planned> {
+    let (scenario, mut lgl) = (&loaded.scenario, loaded.lgl.clone());
+    let clock = std::time::Instant::now();
+    let ipso = budget.run_settings(&loaded.ipso, seed);
+    progress(&format!(
+        "{}: stage one (seed {seed}, {} particles x {} iterations)",
+        scenario.name, ipso.swarm.particles, ipso.swarm.iterations
+    ));
+    let guess = stage_one::run(scenario, stage_one::method_for(scenario), &ipso, &mut ())?;
+    let slew = NormalisedSlew::new(scenario);
+    let starts = starts(&guess, &slew, &lgl, guess_path)?;
+    progress(&format!(
+        "{}: stage two from {} starts (the guess: tf {:.4})",
+        scenario.name,
+        starts.len(),
+        guess.tf
+    ));
+    if deadline.is_some() {
+        lgl.deadline_s = remaining(deadline, clock.elapsed().as_secs_f64());
+    }
+    let refining = std::time::Instant::now();
+    let explored: Vec<Result<Explored>> = starts
+        .par_iter()
+        .map(|(start, _)| explore(scenario, start, &lgl, &mut ()))
+        .collect();
+    let (plans, failure) = finish_in_turn(scenario, &lgl, explored, &starts);
+    let refine_s = refining.elapsed().as_secs_f64();
+    let Some(kept) = best_of(&plans) else {
+        return Err(failure.unwrap_or_else(|| SlewError::Bug("stage two made no plan".into())));
+    };
+    let mut tried = Vec::new();
+    let mut finished = Vec::new();
+    for (i, (outcome, name)) in plans.into_iter().enumerate() {
+        tried.push(match &outcome {
+            Outcome::Finished(p) => RouteTried {
+                route: p.route.clone(),
+                start: name.clone(),
+                status: p.status,
+                feasible: p.feasible,
+                tf: p.tf,
+                elapsed_s: p.elapsed_s,
+                finished: true,
+                kept: i == kept,
+            },
+            Outcome::Explored {
+                status,
+                tf,
+                elapsed_s,
+            } => RouteTried {
+                route: String::new(),
+                start: name.clone(),
+                status: *status,
+                feasible: false,
+                tf: *tf,
+                elapsed_s: *elapsed_s,
+                finished: false,
+                kept: false,
+            },
+        });
+        if let Outcome::Finished(p) = outcome {
+            finished.push((i, *p, name));
+        }
+    }
+    let at = finished
+        .iter()
+        .position(|(i, _, _)| *i == kept)
+        .expect("the kept plan is a finished one");
+    let (_, mut plan, start) = finished.swap_remove(at);
+    plan.routes = tried;
+    let fallback_note = match plan.routes.iter().find(|r| r.start == "guess") {
+        Some(from_guess) if start != "guess" => format!(
+            "Stage two from the guess {} {} ({}, tf {:.4}); the plan kept is refined from \
+             {start} (tf {:.4}): of the {} starts tried (the plan's `routes`), the fastest \
+             that is converged and feasible.\n\n",
+            if from_guess.finished {
+                "ended"
+            } else {
+                "was left after its first solves, at"
+            },
+            from_guess.status.name(),
+            if !from_guess.finished {
+                "not finished"
+            } else if from_guess.feasible {
+                "feasible"
+            } else {
+                "not feasible"
+            },
+            from_guess.tf,
+            plan.tf,
+            plan.routes.len()
+        ),
+        _ => String::new(),
+    };
+    Ok(Planned {
+        guess,
+        plan,
+        start,
+        fallback_note,
+        refine_s,
+    })
+}
+
+/// Stage two's starts, each with its name in the plan's `routes` (see [`plan`]).
+fn starts(
+    guess: &crate::stage_one::guess::Guess,
+    slew: &NormalisedSlew,
+    lgl: &crate::stage_two::LglSettings,
+    guess_path: &str,
+) -> Result<Vec<(Start, String)>> {
+    let mut starts = vec![(guess.start(slew, guess_path)?, "guess".to_string())];
+    // Route 0 is the best particle's own; the others are the best of their routes.
+    for k in 1..guess.routes.len().min(lgl.routes) {
+        if let Some(other) = guess.on_route(k) {
+            if other.route != guess.route {
+                let name = format!("guess route {k}");
+                starts.push((other.start(slew, &format!("{guess_path} ({name})"))?, name));
+            }
+        }
+    }
+    starts.push((eigenaxis_start(slew), "none".to_string()));
+    if rotation_angle_deg(slew) >= lgl.long_way_from_deg {
+        starts.push((long_way_start(slew), "none, the long way".to_string()));
+    }
+    Ok(starts)
+}
+
+/// The slew's rotation angle, degrees.
+fn rotation_angle_deg(slew: &NormalisedSlew) -> f64 {
+    use crate::domain::attitude::{conjugate, multiply, to_axis_angle};
+    to_axis_angle(&multiply(&conjugate(&slew.initial), &slew.target))
+        .1
+        .to_degrees()
+}
+
+/// What became of one start: finished into a plan, or left after its first solves.
+enum Outcome {
+    Finished(Box<crate::stage_two::Plan>),
+    Explored {
+        status: SqpStatus,
+        tf: f64,
+        elapsed_s: f64,
+    },
+}
+
+/// The explored starts finished one at a time, the most promising first (converged before
+/// not, then the shortest): tightening the cones and the strict-clearance passes only make
+/// a plan slower, so once a finished plan is converged and feasible, a start whose explored
+/// time is no shorter cannot beat it and is left. Deterministic: no start's fate depends on
+/// another's timing. Returns every start's outcome (in the order of `starts`) and the first
+/// error met.
+fn finish_in_turn(
+    scenario: &crate::domain::scenario::Scenario,
+    lgl: &crate::stage_two::LglSettings,
+    explored: Vec<Result<Explored>>,
+    starts: &[(Start, String)],
+) -> (Vec<(Outcome, String)>, Option<SlewError>) {
+    let mut failure = None;
+    let mut slots: Vec<Option<Explored>> = Vec::new();
+    for e in explored {
+        match e {
+            Ok(e) => slots.push(Some(e)),
+            Err(e) => {
+                failure = failure.or(Some(e));
+                slots.push(None);
+            }
+        }
+    }
+    let mut order: Vec<usize> = (0..slots.len()).filter(|&i| slots[i].is_some()).collect();
+    let key = |e: &Explored| (!e.converged(), e.tf());
+    order.sort_by(|&a, &b| {
+        let (ea, eb) = (slots[a].as_ref().unwrap(), slots[b].as_ref().unwrap());
+        let (ka, kb) = (key(ea), key(eb));
+        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1)).then(a.cmp(&b))
+    });
+    let mut outcomes: Vec<Option<Outcome>> = (0..slots.len()).map(|_| None).collect();
+    let mut best_done: Option<f64> = None;
+    for i in order {
+        let e = slots[i].take().expect("each start once");
+        let beaten = best_done.is_some_and(|tf| !e.converged() || e.tf() >= tf);
+        if beaten {
+            outcomes[i] = Some(Outcome::Explored {
+                status: e.status(),
+                tf: NormalisedSlew::new(scenario).scaling.to_time(e.tf()),
+                elapsed_s: e.elapsed_s(),
+            });
+            continue;
+        }
+        match finish(e, lgl, &mut ()) {
+            Ok(p) => {
+                if p.feasible && p.status == SqpStatus::Converged {
+                    let tf = NormalisedSlew::new(scenario).scaling.from_time(p.tf);
+                    best_done = Some(best_done.map_or(tf, |b: f64| b.min(tf)));
+                }
+                outcomes[i] = Some(Outcome::Finished(Box::new(p)));
+            }
+            Err(e) => failure = failure.or(Some(e)),
+        }
+    }
+    let outcomes = outcomes
+        .into_iter()
+        .zip(starts)
+        .filter_map(|(o, (_, name))| o.map(|o| (o, name.clone())))
+        .collect();
+    (outcomes, failure)
+}
+
+/// The index of the plan to keep among the finished: converged and feasible before feasible
+/// before converged, then the shortest; ties to the earliest start (stage one's best first).
+fn best_of(plans: &[(Outcome, String)]) -> Option<usize> {
+    let rank = |p: &crate::stage_two::Plan| (!p.feasible, p.status != SqpStatus::Converged);
+    (0..plans.len())
+        .filter(|&i| matches!(plans[i].0, Outcome::Finished(_)))
+        .min_by(|&a, &b| {
+            let (Outcome::Finished(pa), Outcome::Finished(pb)) = (&plans[a].0, &plans[b].0) else {
+                unreachable!("filtered to finished plans")
+            };
+            rank(pa)
+                .cmp(&rank(pb))
+                .then(pa.tf.total_cmp(&pb.tf))
+                .then(a.cmp(&b))
+        })
+}
