@@ -5,7 +5,7 @@ CARGO ?= cargo
 SLEW := target/release/slew
 OUT ?= out
 
-.PHONY: all build test fuzz rooms regression regression-run regression-record bench pipeline survey survey-mission fmt clippy clean
+.PHONY: all build test fuzz rooms regression regression-run regression-record bench pipeline survey survey-mission table python-env python-test basilisk fmt clippy clean
 
 all: build
 
@@ -22,6 +22,37 @@ test: rooms
 	$(CARGO) run --release --locked -q -p slew-swarm --example rosenbrock
 	$(CARGO) doc --workspace --no-deps --locked -q
 	$(MAKE) regression
+	$(MAKE) python-test
+
+# The Python package (docs/python.md): a virtual environment in $(VENV) with maturin, pytest,
+# numpy and Dask from the Python package index, `pip install .` (the native module built by
+# maturin from bindings/python), then the package's tests against the command line's answers.
+VENV ?= .venv
+PY := $(VENV)/bin/python
+PY_TOOLS := "maturin>=1.5,<2" "pytest>=7" "numpy>=1.21" "dask[distributed]>=2023.1"
+python-env:
+	@test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --disable-pip-version-check $(PY_TOOLS)
+	$(PY) -m pip install -q --disable-pip-version-check .
+
+python-test: build python-env
+	$(CARGO) fmt --manifest-path bindings/python/Cargo.toml -- --check
+	$(CARGO) clippy --manifest-path bindings/python/Cargo.toml --release --locked -- -D warnings
+	SLEW_BIN=$(SLEW) $(PY) -m pytest -q tests/python
+
+# A slew-time table: every ordered pair of fixtures/catalogue/sky_10.json's ten targets (90
+# slews) into $(OUT)/table.csv, resumed if it is there (docs/table.md).
+CATALOGUE ?= fixtures/catalogue/sky_10.json
+table: build
+	@mkdir -p $(OUT)
+	$(SLEW) table $(CATALOGUE) --out $(OUT)/table.csv
+
+# Case B's plan flown in Basilisk (examples/python/fly_in_basilisk.py; `pip install bsk`).
+basilisk: build python-env
+	$(PY) -m pip install -q --disable-pip-version-check "bsk>=2.5"
+	@mkdir -p $(OUT)/basilisk
+	$(SLEW) pipeline fixtures/cases/case_b.json --seed 1 --out-dir $(OUT)/basilisk
+	$(PY) examples/python/fly_in_basilisk.py $(OUT)/basilisk/case_b/plan.json
 
 # The scenario fuzz (tests/fuzz.rs) at length: FUZZ_CASES mutated fixtures, each refused as bad
 # input or planned to finite outputs.
@@ -92,10 +123,11 @@ pipeline: build
 
 fmt:
 	$(CARGO) fmt --all
+	$(CARGO) fmt --manifest-path bindings/python/Cargo.toml
 
 clippy:
 	$(CARGO) clippy --workspace --all-targets --release -- -D warnings
 
 clean:
 	$(CARGO) clean
-	rm -rf $(OUT)
+	rm -rf $(OUT) $(VENV) bindings/python/target

@@ -150,6 +150,28 @@ impl<'de> Visitor<'de> for StrictVisitor {
     }
 }
 
+/// The pointer path of the first `null` in `v` outside a `scenario` key: serde_json writes a
+/// NaN or an infinity as `null`, so a guess or plan serialised with one would lie and fail to
+/// read back. Every writer of results checks it (the embedded scenario is the input as given).
+pub fn first_null(v: &serde_json::Value) -> Option<String> {
+    null_below(v, String::new())
+}
+
+fn null_below(v: &serde_json::Value, at: String) -> Option<String> {
+    match v {
+        serde_json::Value::Null => Some(if at.is_empty() { "/".into() } else { at }),
+        serde_json::Value::Object(m) => m
+            .iter()
+            .filter(|(k, _)| k.as_str() != "scenario")
+            .find_map(|(k, x)| null_below(x, format!("{at}/{k}"))),
+        serde_json::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| null_below(x, format!("{at}/{i}"))),
+        _ => None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -159,7 +159,7 @@ impl Catalogue {
         Scenario::from_value(&self.file, Value::Object(raw)).map_err(|e| match e {
             SlewError::Input { field, message, .. } => SlewError::input(
                 &self.file,
-                renamed(&field, from, to),
+                renamed(&field, &message, from, to),
                 format!("the slew from '{}' to '{}': {message}", a.name, b.name),
             ),
             other => other,
@@ -267,9 +267,14 @@ fn quaternion_value(q: &Quaternion) -> Value {
 }
 
 /// A pair scenario's error field as the catalogue's: `initial.x` is the start target's,
-/// `target.x` the end target's.
-fn renamed(field: &str, from: usize, to: usize) -> String {
-    if let Some(rest) = field.strip_prefix("initial") {
+/// `target.x` the end target's, and so is a cone that holds one of them (the cone check names
+/// the cone's field and says which end, `domain::pointing::ends_clear`).
+fn renamed(field: &str, message: &str, from: usize, to: usize) -> String {
+    if message.starts_with("infeasible scenario: the initial") {
+        format!("targets[{from}]")
+    } else if message.starts_with("infeasible scenario: the target") {
+        format!("targets[{to}]")
+    } else if let Some(rest) = field.strip_prefix("initial") {
         format!("targets[{from}]{rest}")
     } else if let Some(rest) = field.strip_prefix("target") {
         format!("targets[{to}]{rest}")

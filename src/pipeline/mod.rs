@@ -8,5 +8,6 @@ pub mod catalogue;
 pub mod load;
 pub mod plan;
 pub mod table;
+pub mod verify;
 
 pub use plan::{plan, Planned};

@@ -66,28 +66,12 @@ pub fn write_json_atomic<T: Serialize>(path: &str, value: &T) -> Result<()> {
 pub fn write_result_atomic<T: Serialize>(path: &str, value: &T, what: &str) -> Result<()> {
     let tree = serde_json::to_value(value)
         .map_err(|e| SlewError::Bug(format!("cannot serialise {path}: {e}")))?;
-    if let Some(at) = first_null(&tree, String::new()) {
+    if let Some(at) = slew::domain::json::first_null(&tree) {
         return Err(SlewError::Bug(format!(
             "{what} for {path}: a number at `{at}` is not finite; nothing was written"
         )));
     }
     write_json_atomic(path, value)
-}
-
-/// The pointer path of the first `null` in `v` outside a `scenario` key.
-fn first_null(v: &serde_json::Value, at: String) -> Option<String> {
-    match v {
-        serde_json::Value::Null => Some(if at.is_empty() { "/".into() } else { at }),
-        serde_json::Value::Object(m) => m
-            .iter()
-            .filter(|(k, _)| k.as_str() != "scenario")
-            .find_map(|(k, x)| first_null(x, format!("{at}/{k}"))),
-        serde_json::Value::Array(a) => a
-            .iter()
-            .enumerate()
-            .find_map(|(i, x)| first_null(x, format!("{at}/{i}"))),
-        _ => None,
-    }
 }
 
 #[cfg(test)]
