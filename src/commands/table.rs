@@ -31,29 +31,18 @@ pub struct TableArgs<'a> {
 
 /// Runs the table.
 pub fn run(a: &TableArgs) -> Result<()> {
-    if let Some(d) = a.deadline {
-        if !(d.is_finite() && d > 0.0 && d <= slew::domain::MAX_DEADLINE_S) {
-            return Err(SlewError::input(
-                "--deadline",
-                "",
-                format!(
-                    "expected seconds in (0, {}], got {d}",
-                    slew::domain::MAX_DEADLINE_S
-                ),
-            ));
-        }
-    }
     let shard = match a.shard {
         Some(s) => Shard::parse("--shard", s)?,
         None => Shard::WHOLE,
     };
-    let catalogue = Catalogue::load(a.catalogue)?;
-    let todo = pairs(&catalogue, a.pairs, shard)?;
     let settings = TableSettings {
         seed: a.seed,
         budget: a.budget,
         deadline: a.deadline,
     };
+    settings.validate()?;
+    let catalogue = Catalogue::load(a.catalogue)?;
+    let todo = pairs(&catalogue, a.pairs, shard)?;
     let format = a.out.map_or(Format::Csv, Format::of);
     let mut sink = Sink::open(&catalogue, a.out, format)?;
     let left: Vec<(usize, usize)> = todo

@@ -159,6 +159,26 @@ pub struct TableSettings {
     pub deadline: Option<f64>,
 }
 
+impl TableSettings {
+    /// Checks the budget and the deadline (seconds in (0, a day]); errors name the option.
+    pub fn validate(&self) -> Result<()> {
+        self.budget.validate()?;
+        if let Some(d) = self.deadline {
+            if !(d.is_finite() && d > 0.0 && d <= crate::domain::MAX_DEADLINE_S) {
+                return Err(SlewError::input(
+                    "--deadline",
+                    "",
+                    format!(
+                        "expected seconds in (0, {}], got {d}",
+                        crate::domain::MAX_DEADLINE_S
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Plans the slew from target `from` to target `to` as `slew pipeline` does. A pair whose
 /// scenario is refused is a row with status [`REFUSED`] (the error is returned beside it, for
 /// stderr), so that one bad pair does not stop a table of a million.

@@ -263,6 +263,7 @@ fn table_rows(
             budget: budget(particles, iterations)?,
             deadline,
         };
+        settings.validate()?;
         let format = Format::of(&out);
         let (mut lines, mut errors) = (Vec::new(), Vec::new());
         for (a, b) in &pairs {
