@@ -3,14 +3,12 @@
 //! when it does not.
 
 use slew::domain::error::Result;
-use slew::pipeline::verify::reverify;
+use slew::pipeline::verify::{check_tolerance, reverify};
 
 /// Re-verifies `file` (a guess or a plan, told apart by its `stage`) and prints the result.
 pub fn run(file: &str, tolerance: f64) -> Result<()> {
-    if !(tolerance > 0.0 && tolerance < 1e-3) {
-        // Checked before the file is read, so a bad flag is named first.
-        return reverify(file, &serde_json::Value::Null, tolerance).map(|_| ());
-    }
+    // Checked before the file is read, so a bad flag is named first.
+    check_tolerance(tolerance)?;
     let value = slew::domain::json::read_strict(file, "guess or plan")?;
     let check = reverify(file, &value, tolerance)?;
     let v = &check.verification;

@@ -48,8 +48,15 @@ pub const STAGE_ONE_SHARE: f64 = 0.5;
 /// seconds: stage one's swarm stops at [`STAGE_ONE_SHARE`] of it, and stage two is given the
 /// whole (the caller cuts it to what stage one left, [`remaining`]).
 pub fn load_with_budget(path: &str, deadline: Option<f64>) -> Result<Loaded> {
-    let mut loaded = load_with_deadline(path, deadline)?;
+    within(load(path)?, deadline)
+}
+
+/// `loaded` with a whole-run deadline of `deadline` seconds, as [`load_with_budget`] sets it
+/// (stage two's deadline, stage one's swarm at [`STAGE_ONE_SHARE`] of it), both checked.
+pub fn within(mut loaded: Loaded, deadline: Option<f64>) -> Result<Loaded> {
     if let Some(d) = deadline {
+        loaded.lgl.deadline_s = Some(d);
+        loaded.lgl.validate("--deadline")?;
         loaded.ipso.swarm.time_limit = Some(d * STAGE_ONE_SHARE);
         loaded.ipso.validate("--deadline")?;
     }

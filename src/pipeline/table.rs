@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use crate::domain::error::{Result, SlewError};
 use crate::pipeline::catalogue::Catalogue;
-use crate::pipeline::load::with_settings;
+use crate::pipeline::load::{with_settings, within};
 use crate::pipeline::plan::plan;
 use crate::stage_one::Budget;
 
@@ -195,11 +195,8 @@ pub fn plan_pair(
     let planned = catalogue
         .pair(from, to)
         .and_then(with_settings)
-        .and_then(|mut loaded| {
-            if let Some(d) = settings.deadline {
-                loaded.lgl.deadline_s = Some(d);
-                loaded.ipso.swarm.time_limit = Some(d * crate::pipeline::load::STAGE_ONE_SHARE);
-            }
+        .and_then(|loaded| within(loaded, settings.deadline))
+        .and_then(|loaded| {
             plan(
                 &loaded,
                 settings.seed,

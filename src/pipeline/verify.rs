@@ -43,16 +43,22 @@ impl Check {
     }
 }
 
+/// Checks the integrator's relative and absolute tolerance: in (0, 1e-3).
+pub fn check_tolerance(tolerance: f64) -> Result<()> {
+    if tolerance > 0.0 && tolerance < 1e-3 {
+        return Ok(());
+    }
+    Err(SlewError::input(
+        "--tolerance",
+        "",
+        format!("expected a number in (0, 1e-3), got {tolerance}"),
+    ))
+}
+
 /// Re-verifies `value` (a guess or a plan, told apart by its `stage`; `file` names it) with
 /// the integrator's relative and absolute `tolerance`, in (0, 1e-3).
 pub fn reverify(file: &str, value: &serde_json::Value, tolerance: f64) -> Result<Check> {
-    if !(tolerance > 0.0 && tolerance < 1e-3) {
-        return Err(SlewError::input(
-            "--tolerance",
-            "",
-            format!("expected a number in (0, 1e-3), got {tolerance}"),
-        ));
-    }
+    check_tolerance(tolerance)?;
     let (verification, verified, (target_deg, target_rate)) =
         if value.get("stage").and_then(|s| s.as_str()) == Some("lgl") {
             let plan = plan_from_value(file, value)?;

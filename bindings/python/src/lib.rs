@@ -81,21 +81,9 @@ fn plan(
     deadline: Option<f64>,
 ) -> PyResult<(String, String, String)> {
     py.allow_threads(|| {
-        let loaded = if is_path {
-            slew::pipeline::load::load_with_budget(&scenario, deadline)
-        } else {
-            loaded(&scenario, false).and_then(|mut l| {
-                if let Some(d) = deadline {
-                    l.lgl.deadline_s = Some(d);
-                    l.lgl.validate("deadline")?;
-                    l.ipso.swarm.time_limit = Some(d * slew::pipeline::load::STAGE_ONE_SHARE);
-                    l.ipso.validate("deadline")?;
-                }
-                Ok(l)
-            })
-        }?;
+        let l = slew::pipeline::load::within(loaded(&scenario, is_path)?, deadline)?;
         let planned = slew::pipeline::plan(
-            &loaded,
+            &l,
             seed,
             budget(particles, iterations)?,
             deadline,
