@@ -210,6 +210,11 @@ fn bad_catalogues_and_options_are_refused_naming_the_field() {
             "scenario.inertia",
         ),
         (
+            "a bad lgl setting",
+            |c| c["scenario"]["lgl"] = serde_json::json!({"nodes": "many"}),
+            "scenario.lgl.nodes",
+        ),
+        (
             "two forms in one target",
             |c| c["targets"][0]["axis"] = serde_json::json!([0, 0, 1]),
             "targets[0]",

@@ -22,7 +22,8 @@ use crate::domain::attitude::Quaternion;
 use crate::domain::error::{Result, SlewError};
 use crate::domain::json::read_strict;
 use crate::domain::roll::RollFree;
-use crate::domain::scenario::Scenario;
+use crate::domain::scenario::{Scenario, MAX_NAME_CHARS};
+use crate::pipeline::load::{with_settings, Loaded};
 
 /// The most targets a catalogue may list (a table of them is about 10^8 slews).
 pub const MAX_TARGETS: usize = 10_000;
@@ -83,10 +84,21 @@ impl Catalogue {
             }
         }
         let name = match top.get("name") {
-            Some(Value::String(s)) if !s.trim().is_empty() && !s.chars().any(char::is_control) => {
+            Some(Value::String(s))
+                if !s.trim().is_empty()
+                    && s.chars().count() <= MAX_NAME_CHARS
+                    && !s.chars().any(char::is_control) =>
+            {
                 s.clone()
             }
-            _ => return Err(err("name", "expected a non-empty string")),
+            _ => {
+                return Err(err(
+                    "name",
+                    &format!(
+                        "expected a string of 1 to {MAX_NAME_CHARS} characters, no control                          characters"
+                    ),
+                ))
+            }
         };
         let Some(Value::Object(base)) = top.get("scenario") else {
             return Err(err("scenario", "expected a scenario object"));
@@ -146,8 +158,9 @@ impl Catalogue {
     }
 
     /// The scenario of the slew from target `from` to target `to` (indices), named `FROM to TO`,
-    /// validated. An error names the catalogue and the targets.
-    pub fn pair(&self, from: usize, to: usize) -> Result<Scenario> {
+    /// validated with both its stages' settings (the catalogue's `scenario.ipso` and
+    /// `scenario.lgl`). An error names the catalogue and the targets.
+    pub fn pair(&self, from: usize, to: usize) -> Result<Loaded> {
         let (a, b) = (&self.targets[from], &self.targets[to]);
         let mut raw = self.base.clone();
         raw.insert(
@@ -156,14 +169,16 @@ impl Catalogue {
         );
         raw.insert("initial".into(), a.start.clone());
         raw.insert("target".into(), b.end.clone());
-        Scenario::from_value(&self.file, Value::Object(raw)).map_err(|e| match e {
-            SlewError::Input { field, message, .. } => SlewError::input(
-                &self.file,
-                renamed(&field, &message, from, to),
-                format!("the slew from '{}' to '{}': {message}", a.name, b.name),
-            ),
-            other => other,
-        })
+        Scenario::from_value(&self.file, Value::Object(raw))
+            .and_then(with_settings)
+            .map_err(|e| match e {
+                SlewError::Input { field, message, .. } => SlewError::input(
+                    &self.file,
+                    renamed(&field, &message, from, to),
+                    format!("the slew from '{}' to '{}': {message}", a.name, b.name),
+                ),
+                other => other,
+            })
     }
 
     /// The index of the target named `name`.

@@ -6,7 +6,7 @@ use serde::Serialize;
 
 use crate::domain::error::{Result, SlewError};
 use crate::pipeline::catalogue::Catalogue;
-use crate::pipeline::load::{with_settings, within};
+use crate::pipeline::load::within;
 use crate::pipeline::plan::plan;
 use crate::stage_one::Budget;
 
@@ -194,7 +194,6 @@ pub fn plan_pair(
     );
     let planned = catalogue
         .pair(from, to)
-        .and_then(with_settings)
         .and_then(|loaded| within(loaded, settings.deadline))
         .and_then(|loaded| {
             plan(
