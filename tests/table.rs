@@ -17,19 +17,18 @@ fn rows(path: &std::path::Path) -> Vec<String> {
         .collect()
 }
 
+/// `slew table SKY_5 --out OUT --quiet` with `extra` options.
+fn table(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["table", SKY_5, "--out", out.to_str().unwrap(), "--quiet"];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
 #[test]
 fn every_pair_once_and_a_killed_run_resumes_without_replanning() {
     let dir = scratch("table");
     let whole = dir.join("whole.csv");
-    let o = run(&[
-        "table",
-        SKY_5,
-        "--iterations",
-        "100",
-        "--out",
-        whole.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = table(&whole, &["--iterations", "100"]);
     assert!(o.status.success(), "{}", text(&o).1);
     let all = rows(&whole);
     assert_eq!(all[0], "from,to,tf,status,feasible,route");
@@ -114,17 +113,10 @@ fn shards_split_the_pairs_exactly_and_listed_pairs_are_planned_alone() {
     let pairs = dir.join("pairs.txt");
     std::fs::write(&pairs, "from,to\n# two slews\nhome,up40\nup40 , home\n").unwrap();
     let listed = dir.join("listed.jsonl");
-    let o = run(&[
-        "table",
-        SKY_5,
-        "--pairs",
-        pairs.to_str().unwrap(),
-        "--iterations",
-        "100",
-        "--out",
-        listed.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = table(
+        &listed,
+        &["--pairs", pairs.to_str().unwrap(), "--iterations", "100"],
+    );
     assert!(o.status.success(), "{}", text(&o).1);
     let lines: Vec<serde_json::Value> = std::fs::read_to_string(&listed)
         .unwrap()
@@ -142,19 +134,11 @@ fn shards_split_the_pairs_exactly_and_listed_pairs_are_planned_alone() {
     let mut seen = Vec::new();
     for i in 1..=3 {
         let out = dir.join(format!("shard{i}.csv"));
-        let o = run(&[
-            "table",
-            SKY_5,
-            "--shard",
-            &format!("{i}/3"),
-            "--iterations",
-            "1",
-            "--particles",
-            "4",
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ]);
+        let shard = format!("{i}/3");
+        let o = table(
+            &out,
+            &["--shard", &shard, "--iterations", "1", "--particles", "4"],
+        );
         assert!(o.status.success(), "{}", text(&o).1);
         let r = rows(&out);
         assert_eq!(r.len() - 1, [7, 7, 6][i - 1]);

@@ -115,15 +115,7 @@ impl Sink {
             }
             return Ok(sink);
         };
-        if let Ok(meta) = std::fs::symlink_metadata(path) {
-            if !meta.file_type().is_file() {
-                return Err(SlewError::input(
-                    path,
-                    "",
-                    "expected a regular file (or a new path) for the table",
-                ));
-            }
-        }
+        crate::report::write::regular_or_new(path)?;
         let (done, whole) = rows_done(catalogue, path, format)?;
         let io = |e| SlewError::Io {
             file: path.to_string(),

@@ -18,22 +18,27 @@ pub fn exclusive_writes() -> std::sync::MutexGuard<'static, ()> {
     WRITING.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// Refuses an output path that exists and is not a regular file (a device, a folder or a
+/// link): writing or renaming over it would replace or follow it.
+pub fn regular_or_new(path: &str) -> Result<()> {
+    match std::fs::symlink_metadata(path) {
+        Ok(meta) if !meta.file_type().is_file() => Err(SlewError::input(
+            path,
+            "",
+            "the output exists and is not a regular file (a device, folder or link); \
+             expected a new path or a regular file",
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// Writes `text` to `path` atomically. The target must be a new path or a regular file: a
 /// device, a folder or a link is refused, since renaming over it would replace it. The
 /// temporary `.NAME.partial` beside it is never left by an interrupt ([`exclusive_writes`]);
 /// one left by a killed run (SIGKILL, a power cut) is replaced by the next write of the file.
 pub fn write_atomic(path: &str, text: &str) -> Result<()> {
+    regular_or_new(path)?;
     let target = std::path::Path::new(path);
-    if let Ok(meta) = std::fs::symlink_metadata(target) {
-        if !meta.file_type().is_file() {
-            return Err(SlewError::input(
-                path,
-                "",
-                "the output exists and is not a regular file (a device, folder or link); \
-                 expected a new path or a regular file",
-            ));
-        }
-    }
     let dir = target
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
