@@ -295,7 +295,8 @@ def plan(
     deadline: Optional[float] = None,
 ) -> Plan:
     """Plans ``scenario`` through both stages, as ``slew pipeline``: stage one (``seed``, and
-    its budget over the scenario's), then stage two from several starts, the fastest plan
+    its budget over the scenario's; 100 particles x 1000 iterations where neither sets
+    one), then stage two from several starts, the fastest plan
     that converges and flies kept. ``deadline`` (seconds) bounds the whole. A plan that does
     not converge or fly is returned with its status saying so, not raised."""
     text, is_path = _scenario(scenario)

@@ -63,11 +63,12 @@ pub struct SwarmArgs {
 /// Stage one's size, over the scenario's.
 #[derive(clap::Args)]
 pub struct BudgetArgs {
-    /// Number of particles (default: the scenario's `ipso.swarm.particles`).
+    /// Number of particles (default: the scenario's `ipso.swarm.particles`, else 500 for
+    /// `pso` and `diff` and 100 for the pipeline's commands).
     #[arg(long)]
     pub particles: Option<usize>,
-    /// Number of iterations (default: the scenario's `ipso.swarm.iterations`; stage two
-    /// needs far fewer).
+    /// Number of iterations (default: the scenario's `ipso.swarm.iterations`, else 3000 for
+    /// `pso` and `diff` and 1000 for the pipeline's commands).
     #[arg(long)]
     pub iterations: Option<usize>,
 }

@@ -40,8 +40,9 @@ pub fn load_with_deadline(path: &str, deadline: Option<f64>) -> Result<Loaded> {
 
 /// The share of a whole-run `--deadline` stage one may use; stage two has what it leaves.
 /// Half: the swarm's guess is worth waiting for (it picks the basin), and stage two keeps its
-/// best plan whenever it is cut. On the default budgets stage one takes 0.7 s at p50 of the
-/// corpus and stage two 1.9 s (docs/survey.md), so a deadline that cuts either is short.
+/// best plan whenever it is cut. At the pipeline's budget stage one takes 0.10 s at p50 of the
+/// corpus (0.28 s at most) and stage two 4.2 s (docs/survey.md), so a deadline that cuts
+/// stage one is very short.
 pub const STAGE_ONE_SHARE: f64 = 0.5;
 
 /// [`load`] for a command that runs both stages (`pipeline`, `diff`, `survey`) within `deadline`

@@ -46,7 +46,9 @@ pub fn plan(
 ) -> Result<Planned> {
     let (scenario, mut lgl) = (&loaded.scenario, loaded.lgl.clone());
     let clock = std::time::Instant::now();
-    let ipso = budget.run_settings(&loaded.ipso, seed);
+    let ipso = budget
+        .or_pipeline_default(scenario)
+        .run_settings(&loaded.ipso, seed);
     progress(&format!(
         "{}: stage one (seed {seed}, {} particles x {} iterations)",
         scenario.name, ipso.swarm.particles, ipso.swarm.iterations

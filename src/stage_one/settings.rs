@@ -67,6 +67,14 @@ pub struct IpsoSettings {
     pub verify_tolerance: f64,
 }
 
+/// Stage one's particles in the pipeline (`slew pipeline`, `survey`, `table`, the Python
+/// package's `plan`) where neither the command line nor the scenario sets them; see
+/// [`Budget::or_pipeline_default`] and docs/survey.md ("Stage one's budget") for the
+/// measurement behind the size.
+pub const PIPELINE_PARTICLES: usize = 100;
+/// Stage one's iterations in the pipeline; see [`PIPELINE_PARTICLES`].
+pub const PIPELINE_ITERATIONS: usize = 1000;
+
 /// A stage-one budget given on the command line, over the scenario's: on board, stage two
 /// needs only a rough guess (300 iterations took every case FG and B seed to the best plan).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -94,6 +102,24 @@ impl Budget {
         self.apply(&mut ipso);
         ipso.swarm.seed = seed;
         ipso
+    }
+
+    /// This budget, with the pipeline's own size ([`PIPELINE_PARTICLES`] x
+    /// [`PIPELINE_ITERATIONS`]) wherever neither it nor `scenario`'s `ipso.swarm` sets one: the
+    /// pipeline's stage two starts from the guess and from the eigenaxis rotation side by side
+    /// and needs of stage one only its routes, which a small swarm meets as well; `slew pso`
+    /// keeps the swarm's own default (the dissertation's 500 x 3000).
+    pub fn or_pipeline_default(self, scenario: &Scenario) -> Self {
+        let swarm = scenario.ipso.as_ref().and_then(|v| v.get("swarm"));
+        let set = |field: &str| swarm.is_some_and(|s| s.get(field).is_some());
+        Self {
+            particles: self
+                .particles
+                .or((!set("particles")).then_some(PIPELINE_PARTICLES)),
+            iterations: self
+                .iterations
+                .or((!set("iterations")).then_some(PIPELINE_ITERATIONS)),
+        }
     }
 
     /// The scenario's settings with this budget in place.
@@ -236,5 +262,57 @@ impl IpsoSettings {
     /// Number of dense check times.
     pub fn dense_samples(&self) -> usize {
         (self.samples - 1) * self.dense_factor + 1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Case B with `ipso` replaced by `ipso` (none if `None`).
+    fn case_b(ipso: Option<serde_json::Value>) -> Scenario {
+        let text = std::fs::read_to_string("fixtures/cases/case_b.json").unwrap();
+        let mut raw: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let object = raw.as_object_mut().unwrap();
+        object.remove("ipso");
+        if let Some(v) = ipso {
+            object.insert("ipso".into(), v);
+        }
+        Scenario::from_value("case_b.json", raw).unwrap()
+    }
+
+    /// The pipeline's size fills only what neither the command line nor the scenario sets.
+    #[test]
+    fn the_pipeline_budget_fills_only_what_is_unset() {
+        let pipeline = Budget {
+            particles: Some(PIPELINE_PARTICLES),
+            iterations: Some(PIPELINE_ITERATIONS),
+        };
+        assert_eq!(
+            Budget::default().or_pipeline_default(&case_b(None)),
+            pipeline
+        );
+        let sized = case_b(Some(serde_json::json!({"swarm": {"particles": 40}})));
+        let kept = Budget::default().or_pipeline_default(&sized);
+        assert_eq!(kept.particles, None, "the scenario's 40 stands");
+        assert_eq!(kept.iterations, Some(PIPELINE_ITERATIONS));
+        let given = Budget {
+            particles: Some(7),
+            iterations: None,
+        };
+        assert_eq!(
+            given.or_pipeline_default(&sized),
+            Budget {
+                particles: Some(7),
+                iterations: Some(PIPELINE_ITERATIONS)
+            }
+        );
+        // The run's settings: 40 particles from the file, the pipeline's iterations.
+        let ipso = IpsoSettings::from_scenario(&sized).unwrap();
+        let run = kept.run_settings(&ipso, 3);
+        assert_eq!(
+            (run.swarm.particles, run.swarm.iterations, run.swarm.seed),
+            (40, PIPELINE_ITERATIONS, 3)
+        );
     }
 }

@@ -123,6 +123,7 @@ fn structures(times: &[f64], torques: &[Vector3], limit: &Vector3) -> Vec<Switch
     let (Some(first), Some(last)) = (torques.first(), torques.last()) else {
         return Vec::new();
     };
+    let tf = times[times.len() - 1];
     let mut base = SwitchedTorque {
         first_sign: [0, 1, 2].map(|j| sign_of(first[j])),
         switches: Default::default(),
@@ -130,32 +131,19 @@ fn structures(times: &[f64], torques: &[Vector3], limit: &Vector3) -> Vec<Switch
     };
     let saturated = |u: f64, j: usize| u.abs() >= BANG_SATURATION * limit[j];
     for j in 0..3 {
-        // Every arc but the first and the last reaches the limit: sign changes without one
-        // between them are a torque chattering about zero (a singular arc), not bang-bang.
-        let mut reached = saturated(first[j], j);
-        for i in 1..times.len() {
-            let (a, b) = (torques[i - 1][j], torques[i][j]);
-            if sign_of(a) != sign_of(b) {
-                if !reached && !base.switches[j].is_empty() {
-                    return Vec::new();
-                }
-                let (ta, tb) = (times[i - 1], times[i]);
-                let t = if tb > ta {
-                    ta + (tb - ta) * a / (a - b)
-                } else {
-                    ta
-                };
-                base.switches[j].push(t);
-                reached = false;
-            }
-            reached |= saturated(b, j);
+        let mut arcs = AxisArcs::read(times, torques, j, &saturated);
+        if !arcs.bang_bang() {
+            arcs.drop_blips(tf);
         }
+        if !arcs.bang_bang() {
+            return Vec::new();
+        }
+        base.switches[j] = arcs.switches;
     }
     if base.switches.iter().map(Vec::len).sum::<usize>() > MAX_SWITCHES {
         return Vec::new();
     }
     let mut out = vec![base.clone()];
-    let tf = times[times.len() - 1];
     let mut ramps = base;
     let mut any = false;
     for j in 0..3 {
@@ -191,6 +179,90 @@ fn structures(times: &[f64], torques: &[Vector3], limit: &Vector3) -> Vec<Switch
         out.push(ramps);
     }
     out
+}
+
+/// An interior arc shorter than this share of tf that does not reach the limit is a blip: the
+/// nodes of a mesh whose joints are not yet on the switches ring about a switch (two sign
+/// changes a few hundredths of tf apart, corpus slew 2's switch meshes), not an arc.
+const BLIP_SHARE: f64 = 0.03;
+
+/// Blips dropped in all at most, as a share of tf: more is a torque chattering about zero (a
+/// singular arc), which no switching structure describes.
+const BLIPS_TOTAL_SHARE: f64 = 0.05;
+
+/// One axis's torque read off the nodes: its switches (linear zero crossings of the sign) and,
+/// for each of the arcs between them, whether it reaches the limit.
+struct AxisArcs {
+    switches: Vec<f64>,
+    /// One more than `switches`: arc `k` ends at `switches[k]`.
+    reached: Vec<bool>,
+}
+
+impl AxisArcs {
+    fn read(
+        times: &[f64],
+        torques: &[Vector3],
+        j: usize,
+        saturated: &dyn Fn(f64, usize) -> bool,
+    ) -> Self {
+        let sign_of = |u: f64| if u >= 0.0 { 1.0 } else { -1.0 };
+        let mut arcs = Self {
+            switches: Vec::new(),
+            reached: vec![saturated(torques[0][j], j)],
+        };
+        for i in 1..times.len() {
+            let (a, b) = (torques[i - 1][j], torques[i][j]);
+            if sign_of(a) != sign_of(b) {
+                let (ta, tb) = (times[i - 1], times[i]);
+                let t = if tb > ta {
+                    ta + (tb - ta) * a / (a - b)
+                } else {
+                    ta
+                };
+                arcs.switches.push(t);
+                arcs.reached.push(false);
+            }
+            let last = arcs.reached.len() - 1;
+            arcs.reached[last] |= saturated(b, j);
+        }
+        arcs
+    }
+
+    /// Every arc but the first and the last reaches the limit: sign changes without one
+    /// between them are a torque chattering about zero (a singular arc), not bang-bang.
+    fn bang_bang(&self) -> bool {
+        let n = self.reached.len();
+        n <= 2 || self.reached[1..n - 1].iter().all(|r| *r)
+    }
+
+    /// Drops the blips (interior arcs shorter than [`BLIP_SHARE`] of `tf` that do not reach
+    /// the limit), shortest first, each with its two switches, so its neighbours (of one sign)
+    /// merge; none if they would add up to more than [`BLIPS_TOTAL_SHARE`] of `tf`.
+    fn drop_blips(&mut self, tf: f64) {
+        let mut arcs = Self {
+            switches: self.switches.clone(),
+            reached: self.reached.clone(),
+        };
+        let mut dropped = 0.0;
+        loop {
+            let n = arcs.reached.len();
+            let blip = (1..n.saturating_sub(1))
+                .filter(|&k| !arcs.reached[k])
+                .map(|k| (k, arcs.switches[k] - arcs.switches[k - 1]))
+                .filter(|(_, length)| *length < BLIP_SHARE * tf)
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            let Some((k, length)) = blip else { break };
+            dropped += length;
+            if dropped > BLIPS_TOTAL_SHARE * tf {
+                return;
+            }
+            let merged = arcs.reached[k - 1] || arcs.reached[k + 1];
+            arcs.switches.drain(k - 1..=k);
+            arcs.reached.drain(k..=k + 1);
+            arcs.reached[k - 1] = merged;
+        }
+        *self = arcs;
+    }
 }
 
 /// The structure of `o` with the torque's sign flipped on every interval of `wrong`: two
@@ -270,5 +342,35 @@ mod tests {
         assert_eq!(read[0].switches[0].len(), 1);
         assert!((read[0].switches[0][0] - 0.45).abs() < 1e-12);
         assert!(read[0].switches[1].is_empty() && read[0].switches[2].is_empty());
+    }
+
+    /// A switch the mesh's joints missed rings (two extra sign changes a fiftieth of tf apart,
+    /// no node near the limit between them): the shortest blip goes first, with its two
+    /// crossings, leaving the switch at the first. A ring of more than a few hundredths of tf
+    /// in all (the torque chattering about zero before it settles) is not dropped.
+    #[test]
+    fn a_blip_about_a_switch_is_read_as_the_switch() {
+        let times: Vec<f64> = (0..=40).map(|i| i as f64 * 0.025).collect();
+        // From 0.5, `nodes` nodes alternating -0.5 and 0.4, then the limit.
+        let ringing = |nodes: usize| -> Vec<Vector3> {
+            (0..=40)
+                .map(|i: usize| {
+                    let u = match i.checked_sub(20) {
+                        None => 1.0,
+                        Some(k) if k < nodes => [-0.5, 0.4][k % 2],
+                        Some(_) => -1.0,
+                    };
+                    [u, 1.0, -1.0]
+                })
+                .collect()
+        };
+        let read = structures(&times, &ringing(2), &[1.0; 3]);
+        assert_eq!(read.len(), 1);
+        assert_eq!(read[0].switches[0].len(), 1, "{:?}", read[0].switches[0]);
+        // The arcs between the crossings last 0.022 (at -0.5) and 0.018 (at 0.4): the second
+        // goes, leaving the crossing between the nodes at 0.475 (1) and 0.5 (-0.5).
+        assert!((read[0].switches[0][0] - (0.475 + 0.025 / 1.5)).abs() < 1e-12);
+        // Six ringing nodes: blips of 0.13 of tf in all.
+        assert!(structures(&times, &ringing(6), &[1.0; 3]).is_empty());
     }
 }

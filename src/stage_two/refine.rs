@@ -152,20 +152,11 @@ pub fn explore(
         extremal: false,
     };
     // Bang-bang already: the switch times optimised and the joints put on them; else the
-    // meshes with free joints, and the switch-time pass from where they got to.
+    // meshes with free joints, each solve's end read for the switch-time pass.
     let polished =
         match passes.switch_time_pass(settings, &best.outcome.solution, &best.tightening)? {
             Some(p) => Some(p),
-            None => {
-                passes.on_switches(settings, &mut best, &mut candidates)?;
-                let last = &candidates[candidates.len() - 1].outcome.solution;
-                if last.status == SqpStatus::Converged || candidates.len() == 1 {
-                    None
-                } else {
-                    let last = last.clone();
-                    passes.switch_time_pass(settings, &last, &best.tightening)?
-                }
-            }
+            None => passes.on_switches(settings, &mut best, &mut candidates)?,
         };
     if let Some(outcome) = polished {
         candidates.push(Attempt {
@@ -382,13 +373,16 @@ impl Passes<'_> {
 
     /// Solves on switch meshes. A switch mesh that does not converge is re-read from where it
     /// got to: a switch that the first mesh placed inside an arc shows there as a ramp, and
-    /// the next mesh puts a joint on it.
+    /// the next mesh puts a joint on it. Each solve's end, converged or not, is read for the
+    /// switch-time pass, whose extremal (returned) ends the meshes: a switch mesh's torques
+    /// are often bang-bang but for blips about a switch the joints missed, where the
+    /// collocated plan would need finer meshes to fly.
     fn on_switches(
         &mut self,
         settings: &LglSettings,
         best: &mut Attempt,
         candidates: &mut Vec<Attempt>,
-    ) -> Result<()> {
+    ) -> Result<Option<SqpOutcome>> {
         let refining = refining(settings);
         let followed = SqpSettings {
             max_iterations: refining.max_iterations.min(settings.switch_pass_iterations),
@@ -427,6 +421,10 @@ impl Passes<'_> {
             if converged || best.outcome.solution.status != SqpStatus::Converged {
                 best.outcome = refined.clone();
             }
+            let polished = self.switch_time_pass(settings, &refined.solution, &best.tightening)?;
+            if polished.is_some() {
+                return Ok(polished);
+            }
             // Under a rate limit a converged pass is read again: the first solve smears the
             // coast's corners (rate_limited.json: 50.288, then 50.23600; analytic 50.23599).
             if converged && self.slew.rate_limit.is_none() {
@@ -434,7 +432,7 @@ impl Passes<'_> {
             }
             from = refined.solution;
         }
-        Ok(())
+        Ok(None)
     }
 
     /// Feasibility between the nodes: tighten the cones by the worst intrusion and re-solve.

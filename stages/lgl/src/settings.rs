@@ -161,6 +161,11 @@ pub struct SqpSettings {
     /// `curvature_weight` 1 the free-length meshes need it, which `auto` gives
     /// (docs/tuning.md).
     pub qp_refinement: QpRefinement,
+    /// Newton projections onto the constraints tried at an iterate that is stationary (KKT
+    /// residual within `optimality_tolerance`) but not yet feasible, with violation at most
+    /// 1e-3; 0 never projects. Default 3: each squares the violation, so three take 1e-3 to
+    /// below the 1e-7 tolerance (docs/tuning.md).
+    pub projection_steps: usize,
     /// A wall-clock limit on the solve, seconds: checked before each iteration, after which
     /// the solve ends with status `deadline` and its current iterate. None unless set; a
     /// solve with a limit is no longer the same on every machine.
@@ -214,6 +219,7 @@ impl Default for SqpSettings {
             merit_memory: 4,
             stall_iterations: 30,
             qp_refinement: QpRefinement::Never,
+            projection_steps: 3,
             time_limit: None,
         }
     }

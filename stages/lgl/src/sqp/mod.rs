@@ -51,6 +51,11 @@ const PENALTY_FLOOR: f64 = 1e-3;
 const PENALTY_MAX: f64 = 1e8;
 /// A step cut below this without acceptance ends the solve.
 const FAILED_STEP: f64 = 1e-10;
+/// The projection onto the constraints is tried from violations up to this: Newton's
+/// convergence region, where one step squares the violation.
+const PROJECTION_FROM: f64 = 1e-3;
+/// A projection step is kept when it at least halves the violation.
+const PROJECTION_PROGRESS: f64 = 0.5;
 
 /// A starting point: `tf` and the state and control at each fraction `t / tf` of the slew.
 pub struct InitialGuess<'a> {
@@ -267,6 +272,7 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
         // The KKT conditions at z with the current multipliers, free of the proximal term.
         let residual = (self.iteration > 0)
             .then(|| kkt_residual(t, &self.eval, self.gradient, &self.multipliers));
+        let (violation, residual) = self.projected(violation, residual);
         let evaluated = Checkpoint::Evaluated {
             violation,
             residual,
@@ -330,6 +336,37 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
             elastic,
             control,
         })
+    }
+
+    /// Newton's projection onto the constraints ([`project_onto_constraints`]) when
+    /// stationarity holds and only feasibility is missing. With the weighted Hessian the SQP's
+    /// own full steps wander along directions without curvature, and their second-order
+    /// constraint errors keep the violation near 1e-6 for tens of iterations after tf has
+    /// settled (corpus slew 2's third mesh: 49 of its 74 iterations); the projection squares
+    /// it per step and moves tf by the order of the violation. Returns the violation and
+    /// residual at the iterate, the residual `None` once projected: convergence is then
+    /// decided after the QP at the projected point, whose duals (not the running estimates)
+    /// are the multipliers a converged solve reports.
+    fn projected(&mut self, violation: f64, residual: Option<f64>) -> (f64, Option<f64>) {
+        let s = self.settings;
+        let stationary = residual.is_some_and(|r| r <= s.optimality_tolerance)
+            || self.kkt <= s.optimality_tolerance;
+        if s.projection_steps == 0
+            || violation <= s.feasibility_tolerance
+            || violation > PROJECTION_FROM
+            || !stationary
+        {
+            return (violation, residual);
+        }
+        let after = project_onto_constraints(
+            self.t,
+            s,
+            &mut self.z,
+            &mut self.eval,
+            violation,
+            &mut self.qp_solves,
+        );
+        (after, if after < violation { None } else { residual })
     }
 
     /// The QP at the iterate, in elastic mode if its linearisation is inconsistent: `(step,
@@ -462,6 +499,53 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
     }
 }
 
+/// Newton's projection of `z` (evaluated in `eval`, its violation `violation`) onto the
+/// constraints: the minimum-norm step `min 1/2 |d|^2` subject to the linearised constraints
+/// (a Gauss-Newton step on `c(z) = 0`, `g(z) <= 0`, the bounds kept), repeated while each at
+/// least halves the violation, until it is within the feasibility tolerance or after
+/// `settings.projection_steps`. `z` and `eval` are left at the last point kept; returns its
+/// violation.
+pub(crate) fn project_onto_constraints<P: OptimalControlProblem>(
+    t: &Transcription<P>,
+    settings: &SqpSettings,
+    z: &mut Vec<f64>,
+    eval: &mut Evaluation,
+    violation: f64,
+    qp_solves: &mut usize,
+) -> f64 {
+    let n = t.variables();
+    let identity: Vec<(usize, usize, f64)> = (0..n).map(|i| (i, i, 1.0)).collect();
+    let zero = vec![0.0; n];
+    let qp = QpData {
+        t,
+        hessian: &identity,
+        gradient: &zero,
+        settings,
+    };
+    let mut violation = violation;
+    let mut trial_eval = Evaluation::default();
+    for _ in 0..settings.projection_steps {
+        let Some(QpOutcome::Solved { step, .. }) = qp.solve(eval, None, qp_solves) else {
+            break;
+        };
+        let mut trial: Vec<f64> = z.iter().zip(&step).map(|(a, b)| a + b).collect();
+        t.project(&mut trial);
+        t.assemble(&trial, &mut trial_eval, &mut |_| {});
+        let after = max_violation(&trial_eval, t.path_rows);
+        // A NaN (a point where the problem cannot be evaluated) is no progress either.
+        if after.is_nan() || after > PROJECTION_PROGRESS * violation {
+            break;
+        }
+        *z = trial;
+        std::mem::swap(eval, &mut trial_eval);
+        violation = after;
+        if violation <= settings.feasibility_tolerance {
+            break;
+        }
+    }
+    violation
+}
+
 /// The NLP point of `guess` on the transcription's nodes, projected onto the bounds.
 fn initial_point<P: OptimalControlProblem>(t: &Transcription<P>, guess: &InitialGuess) -> Vec<f64> {
     let mut z = vec![0.0; t.variables()];
@@ -484,4 +568,59 @@ fn initial_point<P: OptimalControlProblem>(t: &Transcription<P>, guess: &Initial
     }
     t.project(&mut z);
     z
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::settings::Mesh;
+    use crate::test_problems::DoubleIntegrator;
+
+    /// A feasible point of the double integrator (the cubic `x = 3 s^2 - 2 s^3` over tf 2.5,
+    /// `|u| <= 0.96`, exact on segments of degree 5), perturbed by 1e-2: each Newton
+    /// projection squares the violation, so at most three take it to within the 1e-7
+    /// tolerance, and the point moves by about the perturbation (the feasible point it came
+    /// from is that near).
+    #[test]
+    fn the_projection_onto_the_constraints_converges_quadratically() {
+        let problem = DoubleIntegrator::rest_to_rest(1.0);
+        let t = Transcription::new(&problem, &Mesh::uniform(2, 6));
+        let tf = 2.5;
+        let cubic = |s: f64| {
+            let x = 3.0 * s * s - 2.0 * s * s * s;
+            let v = (6.0 * s - 6.0 * s * s) / tf;
+            let u = (6.0 - 12.0 * s) / (tf * tf);
+            (vec![x, v], vec![u])
+        };
+        let mut z = initial_point(&t, &InitialGuess { tf, at: &cubic });
+        let mut eval = Evaluation::default();
+        t.assemble(&z, &mut eval, &mut |_| {});
+        // Tolerance: rounding of exact polynomial collocation.
+        assert!(max_violation(&eval, t.path_rows) < 1e-12);
+        let feasible = z.clone();
+        for (i, zi) in z.iter_mut().enumerate() {
+            *zi += 1e-2 * ((i as f64) * 0.7).sin();
+        }
+        t.project(&mut z);
+        t.assemble(&z, &mut eval, &mut |_| {});
+        let before = max_violation(&eval, t.path_rows);
+        assert!(before > 1e-3, "the perturbation violates: {before}");
+        let settings = SqpSettings::default();
+        let mut qp_solves = 0;
+        let after =
+            project_onto_constraints(&t, &settings, &mut z, &mut eval, before, &mut qp_solves);
+        // Tolerance: the SQP's feasibility tolerance, which is what the projection is for.
+        assert!(
+            after <= settings.feasibility_tolerance,
+            "{before} -> {after}"
+        );
+        assert!(qp_solves <= settings.projection_steps, "{qp_solves} QPs");
+        // A minimum-norm correction moves at most about as far as the perturbation went
+        // (its largest entry 1e-2, its norm over the variables below 0.05).
+        let moved = z
+            .iter()
+            .zip(&feasible)
+            .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+        assert!(moved < 0.05, "moved {moved}");
+    }
 }
