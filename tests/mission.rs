@@ -268,13 +268,15 @@ fn a_keep_in_cone_holds_an_antenna_towards_the_earth_at_a_cost() {
     let (_, farthest) = separations(&flown, &axis, &earth);
     assert!(farthest <= 70.0 + SAMPLED_TOLERANCE_DEG, "{farthest}");
     assert!(farthest > 69.95, "the keep-in cone is touched: {farthest}");
-    // Without it the fastest slew swings the antenna far outside (past 90 deg when measured)
-    // and is faster (0.14 % when measured: the body has many near-optimal paths, and few of
-    // them leave the antenna's cone).
+    // Without it the fastest slew swings the antenna outside the 70 deg cone and is faster
+    // (0.14 % when measured: the body has many near-optimal paths, and few of them keep the
+    // antenna inside). How far outside depends on which of the free problem's equally fast
+    // paths the start leads to: past 90 deg from a 500 x 3000 guess, 75.4 deg from the
+    // pipeline's 100 x 1000 one, tf equal to 1e-6.
     let flown = fly(free, STEPS);
     assert!(end_error_deg(&flown, free) < 0.01);
     let (_, free_farthest) = separations(&flown, &axis, &earth);
-    assert!(free_farthest > 80.0, "{free_farthest}");
+    assert!(free_farthest > 72.0, "{free_farthest}");
     assert!(
         tf(free) < tf(kept) * (1.0 - 5e-4),
         "{} vs {}",

@@ -556,6 +556,12 @@ fn pipeline_keeps_the_plan_from_no_guess_when_the_guess_plan_is_not_feasible() {
         queue.to_str().unwrap(),
         "--seed",
         "4",
+        // The swarm's own budget, at which the premise was measured (the pipeline's 100 x
+        // 1000 goes below the Sun from seed 4).
+        "--particles",
+        "500",
+        "--iterations",
+        "3000",
         "--out-dir",
         out.to_str().unwrap(),
     ]);
@@ -594,11 +600,15 @@ fn pipeline_refines_stage_one_routes_side_by_side_and_keeps_the_fastest_that_fli
     // best of the other route and the eigenaxis start, and keeps the fastest converged plan
     // that flies, proven clear of every cone at every instant.
     let out = scratch("pipeline-routes-out");
-    // The default budget: with 300 iterations the swarm's other route is not within the class
-    // window of its best.
+    // The swarm's own budget (500 x 3000): with 300 iterations, and at the pipeline's 100 x
+    // 1000, the swarm's other route is not within the class window of its best.
     let o = run(&[
         "pipeline",
         &fixture("case_b"),
+        "--particles",
+        "500",
+        "--iterations",
+        "3000",
         "--out-dir",
         out.to_str().unwrap(),
     ]);

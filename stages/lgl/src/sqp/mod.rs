@@ -116,6 +116,9 @@ enum Checkpoint {
         violation: f64,
         elastic: bool,
         step_size: f64,
+        /// The tf the QP step would save, where this iterate was just projected onto the
+        /// constraints (`None` otherwise).
+        gain_after_projection: Option<f64>,
     },
     /// The step taken (or not).
     Stepped {
@@ -221,9 +224,16 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
                 violation,
                 elastic,
                 step_size,
+                gain_after_projection,
             } => {
+                // A projected iterate is feasible early, where the QP may still see a gain:
+                // with a small proximal term `|P d|` is small even then, so it must also
+                // predict no tf to win (the double integrator's free joint otherwise stops
+                // 2e-5 above 2 sqrt 2).
+                let settled = gain_after_projection.is_none_or(|g| g <= s.optimality_tolerance);
                 if !elastic
                     && feasible(violation)
+                    && settled
                     && (self.kkt <= s.optimality_tolerance || step_size <= CONVERGED_STEP)
                 {
                     Some(SqpStatus::Converged)
@@ -272,7 +282,9 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
         // The KKT conditions at z with the current multipliers, free of the proximal term.
         let residual = (self.iteration > 0)
             .then(|| kkt_residual(t, &self.eval, self.gradient, &self.multipliers));
-        let (violation, residual) = self.projected(violation, residual);
+        let (projected, residual) = self.projected(violation, residual);
+        let just_projected = projected < violation;
+        let violation = projected;
         let evaluated = Checkpoint::Evaluated {
             violation,
             residual,
@@ -301,10 +313,18 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
         // further (its slacks already carry all of the current violation), repeatedly.
         let current = l1_infeasibility(&self.eval, t.path_rows);
         let stuck = elastic && current - slack <= STUCK_SHARE * (1.0 + current);
+        let gain_after_projection = just_projected.then(|| {
+            -step
+                .iter()
+                .zip(self.gradient)
+                .map(|(d, g)| d * g)
+                .sum::<f64>()
+        });
         let solved = Checkpoint::Solved {
             violation,
             elastic,
             step_size,
+            gain_after_projection,
         };
         self.elastic_streak = if stuck { self.elastic_streak + 1 } else { 0 };
         match self.terminate(&solved) {
