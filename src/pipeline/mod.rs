@@ -7,6 +7,7 @@
 pub mod catalogue;
 pub mod load;
 pub mod plan;
+pub mod race;
 pub mod table;
 pub mod verify;
 

@@ -2,12 +2,11 @@
 //! from several starts side by side, the plan kept chosen among them. The command line
 //! (`pipeline`, `survey`, `table`) and the Python package plan through here.
 
-use rayon::prelude::*;
-
 use crate::domain::error::{Result, SlewError};
 use crate::domain::start::Start;
 use crate::domain::units::NormalisedSlew;
 use crate::pipeline::load::{remaining, Loaded};
+use crate::pipeline::race::{Race, RaceRule};
 use crate::stage_one::{self, Budget};
 use crate::stage_two::plan::RouteTried;
 use crate::stage_two::start::long_way_start;
@@ -29,7 +28,8 @@ pub struct Planned {
     pub refine_s: f64,
 }
 
-/// Plans one scenario: stage one, then stage two from several starts side by side (rayon):
+/// Plans one scenario: stage one, then stage two from several starts side by side (a thread
+/// each, racing on a clock of SQP iterations: `pipeline::race`):
 /// stage one's best, the best particles of its other routes (`lgl.routes` in all), the
 /// eigenaxis rotation, and for large angles the eigenaxis rotation the long way round
 /// (`lgl.long_way_from_deg`). The plan kept is the fastest that is converged and feasible
@@ -66,10 +66,7 @@ pub fn plan(
         lgl.deadline_s = remaining(deadline, clock.elapsed().as_secs_f64());
     }
     let refining = std::time::Instant::now();
-    let explored: Vec<Result<Explored>> = starts
-        .par_iter()
-        .map(|(start, _)| explore(scenario, start, &lgl, &mut ()))
-        .collect();
+    let explored = explore_racing(scenario, &starts, &lgl);
     let (plans, failure) = finish_in_turn(scenario, &lgl, explored, &starts);
     let refine_s = refining.elapsed().as_secs_f64();
     let Some(kept) = best_of(&plans) else {
@@ -86,6 +83,7 @@ pub fn plan(
                 feasible: p.feasible,
                 tf: p.tf,
                 elapsed_s: p.elapsed_s,
+                iterations: p.iterations,
                 finished: true,
                 kept: i == kept,
             },
@@ -93,6 +91,7 @@ pub fn plan(
                 status,
                 tf,
                 elapsed_s,
+                iterations,
             } => RouteTried {
                 route: String::new(),
                 start: name.clone(),
@@ -100,6 +99,7 @@ pub fn plan(
                 feasible: false,
                 tf: *tf,
                 elapsed_s: *elapsed_s,
+                iterations: *iterations,
                 finished: false,
                 kept: false,
             },
@@ -171,6 +171,45 @@ fn starts(
     Ok(starts)
 }
 
+/// Every start explored on its own thread, side by side in a [`Race`] (`lgl.race_ratio`):
+/// one thread per start rather than rayon's pool, since a start may wait for another.
+fn explore_racing(
+    scenario: &crate::domain::scenario::Scenario,
+    starts: &[(Start, String)],
+    lgl: &crate::stage_two::LglSettings,
+) -> Vec<Result<Explored>> {
+    let rule = lgl.race_ratio.map(|ratio| RaceRule {
+        ratio,
+        slack: lgl.race_slack_iterations,
+    });
+    let race = Race::new(starts.len(), rule);
+    std::thread::scope(|s| {
+        let running: Vec<_> = starts
+            .iter()
+            .enumerate()
+            .map(|(lane, (start, _))| {
+                let race = &race;
+                s.spawn(move || {
+                    let mut runner = race.runner(lane);
+                    let explored = explore(scenario, start, lgl, &mut runner);
+                    runner.end(match &explored {
+                        Ok(e) if e.converged() => Some(e.tf()),
+                        _ => None,
+                    });
+                    explored
+                })
+            })
+            .collect();
+        running
+            .into_iter()
+            .map(|r| {
+                r.join()
+                    .unwrap_or_else(|_| Err(SlewError::Bug("a stage-two start panicked".into())))
+            })
+            .collect()
+    })
+}
+
 /// The slew's rotation angle, degrees.
 fn rotation_angle_deg(slew: &NormalisedSlew) -> f64 {
     use crate::domain::attitude::{conjugate, multiply, to_axis_angle};
@@ -186,6 +225,7 @@ enum Outcome {
         status: SqpStatus,
         tf: f64,
         elapsed_s: f64,
+        iterations: usize,
     },
 }
 
@@ -229,6 +269,7 @@ fn finish_in_turn(
                 status: e.status(),
                 tf: NormalisedSlew::new(scenario).scaling.to_time(e.tf()),
                 elapsed_s: e.elapsed_s(),
+                iterations: e.iterations(),
             });
             continue;
         }

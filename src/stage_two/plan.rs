@@ -223,9 +223,16 @@ pub struct RouteTried {
     pub tf: f64,
     /// Wall time of its refinement, seconds.
     pub elapsed_s: f64,
+    /// SQP iterations of its refinement (of its first solves alone if not finished): the
+    /// clock the starts race on (`lgl.race_ratio`), the same on any machine. Absent in plans
+    /// written before it was counted (read as 0).
+    #[serde(default)]
+    pub iterations: usize,
     /// Refined to the end (cones tightened, strict clearance); false: left after its first
     /// solves (uniform and switch meshes), since a finished plan that converged and flies
     /// was no slower than it (`status` and `tf` are then those solves', `route` empty).
+    /// Status `stopped`: left in the race, having taken more than `lgl.race_ratio` times the
+    /// iterations of a start that converged (plus `lgl.race_slack_iterations`).
     pub finished: bool,
     /// It is the plan kept.
     pub kept: bool,

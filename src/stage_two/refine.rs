@@ -79,6 +79,11 @@ impl Explored {
     pub fn elapsed_s(&self) -> f64 {
         self.explore_s
     }
+
+    /// SQP iterations of the exploration.
+    pub fn iterations(&self) -> usize {
+        self.iterations
+    }
 }
 
 /// The first solves of a refinement from `start`: the uniform mesh, then the switch meshes.
@@ -110,6 +115,7 @@ pub fn explore(
         log: Vec::new(),
         iterations: 0,
         qp_solves: 0,
+        stopped: false,
     };
     let tightening = Tightening::cones(vec![settings.cone_margin_deg; free.cones.len()]);
     let rolling = scenario
@@ -213,6 +219,7 @@ pub fn finish(
         log,
         iterations,
         qp_solves,
+        stopped: false,
     };
     passes.tightened(settings, &mut best, &mut candidates)?;
     // Chosen as if the dense grid were the proof, then proven (or tightened until it is): the
@@ -281,6 +288,8 @@ pub(super) struct Passes<'a> {
     pub(super) log: Vec<PassLog>,
     iterations: usize,
     qp_solves: usize,
+    /// The observer stopped a solve (`pipeline::race`): no further pass starts.
+    stopped: bool,
 }
 
 impl<'a> Passes<'a> {
@@ -303,6 +312,7 @@ impl<'a> Passes<'a> {
             log: self.log,
             iterations: self.iterations,
             qp_solves: self.qp_solves,
+            stopped: self.stopped,
         }
     }
 }
@@ -337,6 +347,7 @@ impl Passes<'_> {
         let (s, info) = (&outcome.solution, &outcome.info);
         self.iterations += info.iterations;
         self.qp_solves += info.qp_solves;
+        self.stopped |= s.status == SqpStatus::Stopped;
         self.log.push(PassLog {
             mesh: label.to_string(),
             segments: mesh.segments(),
@@ -366,9 +377,9 @@ impl Passes<'_> {
         }
     }
 
-    /// The deadline has passed: no further pass starts.
+    /// The deadline has passed, or the observer stopped a solve: no further pass starts.
     pub(super) fn late(&self) -> bool {
-        std::time::Instant::now() >= self.deadline
+        self.stopped || std::time::Instant::now() >= self.deadline
     }
 
     /// Solves on switch meshes. A switch mesh that does not converge is re-read from where it

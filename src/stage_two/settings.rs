@@ -67,6 +67,13 @@ pub struct LglSettings {
     /// deg minus the angle, about the opposite axis) is refined too. Default 150
     /// (docs/survey.md, routes); above 180 it is never tried.
     pub long_way_from_deg: f64,
+    /// The starts refined side by side race on a shared clock of SQP iterations
+    /// (`pipeline::race`): a start is left once it has taken more than this many times the
+    /// iterations of a start that converged, plus `race_slack_iterations`. Default 3
+    /// (docs/tuning.md, race); `null`: every start runs to its end.
+    pub race_ratio: Option<f64>,
+    /// See `race_ratio`. Default 30.
+    pub race_slack_iterations: usize,
     /// The SQP's settings (`slew_lgl::SqpSettings`, whose fields give their defaults).
     pub sqp: SqpSettings,
 }
@@ -88,6 +95,8 @@ impl Default for LglSettings {
             deadline_s: None,
             routes: 2,
             long_way_from_deg: 150.0,
+            race_ratio: Some(3.0),
+            race_slack_iterations: 30,
             sqp: SqpSettings::default(),
         }
     }
@@ -175,6 +184,23 @@ impl LglSettings {
                 format!(
                     "expected degrees >= 0 (above 180: never), got {}",
                     self.long_way_from_deg
+                ),
+            );
+        }
+        if let Some(r) = self.race_ratio {
+            if !(r.is_finite() && (1.0..=1000.0).contains(&r)) {
+                return bad(
+                    "race_ratio",
+                    format!("expected 1 to 1000, or null for no race, got {r}"),
+                );
+            }
+        }
+        if self.race_slack_iterations > 1_000_000 {
+            return bad(
+                "race_slack_iterations",
+                format!(
+                    "expected at most 1000000, got {}",
+                    self.race_slack_iterations
                 ),
             );
         }
