@@ -646,6 +646,16 @@ fn badly_scaled_physics_and_unbounded_sizes_are_refused_with_the_field() {
             r#""lgl": {"verify_tolerance": 1e-300}"#,
             "lgl.verify_tolerance",
         ),
+        (
+            "race-ratio",
+            r#""lgl": {"race_ratio": 0.5}"#,
+            "lgl.race_ratio",
+        ),
+        (
+            "race-slack",
+            r#""lgl": {"race_slack_iterations": 100000000}"#,
+            "lgl.race_slack_iterations",
+        ),
     ] {
         rejects(label, &with(section), &[field]);
     }
