@@ -7,7 +7,7 @@
 //! long as the kept one; docs/benchmarks.md). Why iterations and not seconds: a rule on
 //! seconds would make the plan kept depend on the machine and on what else runs on it.
 //!
-//! The rule ([`Race::observe`]): start `i` is stopped at its iteration `w` once another start
+//! The rule (`Race::observe`): start `i` is stopped at its iteration `w` once another start
 //! `j` has ended its exploration converged, at final time `tf_j` after `W_j` iterations, with
 //! `ratio * W_j + slack < w`, while `i`'s iterate is no faster than `tf_j` (within
 //! [`NO_GAIN`]). The second condition keeps a slow start that is on its way to a faster route:
