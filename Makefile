@@ -5,7 +5,7 @@ CARGO ?= cargo
 SLEW := target/release/slew
 OUT ?= out
 
-.PHONY: all build test fuzz rooms regression regression-run regression-record bench pipeline survey survey-mission table python-env python-test basilisk fmt clippy clean
+.PHONY: all build test fuzz rooms regression regression-run regression-record bench pipeline survey survey-exhaustive survey-mission table python-env python-test basilisk fmt clippy clean
 
 all: build
 
@@ -95,12 +95,23 @@ bench: build
 
 # The pipeline on the 200-slew corpus (fixtures/corpus, drawn by `slew corpus --count 200 --seed
 # 2026` before any tuning on it): the table in $(OUT)/survey.md, every slew in
-# $(OUT)/survey.json (docs/survey.md). About ten minutes on two cores.
+# $(OUT)/survey.json (docs/survey.md), each tf compared with the best of the exhaustive runs
+# kept in $(CORPUS)/reference/ (`make survey-exhaustive` makes them again). About an hour on
+# two cores.
 CORPUS ?= fixtures/corpus
+REFERENCES ?= $(wildcard $(CORPUS)/reference/*.json)
 survey: build
 	@mkdir -p $(OUT)
-	$(SLEW) survey $(CORPUS) --out $(OUT)/survey.json > $(OUT)/survey.md
-	@tail -n 9 $(OUT)/survey.md
+	$(SLEW) survey $(CORPUS) $(foreach r,$(REFERENCES),--reference $(r)) --out $(OUT)/survey.json > $(OUT)/survey.md
+	@tail -n 11 $(OUT)/survey.md
+
+# The same with every slew planned a second time, exhaustively (every route, both ways round,
+# no race, the swarm at 500 x 3000, a finer first mesh): the reference `make survey` compares
+# with. Several hours on two cores; $(CORPUS)/reference/ holds its output in parts of 20 slews.
+survey-exhaustive: build
+	@mkdir -p $(OUT)
+	$(SLEW) survey $(CORPUS) --exhaustive --out $(OUT)/survey-exhaustive.json > $(OUT)/survey-exhaustive.md
+	@tail -n 11 $(OUT)/survey-exhaustive.md
 
 # The same on the 40 mission slews (`slew corpus --count 40 --seed 2026 --mission`, frozen in
 # fixtures/mission-corpus): trackers, keep-in antennas, rate limits, roll-free targets.

@@ -168,3 +168,64 @@ fn the_corpus_first_twenty_slews_keep_their_measured_floor() {
         }
     }
 }
+
+#[test]
+fn an_exhaustive_survey_compares_each_tf_with_the_best_found_and_can_be_reused() {
+    let dir = scratch("survey-exhaustive");
+    let first = dir.join("exhaustive.json");
+    let o = run(&[
+        "survey",
+        "fixtures/cases/bw180.json",
+        "--exhaustive",
+        "--out",
+        first.to_str().unwrap(),
+    ]);
+    let (stdout, stderr) = common::text(&o);
+    assert!(o.status.success(), "{stderr}");
+    let s = read_json(&first);
+    let row = &s["rows"][0];
+    let exhaustive = &row["exhaustive"];
+    // 180 deg: the guess, the eigenaxis rotation, and the long way round, at least.
+    assert!(exhaustive["starts"].as_u64().unwrap() >= 3, "{exhaustive}");
+    assert_eq!(exhaustive["status"], "converged");
+    let (tf, best) = (
+        row["tf"].as_f64().unwrap(),
+        row["reference_tf"].as_f64().unwrap(),
+    );
+    assert!(best <= tf && best <= exhaustive["tf"].as_f64().unwrap());
+    // Bilimoria and Wie's optimum, 3.2438, from both runs.
+    assert!((best - 3.2438).abs() < 1e-3, "{best}");
+    assert_eq!(row["tf_gap"].as_f64().unwrap(), tf / best - 1.0);
+    assert_eq!(s["summary"]["compared"], 1);
+    assert_eq!(s["summary"]["within_best"].as_f64(), Some(1.0));
+    assert!(stdout.contains("of the best known"), "{stdout}");
+    // The exhaustive survey is the reference of a later one, which does not plan it again.
+    let second = dir.join("again.json");
+    let o = run(&[
+        "survey",
+        "fixtures/cases/bw180.json",
+        "--reference",
+        first.to_str().unwrap(),
+        "--out",
+        second.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::text(&o).1);
+    let again = read_json(&second);
+    assert!(again["rows"][0]["exhaustive"].is_null());
+    assert!(again["rows"][0]["reference_tf"].as_f64().unwrap() <= best);
+    assert_eq!(again["summary"]["compared"], 1);
+    // A reference that is not there, or not a survey, is bad input naming the file.
+    for bad in [dir.join("none.json"), dir.join("bad.json")] {
+        std::fs::write(dir.join("bad.json"), r#"{"rows": [{"file": "x"}]}"#).unwrap();
+        let o = run(&[
+            "survey",
+            "fixtures/cases/bw180.json",
+            "--reference",
+            bad.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+        assert!(common::text(&o)
+            .1
+            .contains(bad.file_name().unwrap().to_str().unwrap()));
+    }
+}

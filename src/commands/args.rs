@@ -227,6 +227,15 @@ pub enum Command {
         /// Wall-clock budget per scenario, seconds, as `slew pipeline --deadline`.
         #[arg(long)]
         deadline: Option<f64>,
+        /// Plan every slew a second time, exhaustively (every route stage one meets, both ways
+        /// round, no race, the swarm at 500 x 3000, a finer first mesh), and compare each
+        /// plan's tf with the best found. Several times slower.
+        #[arg(long)]
+        exhaustive: bool,
+        /// Compare each plan's tf with the best of this earlier survey file (`--out`, made
+        /// with `--exhaustive` or a larger budget), slews matched by file name. Repeatable.
+        #[arg(long)]
+        reference: Vec<String>,
         /// Write the survey JSON (every slew and the figures) here.
         #[arg(long)]
         out: Option<String>,

@@ -121,6 +121,8 @@ pub fn run() -> Result<()> {
             seed,
             budget,
             deadline,
+            exhaustive,
+            reference,
             out,
         } => {
             let survey = survey::run(
@@ -128,6 +130,10 @@ pub fn run() -> Result<()> {
                 seed,
                 budget.checked()?,
                 deadline,
+                &survey::Comparison {
+                    exhaustive,
+                    references: reference,
+                },
                 out.as_deref(),
             )?;
             print!("{}", survey::markdown(&survey));

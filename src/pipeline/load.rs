@@ -8,6 +8,7 @@ use crate::stage_one::IpsoSettings;
 use crate::stage_two::LglSettings;
 
 /// A scenario with its stages' settings, all validated.
+#[derive(Clone)]
 pub struct Loaded {
     /// The scenario.
     pub scenario: Scenario,

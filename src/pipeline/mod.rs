@@ -5,6 +5,7 @@
 //! package use it.
 
 pub mod catalogue;
+pub mod exhaustive;
 pub mod load;
 pub mod plan;
 pub mod race;

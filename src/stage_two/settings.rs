@@ -9,6 +9,8 @@ use crate::domain::scenario::Scenario;
 /// The most nodes of the first mesh (`nodes x segments`): each SQP iteration factors a KKT
 /// system that grows with them, and 200 x 50 ran for more than five minutes.
 pub const MAX_FIRST_MESH_NODES: usize = 400;
+/// The most of stage one's routes stage two refines (`lgl.routes`): each is a thread.
+pub const MAX_ROUTES: usize = 16;
 
 pub use crate::domain::MAX_DEADLINE_S;
 
@@ -175,8 +177,11 @@ impl LglSettings {
                 );
             }
         }
-        if !(1..=16).contains(&self.routes) {
-            return bad("routes", format!("expected 1 to 16, got {}", self.routes));
+        if !(1..=MAX_ROUTES).contains(&self.routes) {
+            return bad(
+                "routes",
+                format!("expected 1 to {MAX_ROUTES}, got {}", self.routes),
+            );
         }
         if !(self.long_way_from_deg.is_finite() && self.long_way_from_deg >= 0.0) {
             return bad(

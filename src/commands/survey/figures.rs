@@ -1,70 +1,10 @@
-//! `slew survey`: every scenario of a corpus planned as `slew pipeline` plans it, and the
-//! distribution of what came out: how many plans converged and fly, how long each stage took
-//! (p50, p95, max), how close the executed plans come to their targets and to the cones, and
-//! how flat their Hamiltonians are. A measure of the pipeline on slews it was not tuned on
-//! (docs/survey.md).
+//! The survey's figures: counts, shares and spreads (p50, p95, max) over its rows, and the
+//! survey as a markdown table.
 
 use serde::Serialize;
-
-use slew::domain::error::{Result, SlewError};
-use slew::stage_one::Budget;
-use slew::stage_two::plan::Plan;
 use slew_lgl::SqpStatus;
 
-use crate::commands::pipeline::scenario_files;
-use slew::pipeline::{plan, Planned};
-
-/// One slew of the survey.
-#[derive(Debug, Clone, Serialize)]
-pub struct SurveyRow {
-    /// The scenario file.
-    pub file: String,
-    /// Its name.
-    pub scenario: String,
-    /// Stage two's status (`converged`, `max_iterations`, ...).
-    pub status: String,
-    /// The plan flies: verified, and outside every cone (dense grid, interpolated and executed).
-    pub feasible: bool,
-    /// The executed plan reaches the target (0.1 deg, 1e-3 normalised rate).
-    pub verified: bool,
-    /// Where the kept plan started (`RouteTried::start`).
-    pub start: String,
-    /// How the plan is executed: `switches`, `interpolant`, or `interpolant+offset` (the
-    /// interpolant shot onto the target with an offset and slope).
-    pub executed: String,
-    /// The plan's final time, scenario units.
-    pub tf: f64,
-    /// Stage one's final time.
-    pub guess_tf: f64,
-    /// The rotation angle, degrees.
-    pub angle_deg: f64,
-    /// Keep-out cones in the scenario.
-    pub cones: usize,
-    /// Wall time of stage one, seconds.
-    pub stage_one_s: f64,
-    /// Wall time of stage two (both refinements if there were two), seconds.
-    pub stage_two_s: f64,
-    /// Scenario file to plan, seconds (both stages, without writing).
-    pub total_s: f64,
-    /// The executed plan's final attitude error, degrees.
-    pub attitude_error_deg: f64,
-    /// The worst intrusion into any cone along the executed path, degrees (negative: the
-    /// clearance of the closest cone); `None` without cones.
-    pub worst_intrusion_deg: Option<f64>,
-    /// The worst intrusion into any cone at any instant of the command table's path, proven
-    /// between samples too (`domain::clearance`), degrees; `None` without cones.
-    pub certified_intrusion_deg: Option<f64>,
-    /// Rows of the command table.
-    pub command_rows: usize,
-    /// `max |H + 1|` from the fitted costates.
-    pub max_hamiltonian_error: f64,
-    /// The kept plan's route (`domain::route`).
-    pub route: String,
-    /// Stage one's distinct routes (the best particle of each, within the class window).
-    pub guess_routes: usize,
-    /// Every start stage two refined, and what came of it.
-    pub routes: Vec<slew::stage_two::plan::RouteTried>,
-}
+use super::{Survey, SurveyRow, TF_WITHIN};
 
 /// p50, p95 and max of a figure over the survey.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -129,69 +69,13 @@ pub struct SurveySummary {
     pub command_rows: Option<Spread>,
     /// `max |H + 1|` over the converged plans.
     pub max_hamiltonian_error_converged: Option<Spread>,
-}
-
-/// The survey file (`--out`).
-#[derive(Debug, Clone, Serialize)]
-pub struct Survey {
-    /// Stage one's seed.
-    pub seed: u64,
-    /// Threads rayon used.
-    pub threads: usize,
-    /// The figures.
-    pub summary: SurveySummary,
-    /// Every slew.
-    pub rows: Vec<SurveyRow>,
-}
-
-/// How a plan is executed, in words.
-fn executed_kind(plan: &Plan) -> String {
-    match &plan.executed {
-        slew::stage_two::executed::ExecutedPlan::Switches { .. } => "switches".into(),
-        slew::stage_two::executed::ExecutedPlan::Interpolant { offset, slope, .. } => {
-            if offset.iter().chain(slope).all(|&v| v == 0.0) {
-                "interpolant".into()
-            } else {
-                "interpolant+offset".into()
-            }
-        }
-    }
-}
-
-fn row(file: &str, loaded: &slew::pipeline::load::Loaded, planned: &Planned) -> SurveyRow {
-    let (guess, plan) = (&planned.guess, &planned.plan);
-    SurveyRow {
-        file: file.to_string(),
-        scenario: loaded.scenario.name.clone(),
-        status: plan.status_name(),
-        feasible: plan.feasible,
-        verified: plan.verified,
-        start: planned.start.to_string(),
-        executed: executed_kind(plan),
-        tf: plan.tf,
-        guess_tf: guess.tf,
-        angle_deg: loaded.scenario.slew_angle_deg(),
-        cones: loaded.scenario.cones.len(),
-        stage_one_s: guess.elapsed_s,
-        stage_two_s: planned.refine_s,
-        total_s: guess.elapsed_s + planned.refine_s,
-        attitude_error_deg: plan.verification.final_attitude_error_deg,
-        worst_intrusion_deg: plan
-            .cone_clearance_executed_deg
-            .iter()
-            .map(|c| c.worst_deg)
-            .reduce(f64::max),
-        certified_intrusion_deg: plan
-            .cone_clearance_certified_deg
-            .iter()
-            .map(|c| c.worst_deg)
-            .reduce(f64::max),
-        command_rows: plan.command.t.len(),
-        max_hamiltonian_error: plan.max_hamiltonian_error,
-        route: plan.route.clone(),
-        guess_routes: guess.routes.len(),
-        routes: plan.routes.clone(),
-    }
+    /// Slews whose tf was compared with a best known (`--exhaustive`, `--reference`).
+    pub compared: usize,
+    /// Of those, the share whose plan converged, flies, and is within [`TF_WITHIN`] of the
+    /// best known tf (a slew no run converged on counts against it).
+    pub within_best: Option<f64>,
+    /// `tf / best - 1` over the compared plans that converged and fly.
+    pub tf_gap: Option<Spread>,
 }
 
 /// The figures of `rows`.
@@ -204,6 +88,10 @@ pub fn summarise(rows: &[SurveyRow]) -> SurveySummary {
         *executed.entry(r.executed.clone()).or_insert(0) += 1;
     }
     let converged = SqpStatus::Converged.name();
+    let compared: Vec<&SurveyRow> = rows
+        .iter()
+        .filter(|r| r.exhaustive.is_some() || r.reference_tf.is_some())
+        .collect();
     let figure = |f: &dyn Fn(&SurveyRow) -> Option<f64>| {
         Spread::of(&rows.iter().filter_map(f).collect::<Vec<_>>())
     };
@@ -240,6 +128,15 @@ pub fn summarise(rows: &[SurveyRow]) -> SurveySummary {
         max_hamiltonian_error_converged: figure(&|r| {
             (r.status == converged).then_some(r.max_hamiltonian_error)
         }),
+        compared: compared.len(),
+        within_best: (!compared.is_empty()).then(|| {
+            compared
+                .iter()
+                .filter(|r| r.tf_gap.is_some_and(|g| g <= TF_WITHIN))
+                .count() as f64
+                / compared.len() as f64
+        }),
+        tf_gap: Spread::of(&compared.iter().filter_map(|r| r.tf_gap).collect::<Vec<_>>()),
     }
 }
 
@@ -249,13 +146,14 @@ pub fn markdown(s: &Survey) -> String {
     let mut out = String::from(
         "| slew | angle (deg) | cones | status | feasible | start | executed | tf | \
          stage one (s) | stage two (s) | attitude error (deg) | worst intrusion (deg) | \
-         max abs(H + 1) |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- \
-         | --- | --- |\n",
+         max abs(H + 1) | tf / best known - 1 |\n| --- | --- | --- | --- | --- | --- | --- | --- \
+         | --- | --- | --- | --- | --- | --- |\n",
     );
     for r in &s.rows {
         let _ = writeln!(
             out,
-            "| {} | {:.1} | {} | {} | {} | {} | {} | {:.4} | {:.2} | {:.2} | {:.1e} | {} | {:.1e} |",
+            "| {} | {:.1} | {} | {} | {} | {} | {} | {:.4} | {:.2} | {:.2} | {:.1e} | {} | {:.1e} \
+             | {} |",
             r.scenario,
             r.angle_deg,
             r.cones,
@@ -269,7 +167,12 @@ pub fn markdown(s: &Survey) -> String {
             r.attitude_error_deg,
             r.worst_intrusion_deg
                 .map_or("-".to_string(), |w| format!("{w:.3}")),
-            r.max_hamiltonian_error
+            r.max_hamiltonian_error,
+            match (r.tf_gap, r.reference_tf) {
+                (Some(gap), _) => format!("{gap:.1e}"),
+                (None, Some(best)) => format!("(best {best:.4})"),
+                (None, None) => "-".to_string(),
+            }
         );
     }
     let m = &s.summary;
@@ -321,53 +224,17 @@ pub fn markdown(s: &Survey) -> String {
         &m.max_hamiltonian_error_converged,
         "",
     );
+    if let Some(share) = m.within_best {
+        let _ = writeln!(
+            out,
+            "tf within {} % of the best known (exhaustive run, references): {:.1} % of {} slews",
+            100.0 * TF_WITHIN,
+            100.0 * share,
+            m.compared
+        );
+        out += &spread("tf / best known - 1", &m.tf_gap, "");
+    }
     out
-}
-
-/// `slew survey`: plans every scenario in `paths` (files or folders), prints the table, and
-/// writes the JSON to `out` if given.
-pub fn run(
-    paths: &[String],
-    seed: u64,
-    budget: Budget,
-    deadline: Option<f64>,
-    out: Option<&str>,
-) -> Result<Survey> {
-    let files = scenario_files(paths)?;
-    if files.is_empty() {
-        return Err(SlewError::input(
-            paths.join(" "),
-            "",
-            "no scenario files (*.json) found",
-        ));
-    }
-    // Every file is read and checked before any is planned.
-    let loaded: Vec<_> = files
-        .iter()
-        .map(|f| slew::pipeline::load::load_with_budget(f, deadline))
-        .collect::<Result<_>>()?;
-    let mut rows = Vec::with_capacity(files.len());
-    for (file, l) in files.iter().zip(&loaded) {
-        let planned = plan(
-            l,
-            seed,
-            budget,
-            deadline,
-            "(survey: not written)",
-            &|line| eprintln!("{line}"),
-        )?;
-        rows.push(row(file, l, &planned));
-    }
-    let survey = Survey {
-        seed,
-        threads: rayon::current_num_threads(),
-        summary: summarise(&rows),
-        rows,
-    };
-    if let Some(path) = out {
-        crate::report::write::write_json_atomic(path, &survey)?;
-    }
-    Ok(survey)
 }
 
 #[cfg(test)]
