@@ -121,14 +121,19 @@ pub(super) type WrongSign = Vec<(usize, f64, f64)>;
 type Node = (f64, usize, Vec<f64>, Vec<f64>, Vec<f64>, f64);
 
 /// The optimised plan as a solution on `nodes` LGL nodes per arc (the arcs are the segments,
-/// with `path_constraints` zero multipliers per node), status converged; the intervals where
-/// Pontryagin's condition fails when it does: the structure is not an extremal.
+/// with `path_constraints` zero multipliers per node), status converged, with its first-order
+/// gain: `2 sum_j int max(0, S_j u_j) dt` over the slew (normalised time), the decrease of
+/// `int lambda . f dt` if every torque took Pontryagin's sign on the intervals where it does
+/// not, which with `H = -1` is the final time that would save to first order (Bryson & Ho,
+/// sec. 2.8, the first variation); 0 for an extremal. Where Pontryagin's condition fails and
+/// the gain exceeds `accept_gain` (0: the condition must hold), the intervals where it fails.
 pub(super) fn extremal(
     slew: &NormalisedSlew,
     o: &Optimised,
     nodes: usize,
     path_constraints: usize,
-) -> Result<OcpSolution, WrongSign> {
+    accept_gain: f64,
+) -> Result<(OcpSolution, f64), WrongSign> {
     let arcs = arcs(o);
     let rule = LglRule::new(nodes - 1);
     let x_end = end_state(slew, &arcs);
@@ -140,6 +145,7 @@ pub(super) fn extremal(
     let mut largest = [0.0f64; 3];
     // (t, S_j sign(u_j)) at every step, latest first.
     let mut samples: [Vec<(f64, f64)>; 3] = Default::default();
+    let mut gain = 0.0;
     for &(a, b, u) in arcs.iter().rev() {
         let length = b - a;
         let step = length / STEPS_PER_ARC as f64;
@@ -156,6 +162,7 @@ pub(super) fn extremal(
                     let s = y[7 + j] / slew.inertia[j];
                     largest[j] = largest[j].max(s.abs());
                     samples[j].push((at, s * u[j].signum()));
+                    gain += 2.0 * (s * u[j]).max(0.0) * span / count as f64;
                 }
             }
             t = node_t;
@@ -178,7 +185,9 @@ pub(super) fn extremal(
             wrong.push((j, a, b));
         }
     }
-    if !wrong.is_empty() {
+    if wrong.is_empty() {
+        gain = 0.0;
+    } else if gain > accept_gain {
         return Err(wrong);
     }
     let mut at: Vec<Node> = Vec::new();
@@ -194,7 +203,7 @@ pub(super) fn extremal(
     let costates: Vec<Vec<f64>> = at.iter().map(|n| n.4.clone()).collect();
     let hamiltonian: Vec<f64> = at.iter().map(|n| n.5).collect();
     // The costates are exact ones here, so the raw and the fitted are the same.
-    Ok(OcpSolution {
+    let solution = OcpSolution {
         status: SqpStatus::Converged,
         tf: o.tf,
         durations: arcs.iter().map(|(a, b, _)| b - a).collect(),
@@ -213,7 +222,8 @@ pub(super) fn extremal(
                 arcs.iter().map(|(a, b, _)| (b - a) / o.tf).collect(),
             ),
         },
-    })
+    };
+    Ok((solution, gain))
 }
 
 #[cfg(test)]

@@ -28,6 +28,15 @@ const MAX_SWITCHES: usize = 16;
 /// Rounds of switches put where the switching functions have the wrong sign.
 const INSERTIONS: usize = 2;
 
+/// Where no structure tried is an extremal, the fastest whose first-order gain
+/// (`extremal::extremal`) is at most this share of its tf is taken as the plan, a
+/// near extremal: a tenth of the 0.1 % within which issue 13 asks for the best route. Corpus
+/// slew 15 (22 deg, no cones): the axis-2 switching function has the wrong sign at 0.4 % of
+/// its scale over the first 3 % of the slew (a short arc the structures read cannot resolve;
+/// their Newton fails as it shrinks), gain 1e-5 of tf, while the SQP cycles on the switch
+/// mesh to its iteration limit, tf differing in the fifth digit.
+const NEAR_EXTREMAL_GAIN: f64 = 1e-4;
+
 impl Passes<'_> {
     /// The switch-time pass from `from`, with the cones widened by `tightening`:
     /// `Some` with the optimised plan as a converged solution when the torques of `from` are
@@ -55,6 +64,7 @@ impl Passes<'_> {
         // functions have the wrong sign, and is optimised again, up to `INSERTIONS` times.
         let mut tried = structures(&from.times, &torques, &self.slew.torque_limit);
         let mut found = None;
+        let mut seen: Vec<Optimised> = Vec::new();
         for _ in 0..=INSERTIONS {
             let mut optimised: Vec<Optimised> = tried
                 .iter()
@@ -69,12 +79,15 @@ impl Passes<'_> {
             optimised.sort_by(|a, b| a.tf.total_cmp(&b.tf));
             let mut next = Vec::new();
             for o in optimised {
-                match extremal(self.slew, &o, settings.nodes_per_arc, path_constraints) {
-                    Ok(solution) => {
-                        found = Some((o, solution));
+                match extremal(self.slew, &o, settings.nodes_per_arc, path_constraints, 0.0) {
+                    Ok((solution, gain)) => {
+                        found = Some((o, solution, gain));
                         break;
                     }
-                    Err(wrong) => next.extend(with_switches_at(&o, &wrong)),
+                    Err(wrong) => {
+                        next.extend(with_switches_at(&o, &wrong));
+                        seen.push(o);
+                    }
                 }
             }
             if found.is_some() || next.is_empty() || self.late() {
@@ -82,12 +95,34 @@ impl Passes<'_> {
             }
             tried = next;
         }
-        let Some((o, solution)) = found else {
+        if found.is_none() {
+            seen.sort_by(|a, b| a.tf.total_cmp(&b.tf));
+            found = seen.into_iter().find_map(|o| {
+                let accept = NEAR_EXTREMAL_GAIN * o.tf;
+                extremal(
+                    self.slew,
+                    &o,
+                    settings.nodes_per_arc,
+                    path_constraints,
+                    accept,
+                )
+                .ok()
+                .map(|(solution, gain)| (o, solution, gain))
+            });
+        }
+        let Some((o, solution, gain)) = found else {
             return Ok(None);
         };
         let elapsed_s = clock.elapsed().as_secs_f64();
         self.log.push(PassLog {
-            mesh: "switch times".into(),
+            mesh: if gain > 0.0 {
+                format!(
+                    "switch times (near extremal: first-order gain {:.1e} of tf)",
+                    gain / o.tf
+                )
+            } else {
+                "switch times".into()
+            },
             segments: solution.durations.len(),
             nodes: solution.times.len(),
             cone_margin_deg: tightening.largest_cone_deg(),
@@ -323,6 +358,30 @@ mod tests {
         );
         assert_eq!(plan.pmp_agreement, [1.0; 3]);
         assert!(plan.verification.final_attitude_error_deg < 1e-6);
+    }
+
+    /// Corpus slew 15 (22 deg, no cones): no structure read off the solves is an exact
+    /// extremal, and the SQP cycles on the switch mesh to its iteration limit; the fastest
+    /// structure whose first-order gain is under a ten-thousandth of tf is the plan, and its
+    /// pass log says it is a near extremal. Its tf agrees with the SQP's own converged optimum
+    /// (`"lgl": {"sqp": {"hessian_floor": 1e-4}}`, which converges here: 26.8989705) within
+    /// that gain, and Pontryagin's sign disagrees at some nodes of one axis only.
+    #[test]
+    fn a_near_extremal_is_the_plan_where_no_structure_is_an_exact_one() {
+        let scenario = Scenario::load("fixtures/corpus/slew_015.json").unwrap();
+        let plan = refine(&scenario, None, &LglSettings::default(), &mut ()).unwrap();
+        let pass = plan.passes.last().unwrap();
+        assert!(pass.mesh.contains("near extremal"), "{}", pass.mesh);
+        assert_eq!(plan.status, SqpStatus::Converged);
+        assert!(plan.feasible && plan.verified);
+        assert!(
+            (plan.tf / 26.8989705 - 1.0).abs() < NEAR_EXTREMAL_GAIN,
+            "tf {}",
+            plan.tf
+        );
+        let disagreeing = plan.pmp_agreement.iter().filter(|&&a| a < 1.0).count();
+        assert_eq!(disagreeing, 1, "{:?}", plan.pmp_agreement);
+        assert!(plan.max_hamiltonian_error < 1e-6);
     }
 
     /// A torque chattering about zero (sign changes with no arc reaching the limit between

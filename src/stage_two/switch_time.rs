@@ -434,7 +434,8 @@ mod tests {
             v.final_attitude_error_deg
         );
         assert!(v.final_rate_error < 1e-8, "{}", v.final_rate_error);
-        let s = extremal(&slew, &o, 8, 0).expect("an extremal");
+        let (s, gain) = extremal(&slew, &o, 8, 0, 0.0).expect("an extremal");
+        assert_eq!(gain, 0.0);
         let worst = s
             .hamiltonian
             .iter()
