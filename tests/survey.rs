@@ -214,6 +214,28 @@ fn an_exhaustive_survey_compares_each_tf_with_the_best_found_and_can_be_reused()
     assert!(again["rows"][0]["exhaustive"].is_null());
     assert!(again["rows"][0]["reference_tf"].as_f64().unwrap() <= best);
     assert_eq!(again["summary"]["compared"], 1);
+    // A reference that names the slew but found no plan for it still makes it compared:
+    // the plan's own tf is then the best known.
+    let empty = dir.join("nothing.json");
+    std::fs::write(
+        &empty,
+        r#"{"rows": [{"file": "elsewhere/bw180.json", "status": "stalled", "feasible": false,
+            "tf": 9.0}]}"#,
+    )
+    .unwrap();
+    let third = dir.join("third.json");
+    let o = run(&[
+        "survey",
+        "fixtures/cases/bw180.json",
+        "--reference",
+        empty.to_str().unwrap(),
+        "--out",
+        third.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::text(&o).1);
+    let third = read_json(&third);
+    assert_eq!(third["summary"]["compared"], 1);
+    assert_eq!(third["rows"][0]["reference_tf"], third["rows"][0]["tf"]);
     // A reference that is not there, or not a survey, is bad input naming the file.
     for bad in [dir.join("none.json"), dir.join("bad.json")] {
         std::fs::write(dir.join("bad.json"), r#"{"rows": [{"file": "x"}]}"#).unwrap();

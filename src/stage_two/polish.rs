@@ -6,7 +6,9 @@
 //! collocation's accuracy; this pass takes hundredths of a second (case FG 0.015 s, corpus
 //! slew 7 0.09 s) and meets the target to the integrator's (docs/method.md, the switch-time pass). A structure read wrongly (a missing
 //! switch, a cone in the way, an arc that is not bang-bang) fails the sign condition, the
-//! convergence or the clearance, and the pass is then not used.
+//! convergence or the clearance, and the pass is then not used; a structure that fails the
+//! sign condition by a first-order gain of at most 1e-4 of tf is taken where none passes
+//! (a near extremal, said so in the pass log).
 
 use slew_lgl::{OcpSolution, SolveInfo, SqpOutcome, SqpStatus};
 
@@ -42,8 +44,9 @@ impl Passes<'_> {
     /// `Some` with the optimised plan as a converged solution when the torques of `from` are
     /// bang-bang, the switch times of one of the structures they suggest converge to a
     /// minimum inside the final-time bounds whose path is clear of the widened cones, and
-    /// that plan is an extremal (`extremal`). The pass is logged as `switch times`, with the
-    /// Newton iterations as its iterations.
+    /// that plan is an extremal (`extremal`), or, where none is, a near extremal
+    /// (`NEAR_EXTREMAL_GAIN`). The pass is logged as `switch times` (with the near
+    /// extremal's gain if it is one), with the Newton iterations as its iterations.
     pub(super) fn switch_time_pass(
         &mut self,
         settings: &LglSettings,

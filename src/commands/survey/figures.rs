@@ -88,10 +88,7 @@ pub fn summarise(rows: &[SurveyRow]) -> SurveySummary {
         *executed.entry(r.executed.clone()).or_insert(0) += 1;
     }
     let converged = SqpStatus::Converged.name();
-    let compared: Vec<&SurveyRow> = rows
-        .iter()
-        .filter(|r| r.exhaustive.is_some() || r.reference_tf.is_some())
-        .collect();
+    let compared: Vec<&SurveyRow> = rows.iter().filter(|r| r.compared).collect();
     let figure = |f: &dyn Fn(&SurveyRow) -> Option<f64>| {
         Spread::of(&rows.iter().filter_map(f).collect::<Vec<_>>())
     };

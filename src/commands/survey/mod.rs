@@ -82,6 +82,10 @@ pub struct SurveyRow {
     /// `tf / reference_tf - 1`, where this plan converged and flies and a reference exists.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tf_gap: Option<f64>,
+    /// This slew was compared with a best known (an exhaustive run, or a reference file that
+    /// names it), whether or not any run found one.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub compared: bool,
 }
 
 /// The survey file (`--out`).
@@ -116,8 +120,9 @@ fn row(
     loaded: &slew::pipeline::load::Loaded,
     planned: &Planned,
     exhaustive: Option<ExhaustiveRun>,
-    reference: Option<f64>,
+    reference: Option<Option<f64>>,
 ) -> SurveyRow {
+    let compared = exhaustive.is_some() || reference.is_some();
     let (guess, plan) = (&planned.guess, &planned.plan);
     let own = (plan.feasible && plan.status == SqpStatus::Converged).then_some(plan.tf);
     let reference_tf = best_known(own, exhaustive.as_ref(), reference);
@@ -155,6 +160,7 @@ fn row(
         tf_gap: own.zip(reference_tf).map(|(tf, best)| tf / best - 1.0),
         exhaustive,
         reference_tf,
+        compared,
     }
 }
 

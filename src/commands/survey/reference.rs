@@ -82,8 +82,9 @@ struct ReferenceSurvey {
 /// The best tf of each slew in the survey files `paths` (`slew survey --out`, with or without
 /// `--exhaustive`), by scenario file name (without its folder, so that a corpus can be moved):
 /// a row's `reference_tf` if it has one, else its own tf if it converged and flies; the least
-/// over every file that names the slew.
-pub fn read_references(paths: &[String]) -> Result<BTreeMap<String, f64>> {
+/// over every file that names the slew. A slew the files name without such a tf maps to
+/// `None`: it was compared, and nothing was found, which counts against the share.
+pub fn read_references(paths: &[String]) -> Result<BTreeMap<String, Option<f64>>> {
     let mut best = BTreeMap::new();
     for path in paths {
         let value = slew::domain::json::read_strict(path, "survey file")?;
@@ -100,6 +101,7 @@ pub fn read_references(paths: &[String]) -> Result<BTreeMap<String, f64>> {
                 None => (row.feasible && row.status == SqpStatus::Converged.name())
                     .then_some((row.tf, "tf")),
             };
+            let entry = best.entry(file_name(&row.file)).or_insert(None);
             let Some((tf, field)) = tf else { continue };
             if !(tf.is_finite() && tf > 0.0) {
                 return Err(SlewError::input(
@@ -108,8 +110,7 @@ pub fn read_references(paths: &[String]) -> Result<BTreeMap<String, f64>> {
                     format!("expected a positive final time, got {tf}"),
                 ));
             }
-            let entry = best.entry(file_name(&row.file)).or_insert(tf);
-            *entry = f64::min(*entry, tf);
+            *entry = Some(entry.map_or(tf, |b: f64| b.min(tf)));
         }
     }
     Ok(best)
@@ -123,16 +124,18 @@ pub fn file_name(file: &str) -> String {
 }
 
 /// The best tf known for a slew: the least of the plan's own (if it converged and flies), the
-/// exhaustive run's and the reference's. `None` where neither an exhaustive run nor a
-/// reference was made for it: the plan alone is no reference for itself.
+/// exhaustive run's and the reference's (`reference`: `None` if no reference file names the
+/// slew, `Some(None)` if one does without a tf). `None` where neither an exhaustive run nor a
+/// reference was made for it (the plan alone is no reference for itself), or none found one.
 pub fn best_known(
     own: Option<f64>,
     exhaustive: Option<&ExhaustiveRun>,
-    reference: Option<f64>,
+    reference: Option<Option<f64>>,
 ) -> Option<f64> {
     if exhaustive.is_none() && reference.is_none() {
         return None;
     }
+    let reference = reference.flatten();
     [own, exhaustive.and_then(ExhaustiveRun::best_tf), reference]
         .into_iter()
         .flatten()
@@ -175,9 +178,16 @@ mod tests {
             best_known(None, Some(&run("stalled", true, 2.0)), None),
             None
         );
-        assert_eq!(best_known(None, None, Some(2.5)), Some(2.5));
+        assert_eq!(best_known(None, None, Some(Some(2.5))), Some(2.5));
+        // A reference that names the slew without a tf: the plan's own is the best known.
+        assert_eq!(best_known(Some(3.0), None, Some(None)), Some(3.0));
+        assert_eq!(best_known(None, None, Some(None)), None);
         assert_eq!(
-            best_known(Some(2.4), Some(&run("converged", true, 2.6)), Some(2.5)),
+            best_known(
+                Some(2.4),
+                Some(&run("converged", true, 2.6)),
+                Some(Some(2.5))
+            ),
             Some(2.4)
         );
     }
@@ -206,9 +216,10 @@ mod tests {
                 "tf": 2.5}]}"#,
         );
         let best = read_references(&[a.clone(), b]).unwrap();
-        assert_eq!(best.get("slew_000.json"), Some(&2.5));
-        assert_eq!(best.get("slew_001.json"), None);
-        assert_eq!(best.get("slew_002.json"), Some(&4.0));
+        assert_eq!(best.get("slew_000.json"), Some(&Some(2.5)));
+        assert_eq!(best.get("slew_001.json"), Some(&None));
+        assert_eq!(best.get("slew_002.json"), Some(&Some(4.0)));
+        assert_eq!(best.get("slew_003.json"), None);
         let bad = write(
             "bad.json",
             r#"{"rows": [{"file": "s.json", "status": "converged", "feasible": true, "tf": -1}]}"#,
