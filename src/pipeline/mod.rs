@@ -1,5 +1,5 @@
 //! The pipeline as a library: a scenario read with both stages' settings ([`load`]) and
-//! planned through both stages, several starts side by side, the best plan kept ([`plan`]);
+//! planned through both stages, several starts side by side, the best plan kept ([`plan()`]);
 //! a catalogue of targets ([`catalogue`]) and the slew-time table of its pairs ([`table`]).
 //! The fourth room: it uses the three before it, and the command line and the Python
 //! package use it.

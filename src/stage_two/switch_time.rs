@@ -225,7 +225,7 @@ pub(super) fn rk4_step(inertia: &[f64; 3], x: &[f64; 7], u: &[f64; 3], h: f64) -
 /// The fastest plan with the switching structure of `start` (its first signs and its number
 /// of switches per axis), from its switch times and `tf`; `margins[k]` widens cone `k` for
 /// the clearance it reports. `None` when Newton's method does not converge within
-/// [`MAX_NEWTON`] iterations, two switches of an axis merge, or the point it converges to is
+/// `MAX_NEWTON` iterations, two switches of an axis merge, or the point it converges to is
 /// not a minimum along the constraints (the reduced Hessian has a negative eigenvalue).
 pub fn optimise(
     slew: &NormalisedSlew,
