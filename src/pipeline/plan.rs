@@ -8,7 +8,7 @@ use crate::domain::units::NormalisedSlew;
 use crate::pipeline::load::{remaining, Loaded};
 use crate::pipeline::race::{Race, RaceRule};
 use crate::stage_one::{self, Budget};
-use crate::stage_two::plan::RouteTried;
+use crate::stage_two::plan::{preference, RouteTried};
 use crate::stage_two::start::long_way_start;
 use crate::stage_two::{eigenaxis_start, explore, finish, Explored};
 use slew_lgl::SqpStatus;
@@ -33,7 +33,8 @@ pub struct Planned {
 /// stage one's best, the best particles of its other routes (`lgl.routes` in all), the
 /// eigenaxis rotation, and for large angles the eigenaxis rotation the long way round
 /// (`lgl.long_way_from_deg`). The plan kept is the fastest that is converged and feasible
-/// (else feasible, else converged, else the fastest). All within `deadline` seconds if given
+/// (else the fastest feasible, else the nearest to feasible: `stage_two::plan::preference`).
+/// All within `deadline` seconds if given
 /// (each stage keeps its best so far, with status `deadline`). `guess_path` is how the plan
 /// names its guess. `progress` is told each stage as it starts (the command line prints it).
 pub fn plan(
@@ -114,11 +115,17 @@ pub fn plan(
         .expect("the kept plan is a finished one");
     let (_, mut plan, start) = finished.swap_remove(at);
     plan.routes = tried;
+    let why_kept = if plan.feasible && plan.status == SqpStatus::Converged {
+        "the fastest that is converged and feasible"
+    } else if plan.feasible {
+        "none converged and feasible; the fastest feasible"
+    } else {
+        "none feasible; the nearest to it (meets its target, then the least cone intrusion)"
+    };
     let fallback_note = match plan.routes.iter().find(|r| r.start == "guess") {
         Some(from_guess) if start != "guess" => format!(
             "Stage two from the guess {} {} ({}, tf {:.4}); the plan kept is refined from \
-             {start} (tf {:.4}): of the {} starts tried (the plan's `routes`), the fastest \
-             that is converged and feasible.\n\n",
+             {start} (tf {:.4}): of the {} starts tried (the plan's `routes`), {why_kept}.\n\n",
             if from_guess.finished {
                 "ended"
             } else {
@@ -292,19 +299,16 @@ fn finish_in_turn(
     (outcomes, failure)
 }
 
-/// The index of the plan to keep among the finished: converged and feasible before feasible
-/// before converged, then the shortest; ties to the earliest start (stage one's best first).
+/// The index of the plan to keep among the finished, by `stage_two`'s preference with
+/// `feasible` as flying: converged and feasible before feasible, then the shortest; of plans
+/// that are not feasible, the nearest to it. Ties to the earliest start (stage one's best first).
 fn best_of(plans: &[(Outcome, String)]) -> Option<usize> {
-    let rank = |p: &crate::stage_two::Plan| (!p.feasible, p.status != SqpStatus::Converged);
     (0..plans.len())
         .filter(|&i| matches!(plans[i].0, Outcome::Finished(_)))
         .min_by(|&a, &b| {
             let (Outcome::Finished(pa), Outcome::Finished(pb)) = (&plans[a].0, &plans[b].0) else {
                 unreachable!("filtered to finished plans")
             };
-            rank(pa)
-                .cmp(&rank(pb))
-                .then(pa.tf.total_cmp(&pb.tf))
-                .then(a.cmp(&b))
+            preference((pa, pa.feasible), (pb, pb.feasible)).then(a.cmp(&b))
         })
 }

@@ -204,6 +204,47 @@ impl Plan {
     pub fn status_name(&self) -> String {
         self.status.name().to_string()
     }
+
+    /// The deepest its flown path enters a keep-out cone, degrees (0 when clear of all):
+    /// the larger of the dense grid's and the certified grid's figures.
+    pub fn worst_intrusion_deg(&self) -> f64 {
+        self.cone_clearance_executed_deg
+            .iter()
+            .chain(&self.cone_clearance_certified_deg)
+            .map(|c| c.worst_deg)
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Which of two plans to keep, given whether each flies (by the grid the caller goes by):
+/// one that flies before one that does not, then converged before not, then the shorter.
+/// Between two that do not fly, the nearer to flying is kept before the shorter: one that
+/// meets its target before one that does not, then the lesser cone intrusion. A user with
+/// no feasible plan wants the one that needs least to fly, not the one that promises most
+/// (corpus slew 13 kept a 75 s plan 120 deg from its target over 132 s ones that met it).
+pub(crate) fn preference(a: (&Plan, bool), b: (&Plan, bool)) -> std::cmp::Ordering {
+    let ((pa, a_flies), (pb, b_flies)) = (a, b);
+    let unconverged = |p: &Plan| p.status != SqpStatus::Converged;
+    let grounded = !a_flies && !b_flies;
+    (!a_flies)
+        .cmp(&!b_flies)
+        .then_with(|| {
+            if grounded {
+                (!pa.verified).cmp(&!pb.verified)
+            } else {
+                std::cmp::Ordering::Equal
+            }
+        })
+        .then(unconverged(pa).cmp(&unconverged(pb)))
+        .then_with(|| {
+            if grounded {
+                pa.worst_intrusion_deg()
+                    .total_cmp(&pb.worst_intrusion_deg())
+            } else {
+                std::cmp::Ordering::Equal
+            }
+        })
+        .then(pa.tf.total_cmp(&pb.tf))
 }
 
 /// One start refined for a plan, and what came of it.

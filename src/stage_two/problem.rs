@@ -111,13 +111,10 @@ impl AttitudeProblem {
     /// implied; imposing it as well makes the constraints (nearly) dependent, the multipliers
     /// non-unique and huge, and the Hessian of the Lagrangian erratic.
     fn final_conditions(&self) -> Vec<Option<f64>> {
-        if self.roll_free.is_some() {
+        let Some(largest) = self.implied_component() else {
             // The rates only: the quaternion's end is the two rows of `final_linear`.
             return (0..7).map(|i| (i < 3).then_some(self.target[i])).collect();
-        }
-        let largest = (3..7)
-            .max_by(|&a, &b| self.target[a].abs().total_cmp(&self.target[b].abs()))
-            .unwrap_or(6);
+        };
         (0..7)
             .map(|i| {
                 if i == largest {
@@ -127,6 +124,33 @@ impl AttitudeProblem {
                 }
             })
             .collect()
+    }
+
+    /// The state index of the quaternion component [`Self::final_conditions`] leaves to the
+    /// unit norm (the largest), for a fixed target.
+    fn implied_component(&self) -> Option<usize> {
+        if self.roll_free.is_some() {
+            return None;
+        }
+        (3..7).max_by(|&a, &b| self.target[a].abs().total_cmp(&self.target[b].abs()))
+    }
+
+    /// Bounds on the end state: the implied component on its target's side of zero. Three
+    /// components and the norm leave its sign open, and the other sign is another attitude
+    /// (corpus slew 13 converged there, 120 deg from the target). As the largest of four
+    /// unit components it is at least 0.5 in size at the target, so the bound is never
+    /// active at the target and leaves the multipliers alone.
+    fn final_state_bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        let mut lower = vec![f64::NEG_INFINITY; 7];
+        let mut upper = vec![f64::INFINITY; 7];
+        if let Some(i) = self.implied_component() {
+            if self.target[i] > 0.0 {
+                lower[i] = 0.0;
+            } else {
+                upper[i] = 0.0;
+            }
+        }
+        (lower, upper)
     }
 
     /// The target state actually imposed (with its chosen quaternion sign).
@@ -247,6 +271,7 @@ impl OptimalControlProblem for AttitudeProblem {
         if let Some(RateLimit::PerAxis(l)) = self.rate_limit {
             state_upper[..3].copy_from_slice(&l);
         }
+        let (final_state_lower, final_state_upper) = self.final_state_bounds();
         ProblemBounds {
             state_lower: state_upper.iter().map(|v| -v).collect(),
             state_upper,
@@ -254,6 +279,8 @@ impl OptimalControlProblem for AttitudeProblem {
             control_upper: t.to_vec(),
             initial_state: self.initial.iter().map(|v| Some(*v)).collect(),
             final_state: self.final_conditions(),
+            final_state_lower,
+            final_state_upper,
             final_linear: self
                 .roll_free
                 .iter()
@@ -438,5 +465,40 @@ mod tests {
         assert_eq!(&b.state_upper[..3], &[0.1, 0.2, 0.3]);
         assert_eq!(&b.state_lower[..3], &[-0.1, -0.2, -0.3]);
         assert!(b.state_upper[3..].iter().all(|v| v.is_infinite()));
+    }
+
+    #[test]
+    fn the_quaternion_component_left_to_the_norm_is_kept_on_its_targets_side() {
+        // Corpus slew 13's target, largest component 0.625 (index 1, state 4). Fixing the
+        // other three and the norm allows 0.625 or -0.625: the second is another attitude.
+        let s = Scenario::parse(
+            "t.json",
+            r#"{"name": "t", "inertia": [2, 2, 2], "torque_limit": 2,
+            "initial": {"quaternion": [0, 0, 0, 1]},
+            "target": {"quaternion": [0.5822385, 0.6248113, 0.4618670, -0.2393492]},
+            "final_time": {"min": 1, "max": 90}}"#,
+        )
+        .unwrap();
+        let slew = NormalisedSlew::new(&s);
+        for (hint, side) in [(slew.target, 1.0), (slew.target.map(|v| -v), -1.0)] {
+            let p = AttitudeProblem::new(&slew, &Tightening::cones(Vec::new()), &hint);
+            let b = p.bounds();
+            assert_eq!(b.final_state[4], None);
+            assert!(b.final_state[3..].iter().filter(|v| v.is_none()).count() == 1);
+            let (lower, upper) = (&b.final_state_lower, &b.final_state_upper);
+            assert!(side * p.target_state()[4] > 0.5);
+            if side > 0.0 {
+                assert_eq!((lower[4], upper[4]), (0.0, f64::INFINITY));
+            } else {
+                assert_eq!((lower[4], upper[4]), (f64::NEG_INFINITY, 0.0));
+            }
+            // Nothing else is bounded at the end alone.
+            for i in (0..7).filter(|&i| i != 4) {
+                assert!(
+                    lower[i] == f64::NEG_INFINITY && upper[i] == f64::INFINITY,
+                    "{i}"
+                );
+            }
+        }
     }
 }

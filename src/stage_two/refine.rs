@@ -11,7 +11,9 @@ use crate::domain::scenario::Scenario;
 use crate::domain::start::Start;
 use crate::domain::units::NormalisedSlew;
 use crate::stage_two::mesh::{arc_mesh, mesh_joints, worst_intrusion};
-use crate::stage_two::plan::{assemble_plan, PassLog, Plan, CONE_TOLERANCE_DEG, EXTREMAL_METHOD};
+use crate::stage_two::plan::{
+    assemble_plan, preference, PassLog, Plan, CONE_TOLERANCE_DEG, EXTREMAL_METHOD,
+};
 use crate::stage_two::problem::{AttitudeProblem, Tightening};
 use crate::stage_two::settings::LglSettings;
 use crate::stage_two::start::eigenaxis_start;
@@ -508,7 +510,8 @@ pub(super) fn refining(settings: &LglSettings) -> SqpSettings {
     }
 }
 
-/// The plan kept: feasible before not, converged before not, then the shortest. Converged
+/// The plan kept, by [`preference`]: one that flies before one that does not, converged
+/// before not, then the shortest (of those that do not fly, the nearest to flying). Converged
 /// candidates are verified first, fastest first, so the first feasible one ends the search.
 /// With the plan, the solve it came from, for the strict-clearance passes; `grid` says which
 /// clearance counts as flying while choosing.
@@ -561,10 +564,9 @@ fn choose(
             Err(e) => failure = Some(e),
         }
     }
-    let rank = |p: &Plan| (!flies(p), p.status != SqpStatus::Converged);
     match plans
         .into_iter()
-        .min_by(|a, b| rank(&a.0).cmp(&rank(&b.0)).then(a.0.tf.total_cmp(&b.0.tf)))
+        .min_by(|a, b| preference((&a.0, flies(&a.0)), (&b.0, flies(&b.0))))
     {
         Some((plan, attempt)) => Ok((plan, Some(attempt))),
         None => {

@@ -49,6 +49,12 @@ pub struct ProblemBounds {
     pub initial_state: Vec<Option<f64>>,
     /// Final state components that are fixed.
     pub final_state: Vec<Option<f64>>,
+    /// Bounds on the final state alone, beside `state_lower` and `state_upper`: one per state,
+    /// or empty for none. A sign, say: a unit quaternion fixed at the end on three components
+    /// has its fourth implied only up to sign, and the other sign is another attitude.
+    pub final_state_lower: Vec<f64>,
+    /// Upper bounds on the final state alone (as `final_state_lower`).
+    pub final_state_upper: Vec<f64>,
     /// Linear conditions on the final state, beside the fixed components: each row
     /// `coefficients . x(tf) = value`, with `state_dim` coefficients.
     pub final_linear: Vec<LinearCondition>,

@@ -79,6 +79,8 @@ impl OptimalControlProblem for DoubleIntegrator {
             control_upper: vec![1.0],
             initial_state: vec![Some(0.0), Some(0.0)],
             final_state: vec![Some(self.distance), Some(0.0)],
+            final_state_lower: Vec::new(),
+            final_state_upper: Vec::new(),
             final_linear: Vec::new(),
             final_time: (0.1, self.max_time),
         }

@@ -184,6 +184,15 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
             }
         }
         let last = self.state_nodes - 1;
+        for j in 0..self.nx {
+            let i = self.x_index(last, j);
+            if let Some(&b) = self.bounds.final_state_lower.get(j) {
+                self.lower[i] = self.lower[i].max(b);
+            }
+            if let Some(&b) = self.bounds.final_state_upper.get(j) {
+                self.upper[i] = self.upper[i].min(b);
+            }
+        }
         self.fixed_boundary = Vec::new();
         for j in 0..self.nx {
             if let Some(v) = self.bounds.initial_state[j] {

@@ -380,6 +380,69 @@ fn a_linear_end_condition_gives_its_transversality_and_known_optimum() {
     );
 }
 
+/// The double integrator of `rest_to_rest_over_two` with its end position free but for a
+/// bound at the end alone (`final_state_lower` or `final_state_upper`), at rest there.
+struct BoundedEnd {
+    base: DoubleIntegrator,
+    lower: f64,
+    upper: f64,
+}
+
+impl slew_lgl::OptimalControlProblem for BoundedEnd {
+    fn state_dim(&self) -> usize {
+        2
+    }
+    fn control_dim(&self) -> usize {
+        1
+    }
+    fn dynamics(&self, x: &[f64], u: &[f64], f: &mut [f64]) {
+        self.base.dynamics(x, u, f)
+    }
+    fn dynamics_jacobian(&self, x: &[f64], u: &[f64], fx: &mut [f64], fu: &mut [f64]) {
+        self.base.dynamics_jacobian(x, u, fx, fu)
+    }
+    fn bounds(&self) -> slew_lgl::ProblemBounds {
+        slew_lgl::ProblemBounds {
+            final_state: vec![None, Some(0.0)],
+            final_state_lower: vec![self.lower, f64::NEG_INFINITY],
+            final_state_upper: vec![self.upper, f64::INFINITY],
+            ..self.base.bounds()
+        }
+    }
+}
+
+#[test]
+fn a_final_state_bound_holds_at_the_end_alone_and_picks_the_side() {
+    // Rest to rest with x(tf) >= 1: the nearest end is x = 1, reached bang-bang in tf = 2
+    // (tf = 2 sqrt(d)). The bound holds at the end only: the path's x is not bounded by it
+    // (x(0) = 0 < 1). One polynomial segment cannot switch, so tf lies a little above 2 (as
+    // in `one_fixed_segment_approaches_the_optimum_from_above`); the bound is met exactly.
+    let g = InitialGuess {
+        tf: 3.0,
+        at: &linear_guess(2.0),
+    };
+    let mesh = Mesh::uniform(1, 20);
+    for (lower, upper, end) in [(1.0, f64::INFINITY, 1.0), (f64::NEG_INFINITY, -1.0, -1.0)] {
+        // The second from the same guess, which ends at x = 2 on the wrong side: the solve
+        // crosses to x(tf) = -1, the thrust mirrored.
+        let p = BoundedEnd {
+            base: rest_to_rest_over_two(),
+            lower,
+            upper,
+        };
+        let (s, info) = run_on(&p, &mesh, &g);
+        assert_eq!(s.status, SqpStatus::Converged, "{:?}", info.log.last());
+        assert!(s.tf > 2.0 - 1e-6 && s.tf < 2.02, "tf {}", s.tf);
+        let last = s.states.last().unwrap();
+        assert!((last[0] - end).abs() < 1e-7, "end {last:?}");
+        assert!(
+            end * s.controls[0][0] > 0.99,
+            "first thrust {:?}",
+            s.controls[0]
+        );
+    }
+}
+
 fn run_on(
     p: &impl slew_lgl::OptimalControlProblem,
     mesh: &Mesh,
