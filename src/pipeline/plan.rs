@@ -32,7 +32,8 @@ pub struct Planned {
 /// each, racing on a clock of SQP iterations: `pipeline::race`):
 /// stage one's best, the best particles of its other routes (`lgl.routes` in all), the
 /// eigenaxis rotation, and for large angles the eigenaxis rotation the long way round
-/// (`lgl.long_way_from_deg`). The plan kept is the fastest that is converged and feasible
+/// (`lgl.long_way_from_deg`; at any angle, alone and last, when no other start flew). The
+/// plan kept is the fastest that is converged and feasible
 /// (else the fastest feasible, else the nearest to feasible: `stage_two::plan::preference`).
 /// All within `deadline` seconds if given
 /// (each stage keeps its best so far, with status `deadline`). `guess_path` is how the plan
@@ -68,7 +69,26 @@ pub fn plan(
     }
     let refining = std::time::Instant::now();
     let explored = explore_racing(scenario, &starts, &lgl);
-    let (plans, failure) = finish_in_turn(scenario, &lgl, explored, &starts);
+    let (mut plans, mut failure) = finish_in_turn(scenario, &lgl, explored, &starts);
+    // No start flew and the long way round was not among them: it is tried last, alone.
+    // Two cones that overlap across the short way leave no way past on it (corpus slew 30,
+    // 96 deg: every short-way start converges threading between them, the long way flies in
+    // 10.6 s); trying it only here costs time on such slews alone.
+    let flew = |(o, _): &(Outcome, String)| matches!(o, Outcome::Finished(p) if p.feasible && p.status == SqpStatus::Converged);
+    if !plans.iter().any(flew) && !starts.iter().any(|(_, name)| name == LONG_WAY) {
+        if deadline.is_some() {
+            lgl.deadline_s = remaining(deadline, clock.elapsed().as_secs_f64());
+        }
+        progress(&format!(
+            "{}: stage two the long way round (no start flew)",
+            scenario.name
+        ));
+        let last = vec![(long_way_start(&slew), LONG_WAY.to_string())];
+        let explored = explore_racing(scenario, &last, &lgl);
+        let (more, also) = finish_in_turn(scenario, &lgl, explored, &last);
+        plans.extend(more);
+        failure = failure.or(also);
+    }
     let refine_s = refining.elapsed().as_secs_f64();
     let Some(kept) = best_of(&plans) else {
         return Err(failure.unwrap_or_else(|| SlewError::Bug("stage two made no plan".into())));
@@ -154,6 +174,9 @@ pub fn plan(
     })
 }
 
+/// The name of the start that goes the long way round, in the plan's `routes`.
+const LONG_WAY: &str = "none, the long way";
+
 /// Stage two's starts, each with its name in the plan's `routes` (see [`plan`]).
 fn starts(
     guess: &crate::stage_one::guess::Guess,
@@ -173,7 +196,7 @@ fn starts(
     }
     starts.push((eigenaxis_start(slew), "none".to_string()));
     if rotation_angle_deg(slew) >= lgl.long_way_from_deg {
-        starts.push((long_way_start(slew), "none, the long way".to_string()));
+        starts.push((long_way_start(slew), LONG_WAY.to_string()));
     }
     Ok(starts)
 }
