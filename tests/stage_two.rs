@@ -660,6 +660,40 @@ fn pipeline_refines_stage_one_routes_side_by_side_and_keeps_the_fastest_that_fli
 }
 
 #[test]
+fn a_slew_whose_cones_close_the_short_way_flies_the_long_way_round() {
+    // Corpus slew 30: 96 deg, two cones of 17.9 and 19.3 deg half-angle whose axes are 33 deg
+    // apart, so they overlap across the short way. Every short-way start converges on a path
+    // whose nodes thread between them and whose flown path enters one by 1 to 3 deg. The long
+    // way round (a start of its own from 150 deg, else tried last when no start flew) flies
+    // in 10.5566 s, the best the exhaustive run found (fixtures/corpus/reference).
+    let out = scratch("closed-short-way");
+    let o = run(&[
+        "pipeline",
+        "fixtures/corpus/slew_030.json",
+        "--out-dir",
+        out.to_str().unwrap(),
+    ]);
+    let (_, stderr) = common::text(&o);
+    assert!(o.status.success(), "{stderr}");
+    let plan = read_json(&out.join("corpus_2026_030").join("plan.json"));
+    let routes = plan["routes"].as_array().unwrap();
+    assert_eq!(plan["status"], "converged", "{routes:?}");
+    assert_eq!(plan["feasible"], true, "{routes:?}");
+    assert_eq!(plan["verified"], true);
+    let last = routes.last().unwrap();
+    assert_eq!(last["start"], "none, the long way", "{routes:?}");
+    assert_eq!(last["kept"], true, "{routes:?}");
+    for r in &routes[..routes.len() - 1] {
+        assert!(
+            r["feasible"] == false || r["status"] != "converged",
+            "a short-way start flew: {r}"
+        );
+    }
+    let tf = plan["tf"].as_f64().unwrap();
+    assert!((tf / 10.5566 - 1.0).abs() < 1e-3, "tf {tf}");
+}
+
+#[test]
 fn a_smaller_stage_one_budget_on_the_command_line_still_plans_case_fg() {
     // Stage two needs only a rough guess: 300 iterations (a tenth of the default) took every
     // one of seeds 1-20 to the best plan. The flag overrides the scenario's budget.
