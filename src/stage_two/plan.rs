@@ -506,3 +506,60 @@ fn pmp_agreement(slew: &NormalisedSlew, s: &slew_lgl::OcpSolution) -> Vector3 {
     }
     agree
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stage_two::{refine, LglSettings};
+    use std::cmp::Ordering::{Greater, Less};
+
+    /// Case B's plan (converged, feasible, verified) and copies of it altered one property
+    /// at a time: the order [`preference`] gives them is the order the docs promise.
+    #[test]
+    fn the_plan_kept_flies_then_converges_then_is_fastest_else_is_nearest_to_flying() {
+        let scenario = Scenario::load("fixtures/cases/case_b.json").unwrap();
+        let good = refine(&scenario, None, &LglSettings::default(), &mut ()).unwrap();
+        assert!(good.feasible && good.verified && good.status == SqpStatus::Converged);
+        let with = |f: &dyn Fn(&mut Plan)| {
+            let mut p = good.clone();
+            f(&mut p);
+            p
+        };
+        let slower = with(&|p| p.tf *= 1.5);
+        let unconverged = with(&|p| p.status = SqpStatus::MaxIterations);
+        let faster_unconverged = with(&|p| {
+            p.status = SqpStatus::MaxIterations;
+            p.tf *= 0.9;
+        });
+        let intruding = |deg: f64, tf: f64, verified: bool| {
+            with(&move |p| {
+                p.feasible = false;
+                p.verified = verified;
+                p.tf *= tf;
+                p.cone_clearance_certified_deg[0].worst_deg = deg;
+            })
+        };
+        let flies = |p: &Plan| p.feasible;
+        let order = |a: &Plan, b: &Plan| preference((a, flies(a)), (b, flies(b)));
+        // Flying plans: converged before not, even a faster one; then the shorter.
+        assert_eq!(order(&good, &slower), Less);
+        assert_eq!(order(&unconverged, &good), Greater);
+        assert_eq!(order(&slower, &faster_unconverged), Less);
+        // Any plan that flies before any that does not, however fast.
+        let fast_bad = intruding(0.5, 0.5, true);
+        assert_eq!(order(&unconverged, &fast_bad), Less);
+        // Of plans that do not fly: meeting the target first, then the lesser intrusion,
+        // however much faster the other.
+        let misses = intruding(0.01, 0.5, false);
+        let deep = intruding(2.0, 0.5, true);
+        let shallow = intruding(0.01, 1.2, true);
+        assert_eq!(order(&shallow, &misses), Less);
+        assert_eq!(order(&shallow, &deep), Less);
+        assert_eq!(order(&deep, &misses), Less);
+        assert_eq!(shallow.worst_intrusion_deg(), 0.01);
+        assert_eq!(good.worst_intrusion_deg(), 0.0);
+        // Equal in everything but tf: the shorter.
+        let shallow_fast = intruding(0.01, 1.1, true);
+        assert_eq!(order(&shallow_fast, &shallow), Less);
+    }
+}
