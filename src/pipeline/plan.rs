@@ -32,12 +32,12 @@ pub struct Planned {
 /// each, racing on a clock of SQP iterations: `pipeline::race`):
 /// stage one's best, the best particles of its other routes (`lgl.routes` in all), the
 /// eigenaxis rotation, and for large angles the eigenaxis rotation the long way round
-/// (`lgl.long_way_from_deg`; at any angle, alone and last, when no other start flew). The
-/// plan kept is the fastest that is converged and feasible
-/// (else the fastest feasible, else the nearest to feasible: `stage_two::plan::preference`).
-/// All within `deadline` seconds if given
-/// (each stage keeps its best so far, with status `deadline`). `guess_path` is how the plan
-/// names its guess. `progress` is told each stage as it starts (the command line prints it).
+/// (`lgl.long_way_from_deg`; at any angle, alone and last, when no other start converged and
+/// flew). The plan kept is the fastest that is converged and feasible (else the fastest
+/// feasible, else the nearest to feasible: `stage_two::plan::preference`). All within
+/// `deadline` seconds if given (each stage keeps its best so far, with status `deadline`).
+/// `guess_path` is how the plan names its guess. `progress` is told each stage as it starts
+/// (the command line prints it).
 pub fn plan(
     loaded: &Loaded,
     seed: u64,
@@ -70,17 +70,24 @@ pub fn plan(
     let refining = std::time::Instant::now();
     let explored = explore_racing(scenario, &starts, &lgl);
     let (mut plans, mut failure) = finish_in_turn(scenario, &lgl, explored, &starts);
-    // No start flew and the long way round was not among them: it is tried last, alone.
-    // Two cones that overlap across the short way leave no way past on it (corpus slew 30,
-    // 96 deg: every short-way start converges threading between them, the long way flies in
-    // 10.6 s); trying it only here costs time on such slews alone.
-    let flew = |(o, _): &(Outcome, String)| matches!(o, Outcome::Finished(p) if p.feasible && p.status == SqpStatus::Converged);
-    if !plans.iter().any(flew) && !starts.iter().any(|(_, name)| name == LONG_WAY) {
+    // No start converged and flew, and the long way round was not among them: it is tried
+    // last, alone. Two cones that overlap across the short way leave no way past on it
+    // (corpus slew 30, 96 deg: every short-way start converges threading between them, the
+    // long way flies in 10.6 s); trying it only here costs time on such slews alone. It runs
+    // where a start flew unconverged too, as the plan kept is the fastest converged one that
+    // flies where there is one (`preference`): on corpus slew 88 that is the long way's
+    // 32.97 s over the short way's 22.74 s flown at `max_iterations` (docs/survey.md).
+    let converged_and_flew = |(o, _): &(Outcome, String)| match o {
+        Outcome::Finished(p) => p.feasible && p.status == SqpStatus::Converged,
+        Outcome::Explored { .. } => false,
+    };
+    let long_way_tried = starts.iter().any(|(_, name)| name == LONG_WAY);
+    if !plans.iter().any(converged_and_flew) && !long_way_tried {
         if deadline.is_some() {
             lgl.deadline_s = remaining(deadline, clock.elapsed().as_secs_f64());
         }
         progress(&format!(
-            "{}: stage two the long way round (no start flew)",
+            "{}: stage two the long way round (no start converged and flew)",
             scenario.name
         ));
         let last = vec![(long_way_start(&slew), LONG_WAY.to_string())];

@@ -68,7 +68,7 @@ pub struct LglSettings {
     /// From this rotation angle (degrees) up, the eigenaxis rotation the long way round (360
     /// deg minus the angle, about the opposite axis) is refined too. Default 150
     /// (docs/survey.md, routes); below it (or above 180), `slew pipeline` refines it only
-    /// when no other start flew, last and alone.
+    /// when no other start converged and flew, last and alone.
     pub long_way_from_deg: f64,
     /// The starts refined side by side race on a shared clock of SQP iterations
     /// (`pipeline::race`): a start is left once it has taken more than this many times the
