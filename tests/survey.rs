@@ -121,9 +121,11 @@ fn a_survey_counts_every_slew_once_and_its_figures_come_from_its_rows() {
 /// Of the corpus's first 20 slews (what `make bench` surveys), at least this many must plan
 /// to a converged plan that flies (strict clearance) and whose command table is verified, with
 /// the pipeline's defaults: the share measured when the floor was set (docs/survey.md), so
-/// that a change that loses any of them fails CI (16 measured with the switch-time pass, 15
-/// before it; one below the measurement). Issue 13 asks for all 20.
-const FIRST_TWENTY_FLOOR: usize = 15;
+/// that a change that loses any of them fails CI (19 measured with the end quaternion's sign
+/// bound and the long way round as a last start, all but corpus_2026_019, which flies at
+/// `max_iterations`; 16 with the switch-time pass, 15 before it; one below the measurement).
+/// Issue 13 asks for all 20.
+const FIRST_TWENTY_FLOOR: usize = 18;
 
 #[test]
 fn the_corpus_first_twenty_slews_keep_their_measured_floor() {
