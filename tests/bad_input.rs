@@ -891,3 +891,24 @@ fn a_roll_free_target_names_its_fields() {
         &["target", "no roll"],
     );
 }
+
+/// A reader that has gone (`slew defaults | head -1` once `head` has exited): the run ends
+/// with exit code 1 (an output could not be written) and one line on standard error, not
+/// std's panic and backtrace. The pipe's read end is closed before the run starts, so the
+/// first write fails whatever the timing.
+#[test]
+fn a_closed_standard_output_ends_the_run_with_exit_code_1_and_no_panic() {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let o = common::slew()
+        .arg("defaults")
+        .stdout(writer)
+        .output()
+        .expect("the slew binary runs");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("cannot write to standard output") && !stderr.contains("panicked"),
+        "{stderr}"
+    );
+}

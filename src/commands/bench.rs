@@ -16,8 +16,8 @@ const MAX_SECONDS: f64 = 600.0;
 /// nodes in one segment (without switch refinement) and at the default settings.
 pub fn stage_two() -> Result<()> {
     use slew::stage_two::{refine, LglSettings};
-    println!("| stage two (seed 1 guess) | mesh | status | tf | SQP iterations | wall time |");
-    println!("| --- | --- | --- | --- | --- | --- |");
+    outln!("| stage two (seed 1 guess) | mesh | status | tf | SQP iterations | wall time |");
+    outln!("| --- | --- | --- | --- | --- | --- |");
     for case in ["case_fg", "case_b"] {
         let path = format!("fixtures/cases/{case}.json");
         let loaded = slew::pipeline::load::load(&path)?;
@@ -34,9 +34,12 @@ pub fn stage_two() -> Result<()> {
             let from_guess = guess.start(&slew, "stage one")?;
             for (label, start) in [("guess", Some(&from_guess)), ("no guess", None)] {
                 let plan = refine(scenario, start, settings, &mut ())?;
-                println!(
+                outln!(
                     "| {case} from {label} | {mesh} | {:?} | {:.4} | {} | {:.2} s |",
-                    plan.status, plan.tf, plan.iterations, plan.elapsed_s
+                    plan.status,
+                    plan.tf,
+                    plan.iterations,
+                    plan.elapsed_s
                 );
             }
         }
@@ -76,18 +79,19 @@ pub fn run(scenario_path: &str, seconds: f64, full_run: bool) -> Result<()> {
         })
         .collect();
     let all = std::thread::available_parallelism().map_or(1, |n| n.get());
-    println!(
+    outln!(
         "| measure ({}, {} sample times) | value |",
-        scenario.name, settings.samples
+        scenario.name,
+        settings.samples
     );
-    println!("| --- | --- |");
+    outln!("| --- | --- |");
     for threads in [1, all] {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .map_err(|e| SlewError::Bug(format!("thread pool: {e}")))?;
         let rate = pool.install(|| evaluation_rate(&fitness, &particles, seconds));
-        println!(
+        outln!(
             "| iPSO particle evaluations per second, {threads} thread{} | {:.0} ({:.3} us each per thread) |",
             if threads == 1 { "" } else { "s" },
             rate,
@@ -100,17 +104,20 @@ pub fn run(scenario_path: &str, seconds: f64, full_run: bool) -> Result<()> {
         s.swarm.iterations = 3000;
         s.swarm.seed = 1;
         let g = stage_one::run(&scenario, Method::Inverse, &s, &mut ())?;
-        println!(
+        outln!(
             "| 500 particles x 3000 iterations, seed 1, {all} threads: wall time | {:.3} s |",
             g.elapsed_s
         );
-        println!(
+        outln!(
             "| ... evaluations per second in that run | {:.0} |",
             g.evaluations_per_s
         );
-        println!(
+        outln!(
             "| ... result | tf {:.4} {}, feasible {} (dense {}) |",
-            g.tf, g.time_unit, g.feasible, g.feasible_dense
+            g.tf,
+            g.time_unit,
+            g.feasible,
+            g.feasible_dense
         );
     }
     Ok(())

@@ -117,7 +117,7 @@ pub fn run(plan_path: &str, rate: f64, format: Format, out: Option<&str>) -> Res
     let mut t: Vec<f64> = held.t.iter().step_by(2).copied().collect();
     t.push(tf);
     let torque: Vec<Vector3> = held.torque.iter().step_by(2).copied().collect();
-    eprint!(
+    errout!(
         "{}",
         summary(
             plan_path,
@@ -157,7 +157,7 @@ pub fn run(plan_path: &str, rate: f64, format: Format, out: Option<&str>) -> Res
     match out {
         Some(path) => crate::report::write::write_atomic(path, &text),
         None => {
-            print!("{text}");
+            out!("{text}");
             Ok(())
         }
     }

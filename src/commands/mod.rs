@@ -60,7 +60,7 @@ pub fn run() -> Result<()> {
         } => {
             let files = pipeline::scenario_files(&scenarios)?;
             let rows = pipeline::run(&files, seed, budget.checked()?, deadline, &out_dir)?;
-            print!("{}", pipeline::summary_markdown(&rows));
+            out!("{}", pipeline::summary_markdown(&rows));
             Ok(())
         }
         Command::Diff {
@@ -136,7 +136,7 @@ pub fn run() -> Result<()> {
                 },
                 out.as_deref(),
             )?;
-            print!("{}", survey::markdown(&survey));
+            out!("{}", survey::markdown(&survey));
             Ok(())
         }
         Command::Defaults => {
@@ -146,7 +146,7 @@ pub fn run() -> Result<()> {
             });
             let text = serde_json::to_string_pretty(&defaults)
                 .map_err(|e| slew::SlewError::Bug(format!("cannot print the defaults: {e}")))?;
-            println!("{text}");
+            outln!("{text}");
             Ok(())
         }
         Command::Bench {
@@ -156,7 +156,7 @@ pub fn run() -> Result<()> {
         } => {
             bench::run(&scenario, seconds, !kernel_only)?;
             if !kernel_only {
-                println!();
+                outln!();
                 bench::stage_two()?;
             }
             Ok(())

@@ -123,7 +123,7 @@ fn plan_one(
         fallback_note,
         refine_s,
     } = plan(loaded, seed, budget, deadline, &guess_path, &|line| {
-        eprintln!("{line}")
+        errln!("{line}")
     })?;
     std::fs::create_dir_all(&folder).map_err(|e| SlewError::Io {
         file: folder.clone(),

@@ -48,9 +48,9 @@ pub fn run(
         crate::report::write::write_result_atomic(path, &guess, "stage one's guess")?;
     }
     if !quiet {
-        print!("{}", guess_summary(&guess));
+        out!("{}", guess_summary(&guess));
         if let Some(path) = out {
-            println!("wrote {path}");
+            outln!("wrote {path}");
         }
     }
     Ok(())

@@ -57,9 +57,9 @@ pub fn run(a: &RefineArgs) -> Result<()> {
         crate::report::write::write_result_atomic(path, &plan, "stage two's plan")?;
     }
     if !a.quiet {
-        print!("{}", plan_summary(&plan));
+        out!("{}", plan_summary(&plan));
         if let Some(path) = a.out {
-            println!("wrote {path}");
+            outln!("wrote {path}");
         }
     }
     Ok(())

@@ -148,10 +148,10 @@ pub fn run(path: &str, step_deg: f64, out: Option<&str>) -> Result<RollScan> {
         roll_free,
         transversality: report.transversality,
     };
-    print!("{}", table(&scan, &scenario.time_unit));
+    out!("{}", table(&scan, &scenario.time_unit));
     if let Some(out) = out {
         crate::report::write::write_result_atomic(out, &scan, "the roll scan")?;
-        println!("wrote {out}");
+        outln!("wrote {out}");
     }
     Ok(scan)
 }

@@ -143,7 +143,7 @@ pub fn run_statistics(
             let g = stage_one::run(scenario, method, &s, &mut ())?;
             let record = record(&g, scenario, reference);
             if verbose {
-                eprintln!(
+                errln!(
                     "  {particles} particles, seed {seed}: tf {:.4}, violation {}, {} the {reference_cone}, {:.2} s",
                     record.tf, record.violation, record.side, record.elapsed_s
                 );
@@ -270,10 +270,10 @@ pub fn command(a: &crate::commands::args::StatsArgs) -> Result<()> {
         a.first_seed..a.first_seed + a.runs,
         std::io::stderr().is_terminal(),
     )?;
-    print!("{}", table.markdown());
+    out!("{}", table.markdown());
     if let Some(path) = &a.out {
         crate::report::write::write_json_atomic(path, &table)?;
-        println!("wrote {path}");
+        outln!("wrote {path}");
     }
     Ok(())
 }

@@ -51,7 +51,7 @@ pub fn run(a: &TableArgs) -> Result<()> {
         .filter(|p| !sink.done.contains(p))
         .collect();
     if let Some(out) = a.out {
-        eprintln!(
+        errln!(
             "{}: {} pairs in this run, {} already in {out}, {} to plan",
             catalogue.name,
             todo.len(),
@@ -67,7 +67,7 @@ pub fn run(a: &TableArgs) -> Result<()> {
             let line = format!("{} to {}: refused: {e}", row.from, row.to);
             match &bar {
                 Some(b) => b.println(line),
-                None => eprintln!("{line}"),
+                None => errln!("{line}"),
             }
         }
         sink.append(&format.line(&row))?;
@@ -84,7 +84,7 @@ pub fn run(a: &TableArgs) -> Result<()> {
     }
     if !a.quiet && !left.is_empty() {
         let s = clock.elapsed().as_secs_f64();
-        eprintln!(
+        errln!(
             "{}: {} slews planned in {s:.1} s ({:.2} slews/s)",
             catalogue.name,
             left.len(),

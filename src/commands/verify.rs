@@ -12,7 +12,7 @@ pub fn run(file: &str, tolerance: f64) -> Result<()> {
     let value = slew::domain::json::read_strict(file, "guess or plan")?;
     let check = reverify(file, &value, tolerance)?;
     let v = &check.verification;
-    println!(
+    outln!(
         "{file}: final attitude error {:.3e} deg, final rate error {:.3e} (tolerance {tolerance:e}, {} steps): {}",
         v.final_attitude_error_deg,
         v.final_rate_error,

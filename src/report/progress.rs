@@ -9,7 +9,7 @@ pub struct SqpLog;
 
 impl Observer for SqpLog {
     fn observe(&mut self, e: &IterationLog) -> Control {
-        eprintln!(
+        errln!(
             "sqp {:4} tf {:.8} violation {:.2e} kkt {:.2e} step {:.3} |d| {:.1e} proximal {:.0e}{}",
             e.iteration,
             e.tf,

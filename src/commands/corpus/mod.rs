@@ -74,7 +74,7 @@ pub fn run(count: usize, seed: u64, out: &str, mission: bool) -> Result<()> {
     for (i, slew) in slews.iter().enumerate() {
         crate::report::write::write_json_atomic(&format!("{out}/slew_{i:03}.json"), slew)?;
     }
-    eprintln!("wrote {count} slews (seed {seed}) to {out}");
+    errln!("wrote {count} slews (seed {seed}) to {out}");
     Ok(())
 }
 

@@ -199,11 +199,11 @@ pub fn run(
         source: e,
     })?;
     let ipso = budget.run_settings(&base, seed);
-    eprintln!("{}: stage one (seed {seed})", scenario.name);
+    errln!("{}: stage one (seed {seed})", scenario.name);
     let guess = stage_one::run(&scenario, stage_one::method_for(&scenario), &ipso, &mut ())?;
     let guess_path = format!("{out_dir}/guess.json");
     crate::report::write::write_result_atomic(&guess_path, &guess, "stage one's guess")?;
-    eprintln!("{}: stage two from the guess (G)", scenario.name);
+    errln!("{}: stage two from the guess (G)", scenario.name);
     let slew = NormalisedSlew::new(&scenario);
     // G, stage one and two, within the deadline; F, stage two alone, within a deadline of its
     // own, so that the two are compared on equal budgets.
@@ -222,7 +222,7 @@ pub fn run(
         &g_plan,
         "stage two's plan",
     )?;
-    eprintln!("{}: stage two from no guess (F)", scenario.name);
+    errln!("{}: stage two from no guess (F)", scenario.name);
     let f_plan = refine(&scenario, None, &f_lgl, &mut ())?;
     crate::report::write::write_result_atomic(
         &format!("{out_dir}/plan_f.json"),
@@ -288,10 +288,10 @@ pub fn command(
     };
     let first = range.as_ref().map_or(seed, |r| *r.start());
     let d = run(scenario, first, budget, deadline, out_dir)?;
-    print!("{}", markdown(&d));
+    out!("{}", markdown(&d));
     if let Some(range) = range {
         let table = across_seeds(scenario, range, budget, deadline, &d, out_dir)?;
-        print!("{}", seeds_markdown(&table));
+        out!("{}", seeds_markdown(&table));
     }
     Ok(())
 }
@@ -306,7 +306,7 @@ fn unconstrained_bound(
     if scenario.cones.is_empty() {
         return Ok(None);
     }
-    eprintln!(
+    errln!(
         "{}: the same rotation without cones (lower bound)",
         scenario.name
     );

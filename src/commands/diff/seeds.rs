@@ -63,7 +63,7 @@ pub fn across_seeds(
     } = slew::pipeline::load::load_with_budget(scenario_path, deadline)?;
     let mut records = Vec::new();
     for seed in seeds {
-        eprintln!("{}: seed {seed}", scenario.name);
+        errln!("{}: seed {seed}", scenario.name);
         // Each seed's G within the deadline, as in `run`.
         let clock = std::time::Instant::now();
         let ipso = budget.run_settings(&base, seed);

@@ -206,7 +206,7 @@ pub fn run(
             budget,
             deadline,
             "(survey: not written)",
-            &|line| eprintln!("{line}"),
+            &|line| errln!("{line}"),
         )?;
         let exhaustive = if comparison.exhaustive {
             Some(reference::run_exhaustive(l, seed)?)

@@ -50,7 +50,7 @@ pub fn run_exhaustive(loaded: &Loaded, seed: u64) -> Result<ExhaustiveRun> {
         budget,
         None,
         "(survey, exhaustive: not written)",
-        &|line| eprintln!("exhaustive: {line}"),
+        &|line| errln!("exhaustive: {line}"),
     )?;
     Ok(ExhaustiveRun {
         status: planned.plan.status_name(),
