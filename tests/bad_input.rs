@@ -656,6 +656,11 @@ fn badly_scaled_physics_and_unbounded_sizes_are_refused_with_the_field() {
             r#""lgl": {"race_slack_iterations": 100000000}"#,
             "lgl.race_slack_iterations",
         ),
+        (
+            "qp-tolerance",
+            r#""lgl": {"sqp": {"qp_tolerance": 0}}"#,
+            "lgl.sqp.qp_tolerance",
+        ),
     ] {
         rejects(label, &with(section), &[field]);
     }

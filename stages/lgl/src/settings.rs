@@ -161,6 +161,16 @@ pub struct SqpSettings {
     /// `curvature_weight` 1 the free-length meshes need it, which `auto` gives
     /// (docs/tuning.md).
     pub qp_refinement: QpRefinement,
+    /// Clarabel's feasibility and duality-gap tolerances on each QP (`tol_feas`,
+    /// `tol_gap_abs`, `tol_gap_rel`). Default 1e-9: at clarabel's own 1e-8, ten times below the
+    /// feasibility tolerance, a step leaves the linearised constraints unmet by about 1e-8 per
+    /// row, so near the optimum the l1 merit moves by that noise rather than by the step and
+    /// the line search cuts steps that are right; the SQP then crawls at a violation near 1e-8
+    /// with its KKT residual held near 1e-3 by the raised proximal term (corpus slew 119's
+    /// first mesh, docs/tuning.md). Tighter than about 1e-10, clarabel ends most QPs
+    /// `AlmostSolved`, at its reduced tolerances. A QP that clarabel cannot solve to this
+    /// tolerance (a numerical error, its iteration limit) is solved again at its own 1e-8.
+    pub qp_tolerance: f64,
     /// Newton projections onto the constraints tried at an iterate that is stationary (KKT
     /// residual within `optimality_tolerance`) but not yet feasible, with violation at most
     /// 1e-3; 0 never projects. Default 3: each squares the violation, so three take 1e-3 to
@@ -219,6 +229,7 @@ impl Default for SqpSettings {
             merit_memory: 4,
             stall_iterations: 30,
             qp_refinement: QpRefinement::Never,
+            qp_tolerance: 1e-9,
             projection_steps: 3,
             time_limit: None,
         }
@@ -244,6 +255,7 @@ impl SqpSettings {
         positive("feasibility_tolerance", self.feasibility_tolerance)?;
         positive("optimality_tolerance", self.optimality_tolerance)?;
         positive("hessian_floor", self.hessian_floor)?;
+        positive("qp_tolerance", self.qp_tolerance)?;
         if !(self.curvature_weight > 0.0 && self.curvature_weight <= 1.0) {
             return Err(SettingsError::new(
                 "curvature_weight",

@@ -17,6 +17,9 @@ use crate::transcription::{Evaluation, Transcription};
 /// Interior-point iterations allowed per QP. Clarabel's QPs here take 13 to 35; a QP that
 /// needs more than 200 is failing, and its status says so.
 const QP_MAX_ITERATIONS: u32 = 200;
+/// Clarabel's own feasibility and gap tolerances, the fallback of a QP that cannot reach
+/// `SqpSettings::qp_tolerance`.
+const CLARABEL_TOLERANCE: f64 = 1e-8;
 
 /// A solved QP, or the verdict that its constraints are inconsistent.
 pub(crate) enum QpOutcome {
@@ -54,30 +57,41 @@ impl<P: OptimalControlProblem> QpData<'_, P> {
         let p = self.hessian_matrix(n + slacks);
         let cones: Vec<SupportedConeT<f64>> =
             vec![ZeroConeT(m_eq), NonnegativeConeT(m_in + slacks)];
-        let settings = DefaultSettings {
-            verbose: false,
-            max_iter: QP_MAX_ITERATIONS,
-            iterative_refinement_enable: self
-                .settings
-                .qp_refinement
-                .enabled(matches!(t.mesh.lengths, SegmentLengths::Free { .. })),
-            ..DefaultSettings::default()
-        };
-        let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).ok()?;
-        solver.solve();
-        *qp_solves += 1;
-        match solver.solution.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => {
-                let step = solver.solution.x[..n].to_vec();
-                let duals = solver.solution.z[..m_eq + m_in].to_vec();
-                let slack = solver.solution.x[n..].iter().map(|v| v.max(0.0)).sum();
-                Some(QpOutcome::Solved { step, duals, slack })
+        let refine = self
+            .settings
+            .qp_refinement
+            .enabled(matches!(t.mesh.lengths, SegmentLengths::Free { .. }));
+        // The asked tolerance first; where clarabel cannot reach it (a numerical error or its
+        // iteration limit, seen on the engine's line-end problem at 1e-9), its own default.
+        let fallback =
+            (self.settings.qp_tolerance < CLARABEL_TOLERANCE).then_some(CLARABEL_TOLERANCE);
+        for tolerance in std::iter::once(self.settings.qp_tolerance).chain(fallback) {
+            let settings = DefaultSettings {
+                verbose: false,
+                max_iter: QP_MAX_ITERATIONS,
+                iterative_refinement_enable: refine,
+                tol_feas: tolerance,
+                tol_gap_abs: tolerance,
+                tol_gap_rel: tolerance,
+                ..DefaultSettings::default()
+            };
+            let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).ok()?;
+            solver.solve();
+            *qp_solves += 1;
+            match solver.solution.status {
+                SolverStatus::Solved | SolverStatus::AlmostSolved => {
+                    let step = solver.solution.x[..n].to_vec();
+                    let duals = solver.solution.z[..m_eq + m_in].to_vec();
+                    let slack = solver.solution.x[n..].iter().map(|v| v.max(0.0)).sum();
+                    return Some(QpOutcome::Solved { step, duals, slack });
+                }
+                SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                    return Some(QpOutcome::Infeasible);
+                }
+                _ => {}
             }
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                Some(QpOutcome::Infeasible)
-            }
-            _ => None,
         }
+        None
     }
 
     /// The linearised constraints `A d + s = b` (`s` in the zero cone for the equalities, the
