@@ -138,15 +138,19 @@ pub(crate) fn arc_mesh(switches: &[f64], tf: f64, nodes: usize) -> Mesh {
 pub(crate) fn worst_intrusion(slew: &NormalisedSlew, s: &OcpSolution, factor: usize) -> f64 {
     let count = s.times.len() * factor;
     (0..=count)
-        .map(|i| {
-            let (x, _) = s.sample(s.tf * i as f64 / count as f64);
-            let q = State::from_slice(&x).q;
-            let n = norm(&q);
-            let q = [q[0] / n, q[1] / n, q[2] / n, q[3] / n];
-            slew.cones
-                .iter()
-                .map(|c| c.intrusion_deg(&c.pointing(&q)))
-                .fold(f64::NEG_INFINITY, f64::max)
-        })
+        .map(|i| interpolated_intrusion_deg(slew, s, s.tf * i as f64 / count as f64))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The deepest intrusion (degrees, negative outside) into any cone of the solution's
+/// interpolated attitude at time `t`, its quaternion normalised.
+pub(crate) fn interpolated_intrusion_deg(slew: &NormalisedSlew, s: &OcpSolution, t: f64) -> f64 {
+    let (x, _) = s.sample(t);
+    let q = State::from_slice(&x).q;
+    let n = norm(&q);
+    let q = [q[0] / n, q[1] / n, q[2] / n, q[3] / n];
+    slew.cones
+        .iter()
+        .map(|c| c.intrusion_deg(&c.pointing(&q)))
         .fold(f64::NEG_INFINITY, f64::max)
 }

@@ -52,7 +52,8 @@ fn is_unscaled(share: &f64) -> bool {
 pub struct PassLog {
     /// "uniform", "switches", "switches again", "switch times" (the switch-time pass, its
     /// iterations Newton's), "tightened" (the dense grid's intrusion), or
-    /// the strict-clearance passes "certified, tightened" and "certified, finer".
+    /// the strict-clearance passes "certified, tightened", "certified, segment cut",
+    /// "certified, finer" and "certified, rate tightened".
     pub mesh: String,
     /// Segments and nodes per segment.
     pub segments: usize,

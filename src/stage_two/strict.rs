@@ -6,6 +6,8 @@ use slew_lgl::{Mesh, SqpStatus};
 
 use crate::domain::error::Result;
 use crate::domain::scenario::Scenario;
+use crate::domain::units::NormalisedSlew;
+use crate::stage_two::mesh::interpolated_intrusion_deg;
 use crate::stage_two::plan::{assemble_plan, Plan, CERTIFIED_GOAL_DEG, RATE_TOLERANCE};
 use crate::stage_two::refine::{refining, Attempt, Passes};
 use crate::stage_two::settings::LglSettings;
@@ -16,7 +18,9 @@ impl Passes<'_> {
     /// executed plan misses the target (not `verified`), solve again from it: a miss on a mesh
     /// with twice the segments; where the dip is small, with that cone widened by a little more than the
     /// dip ([`CERTIFIED_WIDENING`]); where it is large (the path cuts across the cone between two
-    /// nodes), on a mesh with twice the segments, so that nodes fall inside the cut. An
+    /// nodes), on a mesh with twice the segments, so that nodes fall inside the cut. Where a
+    /// widening does not converge or leaves the dip more than half as deep
+    /// ([`STRADDLE_SHARE`]), the segment holding the dip is cut in two once ([`split_at_dip`]). An
     /// executed rate above the limit by more than [`RATE_TOLERANCE`] holds the limit lower by
     /// the overshoot in the same solve ("certified, rate tightened" when nothing else is
     /// wrong). The plan kept is the last one whose clearance is proven, else the best of
@@ -31,6 +35,12 @@ impl Passes<'_> {
         clock: std::time::Instant,
     ) -> Result<Plan> {
         let refining = refining(settings);
+        // A widening that did not converge, or left the dip as deep: the nodes either side of
+        // the cone's edge hold the path out there and the segment's polynomial bends in
+        // between them, however wide the cone (corpus slew 39: 0.18 deg, then 0.084 deg after
+        // a 0.098 deg widening, then a stalled solve). The next pass cuts that segment.
+        let mut straddled = false;
+        let mut cut = false;
         for _ in 0..settings.tightening_passes {
             let dips: Vec<f64> = plan
                 .cone_clearance_certified_deg
@@ -58,32 +68,31 @@ impl Passes<'_> {
                 // The overshoot scales with the limit held, so hold the limit lower by it.
                 tightening.rate_share *= (1.0 - RATE_EXTRA) / usage;
             }
-            let (mesh, name) = if (clear && !plan.verified) || worst > CUT_ACROSS_DEG {
+            // `widening`: the same mesh with the intruded cones widened.
+            let (mesh, name, widening) = if straddled && !clear && !cut {
+                cut = true;
+                tightening.cones_deg = widened(&tightening.cones_deg, &dips);
+                let mesh = split_at_dip(self.slew, &previous);
+                (mesh, "certified, segment cut", false)
+            } else if (clear && !plan.verified) || worst > CUT_ACROSS_DEG {
                 if !finer_allowed {
                     break;
                 }
                 // A path across a cone between nodes, or an executed plan that misses the
                 // target (an arc the mesh resolves too coarsely for shooting to correct).
-                (split(&previous), "certified, finer")
+                (split(&previous), "certified, finer", false)
             } else if clear {
-                (previous.mesh.clone(), "certified, rate tightened")
+                (previous.mesh.clone(), "certified, rate tightened", false)
             } else {
-                tightening.cones_deg = tightening
-                    .cones_deg
-                    .iter()
-                    .zip(&dips)
-                    .map(|(m, d)| {
-                        if *d > CERTIFIED_GOAL_DEG {
-                            m + CERTIFIED_WIDENING * d + CERTIFIED_EXTRA_DEG
-                        } else {
-                            *m
-                        }
-                    })
-                    .collect();
-                (previous.mesh.clone(), "certified, tightened")
+                tightening.cones_deg = widened(&tightening.cones_deg, &dips);
+                (previous.mesh.clone(), "certified, tightened", true)
             };
             let outcome = self.solve(&mesh, name, &refining, &tightening, previous.tf, &sampled)?;
             if outcome.solution.status != SqpStatus::Converged {
+                if widening && !cut {
+                    straddled = true;
+                    continue;
+                }
                 break;
             }
             let attempt = Attempt {
@@ -100,6 +109,15 @@ impl Passes<'_> {
                 clock,
             )?;
             let better = |p: &Plan| (!p.feasible, p.status != SqpStatus::Converged);
+            if widening && !next.feasible {
+                let deepest = |p: &Plan| {
+                    p.cone_clearance_certified_deg
+                        .iter()
+                        .map(|c| c.worst_deg)
+                        .fold(f64::NEG_INFINITY, f64::max)
+                };
+                straddled = deepest(&next) > STRADDLE_SHARE * worst;
+            }
             if better(&next) <= better(&plan) {
                 plan = next;
                 kept = attempt;
@@ -132,6 +150,77 @@ const MAX_FINER_NODES: usize = 240;
 /// problem, so the mesh is refined instead.
 const CUT_ACROSS_DEG: f64 = 0.5;
 
+/// A widening that leaves the deepest dip above this share of what it was has not moved it:
+/// the path bends into the cone between nodes held at its edge (see `certified`).
+const STRADDLE_SHARE: f64 = 0.5;
+
+/// Each cone that the plan enters by more than [`CERTIFIED_GOAL_DEG`] widened by
+/// [`CERTIFIED_WIDENING`] times its dip plus [`CERTIFIED_EXTRA_DEG`].
+fn widened(margins: &[f64], dips: &[f64]) -> Vec<f64> {
+    margins
+        .iter()
+        .zip(dips)
+        .map(|(m, d)| {
+            if *d > CERTIFIED_GOAL_DEG {
+                m + CERTIFIED_WIDENING * d + CERTIFIED_EXTRA_DEG
+            } else {
+                *m
+            }
+        })
+        .collect()
+}
+
+/// Samples per node interval at which [`split_at_dip`] looks for the deepest dip.
+const DIP_SAMPLES: usize = 16;
+
+/// The solution's mesh with the segment where its interpolated path enters a cone deepest cut
+/// in two halves of the same degree: the nodes either side of that dip come closer, and a
+/// polynomial through them bends in by about a quarter as much (a chord's sagitta goes as its
+/// length squared).
+fn split_at_dip(slew: &NormalisedSlew, s: &slew_lgl::OcpSolution) -> Mesh {
+    let count = s.times.len() * DIP_SAMPLES;
+    let deepest = (0..=count)
+        .map(|i| {
+            let t = s.tf * i as f64 / count as f64;
+            (t, interpolated_intrusion_deg(slew, s, t))
+        })
+        .fold(
+            (0.0, f64::NEG_INFINITY),
+            |a, b| if b.1 > a.1 { b } else { a },
+        )
+        .0;
+    cut_segment(&s.mesh, &s.durations, deepest)
+}
+
+/// `mesh` (its segments lasting `durations`) with the segment holding time `at` cut in two
+/// halves of its degree; the other segments keep their degrees and durations.
+fn cut_segment(mesh: &Mesh, durations: &[f64], at: f64) -> Mesh {
+    use slew_lgl::SegmentLengths;
+    let tf: f64 = durations.iter().sum();
+    let mut end = 0.0;
+    let cut = durations
+        .iter()
+        .position(|d| {
+            end += d;
+            at <= end
+        })
+        .unwrap_or(durations.len() - 1);
+    let mut degrees = mesh.degrees.clone();
+    degrees.insert(cut, degrees[cut]);
+    let mut fractions: Vec<f64> = durations.iter().map(|d| d / tf).collect();
+    let half = fractions[cut] / 2.0;
+    fractions[cut] = half;
+    fractions.insert(cut, half);
+    let lengths = match &mesh.lengths {
+        SegmentLengths::Free { min_fraction, .. } => SegmentLengths::Free {
+            min_fraction: min_fraction.min(half / 2.0),
+            initial: fractions,
+        },
+        SegmentLengths::Fixed(_) => SegmentLengths::Fixed(fractions),
+    };
+    Mesh { degrees, lengths }
+}
+
 /// The solution's mesh with every segment cut in two halves of the same degree (free
 /// lengths start from the solution's durations).
 fn split(s: &slew_lgl::OcpSolution) -> Mesh {
@@ -149,4 +238,46 @@ fn split(s: &slew_lgl::OcpSolution) -> Mesh {
         SegmentLengths::Fixed(_) => SegmentLengths::Fixed(halves(now)),
     };
     Mesh { degrees, lengths }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use slew_lgl::SegmentLengths;
+
+    #[test]
+    fn the_segment_holding_the_dip_is_cut_in_two_halves_and_the_others_are_kept() {
+        let mesh = Mesh {
+            degrees: vec![7, 9, 5],
+            lengths: SegmentLengths::Free {
+                min_fraction: 0.05,
+                initial: vec![0.2, 0.5, 0.3],
+            },
+        };
+        // Durations 2, 5, 3 (tf 10): t = 4 lies in the second segment.
+        let cut = cut_segment(&mesh, &[2.0, 5.0, 3.0], 4.0);
+        assert_eq!(cut.degrees, vec![7, 9, 9, 5]);
+        match cut.lengths {
+            SegmentLengths::Free {
+                min_fraction,
+                initial,
+            } => {
+                assert_eq!(min_fraction, 0.05);
+                let expected = [0.2, 0.25, 0.25, 0.3];
+                assert!(initial
+                    .iter()
+                    .zip(expected)
+                    .all(|(a, b)| (a - b).abs() < 1e-15));
+            }
+            SegmentLengths::Fixed(_) => panic!("free lengths stay free"),
+        }
+        // The end itself belongs to the last segment; fixed lengths stay fixed.
+        let fixed = Mesh {
+            degrees: vec![4, 4],
+            lengths: SegmentLengths::Fixed(vec![0.5, 0.5]),
+        };
+        let cut = cut_segment(&fixed, &[1.0, 1.0], 2.0);
+        assert_eq!(cut.degrees, vec![4, 4, 4]);
+        assert!(matches!(cut.lengths, SegmentLengths::Fixed(f) if f == vec![0.5, 0.25, 0.25]));
+    }
 }
