@@ -93,6 +93,13 @@ impl Passes<'_> {
                     straddled = true;
                     continue;
                 }
+                if name == "certified, segment cut" {
+                    // The cut did not converge: widen on the old mesh, as without it (case B
+                    // with its switch mesh cut short: the cut ends `max_iterations`, the next
+                    // widening clears the cone).
+                    straddled = false;
+                    continue;
+                }
                 break;
             }
             let attempt = Attempt {
