@@ -20,7 +20,8 @@ impl Passes<'_> {
     /// dip ([`CERTIFIED_WIDENING`]); where it is large (the path cuts across the cone between two
     /// nodes), on a mesh with twice the segments, so that nodes fall inside the cut. Where a
     /// widening does not converge or leaves the dip more than half as deep
-    /// ([`STRADDLE_SHARE`]), the segment holding the dip is cut in two once ([`split_at_dip`]). An
+    /// ([`STRADDLE_SHARE`]), the segment holding the dip is cut in two once ([`split_at_dip`]);
+    /// a cut that does not converge hands back to widening on the old mesh. An
     /// executed rate above the limit by more than [`RATE_TOLERANCE`] holds the limit lower by
     /// the overshoot in the same solve ("certified, rate tightened" when nothing else is
     /// wrong). The plan kept is the last one whose clearance is proven, else the best of
@@ -37,8 +38,8 @@ impl Passes<'_> {
         let refining = refining(settings);
         // A widening that did not converge, or left the dip as deep: the nodes either side of
         // the cone's edge hold the path out there and the segment's polynomial bends in
-        // between them, however wide the cone (corpus slew 39: 0.18 deg, then 0.084 deg after
-        // a 0.098 deg widening, then a stalled solve). The next pass cuts that segment.
+        // between them, however wide the cone (corpus slew 39's proven dip: 0.064 deg, then
+        // 0.084 deg after a widening). The next pass cuts that segment, once.
         let mut straddled = false;
         let mut cut = false;
         for _ in 0..settings.tightening_passes {
