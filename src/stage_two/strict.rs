@@ -48,7 +48,7 @@ impl Passes<'_> {
                 .iter()
                 .map(|c| c.worst_deg)
                 .collect();
-            let worst = dips.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let worst = deepest_dip(&plan);
             let clear = worst <= CERTIFIED_GOAL_DEG;
             let previous = kept.outcome.solution.clone();
             let finer_allowed = previous.times.len() * 2 <= MAX_FINER_NODES;
@@ -69,24 +69,29 @@ impl Passes<'_> {
                 // The overshoot scales with the limit held, so hold the limit lower by it.
                 tightening.rate_share *= (1.0 - RATE_EXTRA) / usage;
             }
-            // `widening`: the same mesh with the intruded cones widened.
-            let (mesh, name, widening) = if straddled && !clear && !cut {
+            // `widening`: the same mesh with the intruded cones widened; `cutting`: the cut.
+            let (mesh, name, widening, cutting) = if straddled && !clear && !cut {
                 cut = true;
                 tightening.cones_deg = widened(&tightening.cones_deg, &dips);
                 let mesh = split_at_dip(self.slew, &previous);
-                (mesh, "certified, segment cut", false)
+                (mesh, "certified, segment cut", false, true)
             } else if (clear && !plan.verified) || worst > CUT_ACROSS_DEG {
                 if !finer_allowed {
                     break;
                 }
                 // A path across a cone between nodes, or an executed plan that misses the
                 // target (an arc the mesh resolves too coarsely for shooting to correct).
-                (split(&previous), "certified, finer", false)
+                (split(&previous), "certified, finer", false, false)
             } else if clear {
-                (previous.mesh.clone(), "certified, rate tightened", false)
+                (
+                    previous.mesh.clone(),
+                    "certified, rate tightened",
+                    false,
+                    false,
+                )
             } else {
                 tightening.cones_deg = widened(&tightening.cones_deg, &dips);
-                (previous.mesh.clone(), "certified, tightened", true)
+                (previous.mesh.clone(), "certified, tightened", true, false)
             };
             let outcome = self.solve(&mesh, name, &refining, &tightening, previous.tf, &sampled)?;
             if outcome.solution.status != SqpStatus::Converged {
@@ -94,7 +99,7 @@ impl Passes<'_> {
                     straddled = true;
                     continue;
                 }
-                if name == "certified, segment cut" {
+                if cutting {
                     // The cut did not converge: widen on the old mesh, as without it (case B
                     // with its switch mesh cut short: the cut ends `max_iterations`, the next
                     // widening clears the cone).
@@ -118,13 +123,7 @@ impl Passes<'_> {
             )?;
             let better = |p: &Plan| (!p.feasible, p.status != SqpStatus::Converged);
             if widening && !next.feasible {
-                let deepest = |p: &Plan| {
-                    p.cone_clearance_certified_deg
-                        .iter()
-                        .map(|c| c.worst_deg)
-                        .fold(f64::NEG_INFINITY, f64::max)
-                };
-                straddled = deepest(&next) > STRADDLE_SHARE * worst;
+                straddled = deepest_dip(&next) > STRADDLE_SHARE * worst;
             }
             if better(&next) <= better(&plan) {
                 plan = next;
@@ -161,6 +160,14 @@ const CUT_ACROSS_DEG: f64 = 0.5;
 /// A widening that leaves the deepest dip above this share of what it was has not moved it:
 /// the path bends into the cone between nodes held at its edge (see `certified`).
 const STRADDLE_SHARE: f64 = 0.5;
+
+/// The plan's deepest proven dip into any cone (degrees; negative, its least clearance).
+fn deepest_dip(plan: &Plan) -> f64 {
+    plan.cone_clearance_certified_deg
+        .iter()
+        .map(|c| c.worst_deg)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
 
 /// Each cone that the plan enters by more than [`CERTIFIED_GOAL_DEG`] widened by
 /// [`CERTIFIED_WIDENING`] times its dip plus [`CERTIFIED_EXTRA_DEG`].
