@@ -664,7 +664,7 @@ fn a_slew_whose_cones_close_the_short_way_flies_the_long_way_round() {
     // Corpus slew 30: 96 deg, two cones of 17.9 and 19.3 deg half-angle whose axes are 33 deg
     // apart, so they overlap across the short way. Every short-way start converges on a path
     // whose nodes thread between them and whose flown path enters one by 1 to 3 deg. The long
-    // way round (a start of its own from 150 deg, else tried last when no start converged and
+    // way round (a start of its own from 90 deg, else tried last when no start converged and
     // flew) flies in 10.5566 s, the best the exhaustive run found (fixtures/corpus/reference).
     let out = scratch("closed-short-way");
     let o = run(&[

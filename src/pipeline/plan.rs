@@ -68,7 +68,8 @@ pub fn plan(
         lgl.deadline_s = remaining(deadline, clock.elapsed().as_secs_f64());
     }
     let refining = std::time::Instant::now();
-    let explored = explore_racing(scenario, &starts, &lgl);
+    let long_shot = rotation_angle_deg(&slew) < LONG_WAY_LONG_SHOT_BELOW_DEG;
+    let explored = explore_racing(scenario, &starts, &lgl, long_shot);
     let (mut plans, mut failure) = finish_in_turn(scenario, &lgl, explored, &starts);
     // No start converged and flew, and the long way round was not among them: it is tried
     // last, alone. Two cones that overlap across the short way leave no way past on it
@@ -91,7 +92,7 @@ pub fn plan(
             scenario.name
         ));
         let last = vec![(long_way_start(&slew), LONG_WAY.to_string())];
-        let explored = explore_racing(scenario, &last, &lgl);
+        let explored = explore_racing(scenario, &last, &lgl, false);
         let (more, also) = finish_in_turn(scenario, &lgl, explored, &last);
         plans.extend(more);
         failure = failure.or(also);
@@ -184,6 +185,21 @@ pub fn plan(
 /// The name of the start that goes the long way round, in the plan's `routes`.
 const LONG_WAY: &str = "none, the long way";
 
+/// Below this rotation angle (degrees) the long way round is a long shot: from 90 to 150 deg
+/// it was kept on 20 of the corpus's 67 slews, and where it loses it is often the slowest
+/// start (case B, 3.45 against 3.0653: 50 SQP iterations against the guess's 13, which
+/// nearly tripled the wall time). It races under [`LONG_SHOT_RULE`].
+const LONG_WAY_LONG_SHOT_BELOW_DEG: f64 = 150.0;
+
+/// The long shot is left once it has taken more than the iterations of a start that
+/// converged plus 10 while its iterate is no faster (the others: `lgl.race_ratio` times, plus
+/// `lgl.race_slack_iterations`). Where it wins, its iterate is faster than the other starts'
+/// plans long before then, and the rule does not touch it.
+const LONG_SHOT_RULE: RaceRule = RaceRule {
+    ratio: 1.0,
+    slack: 10,
+};
+
 /// Stage two's starts, each with its name in the plan's `routes` (see [`plan`]).
 fn starts(
     guess: &crate::stage_one::guess::Guess,
@@ -209,17 +225,27 @@ fn starts(
 }
 
 /// Every start explored on its own thread, side by side in a [`Race`] (`lgl.race_ratio`):
-/// one thread per start rather than rayon's pool, since a start may wait for another.
+/// one thread per start rather than rayon's pool, since a start may wait for another. With
+/// `long_shot`, the long way round races under [`LONG_SHOT_RULE`] (where the race is on).
 fn explore_racing(
     scenario: &crate::domain::scenario::Scenario,
     starts: &[(Start, String)],
     lgl: &crate::stage_two::LglSettings,
+    long_shot: bool,
 ) -> Vec<Result<Explored>> {
     let rule = lgl.race_ratio.map(|ratio| RaceRule {
         ratio,
         slack: lgl.race_slack_iterations,
     });
-    let race = Race::new(starts.len(), rule);
+    let race = Race::with_rules(
+        starts
+            .iter()
+            .map(|(_, name)| match rule {
+                Some(_) if long_shot && name == LONG_WAY => Some(LONG_SHOT_RULE),
+                _ => rule,
+            })
+            .collect(),
+    );
     std::thread::scope(|s| {
         let running: Vec<_> = starts
             .iter()

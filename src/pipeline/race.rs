@@ -47,7 +47,8 @@ struct Lane {
 
 /// The shared clock of several starts' explorations.
 pub struct Race {
-    rule: Option<RaceRule>,
+    /// Each start's own rule: when it is left, and how far it waits for the others.
+    rules: Vec<Option<RaceRule>>,
     lanes: Mutex<Vec<Lane>>,
     moved: Condvar,
 }
@@ -55,9 +56,16 @@ pub struct Race {
 impl Race {
     /// A race of `starts` starts under `rule` (none: no start is ever stopped, none waits).
     pub fn new(starts: usize, rule: Option<RaceRule>) -> Self {
+        Self::with_rules(vec![rule; starts])
+    }
+
+    /// A race with a rule for each start (`rules[i]` for start `i`): a start whose
+    /// exploration is a long shot can be left sooner than the others. With every ratio at
+    /// least 1 the start with the fewest iterations still never waits.
+    pub fn with_rules(rules: Vec<Option<RaceRule>>) -> Self {
         Self {
-            rule,
-            lanes: Mutex::new(vec![Lane::default(); starts]),
+            lanes: Mutex::new(vec![Lane::default(); rules.len()]),
+            rules,
             moved: Condvar::new(),
         }
     }
@@ -83,7 +91,7 @@ impl Race {
         let mut lanes = self.lock();
         lanes[lane].iterations += 1;
         self.moved.notify_all();
-        let Some(rule) = self.rule else {
+        let Some(rule) = self.rules[lane] else {
             return Control::Continue;
         };
         let w = lanes[lane].iterations as f64;
@@ -177,7 +185,16 @@ mod tests {
         converged: &[bool],
         rule: Option<RaceRule>,
     ) -> Vec<usize> {
-        let race = Race::new(lengths.len(), rule);
+        run_with(lengths, tf, converged, vec![rule; lengths.len()])
+    }
+
+    fn run_with(
+        lengths: &[usize],
+        tf: &[f64],
+        converged: &[bool],
+        rules: Vec<Option<RaceRule>>,
+    ) -> Vec<usize> {
+        let race = Race::with_rules(rules);
         std::thread::scope(|s| {
             let handles: Vec<_> = (0..lengths.len())
                 .map(|i| {
@@ -225,6 +242,30 @@ mod tests {
         let rule = rule(3.0, 10);
         // Lane 0's iterate is 1 % faster than lane 1's converged plan: it runs to its end.
         let taken = run(&[500, 20], &[0.99, 1.0], &[true, true], rule);
+        assert_eq!(taken, vec![500, 20]);
+    }
+
+    #[test]
+    fn a_long_shot_under_its_own_rule_is_left_sooner_unless_it_gains() {
+        let (usual, long_shot) = (rule(3.0, 30), rule(1.0, 10));
+        // Lane 1 converges after 20 iterations. Lane 0, the long shot, is left at its 31st
+        // (20 + 10 < 31); lane 2 under the usual rule runs to its end at 80 (3 x 20 + 30 = 90).
+        for _ in 0..20 {
+            let taken = run_with(
+                &[500, 20, 80],
+                &[1.0; 3],
+                &[true, true, true],
+                vec![long_shot, usual, usual],
+            );
+            assert_eq!(taken, vec![31, 20, 80]);
+        }
+        // A long shot whose iterate is 1 % faster than the converged plan runs to its end.
+        let taken = run_with(
+            &[500, 20],
+            &[0.99, 1.0],
+            &[true, true],
+            vec![long_shot, usual],
+        );
         assert_eq!(taken, vec![500, 20]);
     }
 

@@ -66,9 +66,10 @@ pub struct LglSettings {
     /// fastest plan that is converged and feasible is kept. Default 2 (docs/survey.md, routes).
     pub routes: usize,
     /// From this rotation angle (degrees) up, the eigenaxis rotation the long way round (360
-    /// deg minus the angle, about the opposite axis) is refined too. Default 150
-    /// (docs/survey.md, routes); below it (or above 180), `slew pipeline` refines it only
-    /// when no other start converged and flew, last and alone.
+    /// deg minus the angle, about the opposite axis) is refined too. Default 90 (docs/survey.md,
+    /// routes: from 90 to 150 deg it was kept on 19 of the corpus's 67 slews); below it (or
+    /// above 180), `slew pipeline` refines it only when no other start converged and flew,
+    /// last and alone.
     pub long_way_from_deg: f64,
     /// The starts refined side by side race on a shared clock of SQP iterations
     /// (`pipeline::race`): a start is left once it has taken more than this many times the
@@ -97,7 +98,7 @@ impl Default for LglSettings {
             verify_tolerance: 1e-10,
             deadline_s: None,
             routes: 2,
-            long_way_from_deg: 150.0,
+            long_way_from_deg: 90.0,
             race_ratio: Some(3.0),
             race_slack_iterations: 30,
             sqp: SqpSettings::default(),
