@@ -57,7 +57,8 @@ pub fn plan(
     ));
     let guess = stage_one::run(scenario, stage_one::method_for(scenario), &ipso, &mut ())?;
     let slew = NormalisedSlew::new(scenario);
-    let starts = starts(&guess, &slew, &lgl, guess_path)?;
+    let angle_deg = rotation_angle_deg(&slew);
+    let starts = starts(&guess, &slew, angle_deg, &lgl, guess_path)?;
     progress(&format!(
         "{}: stage two from {} starts (the guess: tf {:.4})",
         scenario.name,
@@ -68,7 +69,7 @@ pub fn plan(
         lgl.deadline_s = remaining(deadline, clock.elapsed().as_secs_f64());
     }
     let refining = std::time::Instant::now();
-    let long_shot = rotation_angle_deg(&slew) < LONG_WAY_LONG_SHOT_BELOW_DEG;
+    let long_shot = angle_deg < LONG_WAY_LONG_SHOT_BELOW_DEG;
     let explored = explore_racing(scenario, &starts, &lgl, long_shot);
     let (mut plans, mut failure) = finish_in_turn(scenario, &lgl, explored, &starts);
     // No start converged and flew, and the long way round was not among them: it is tried
@@ -200,10 +201,12 @@ const LONG_SHOT_RULE: RaceRule = RaceRule {
     slack: 10,
 };
 
-/// Stage two's starts, each with its name in the plan's `routes` (see [`plan`]).
+/// Stage two's starts, each with its name in the plan's `routes` (see [`plan`]); `angle_deg`
+/// is the slew's rotation angle.
 fn starts(
     guess: &crate::stage_one::guess::Guess,
     slew: &NormalisedSlew,
+    angle_deg: f64,
     lgl: &crate::stage_two::LglSettings,
     guess_path: &str,
 ) -> Result<Vec<(Start, String)>> {
@@ -218,7 +221,7 @@ fn starts(
         }
     }
     starts.push((eigenaxis_start(slew), "none".to_string()));
-    if rotation_angle_deg(slew) >= lgl.long_way_from_deg {
+    if angle_deg >= lgl.long_way_from_deg {
         starts.push((long_way_start(slew), LONG_WAY.to_string()));
     }
     Ok(starts)
