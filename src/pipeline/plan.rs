@@ -192,13 +192,15 @@ const LONG_WAY: &str = "none, the long way";
 /// nearly tripled the wall time). It races under [`LONG_SHOT_RULE`].
 const LONG_WAY_LONG_SHOT_BELOW_DEG: f64 = 150.0;
 
-/// The long shot is left once it has taken more than the iterations of a start that
-/// converged plus 10 while its iterate is no faster (the others: `lgl.race_ratio` times, plus
+/// The long shot is left once it has taken more iterations than a start that converged
+/// while its iterate is no faster (the others: `lgl.race_ratio` times, plus
 /// `lgl.race_slack_iterations`). Where it wins, its iterate is faster than the other starts'
-/// plans long before then, and the rule does not touch it.
+/// plans by then, and the rule does not touch it: on the 35 band slews of both draws where a
+/// slack of 0 could change anything it changed no plan, and against a slack of 10 it takes
+/// check_1 from 1.84 to 0.67 s (docs/survey.md, the long way round from 90 deg).
 const LONG_SHOT_RULE: RaceRule = RaceRule {
     ratio: 1.0,
-    slack: 10,
+    slack: 0,
 };
 
 /// Stage two's starts, each with its name in the plan's `routes` (see [`plan`]); `angle_deg`

@@ -247,9 +247,9 @@ mod tests {
 
     #[test]
     fn a_long_shot_under_its_own_rule_is_left_sooner_unless_it_gains() {
-        let (usual, long_shot) = (rule(3.0, 30), rule(1.0, 10));
-        // Lane 1 converges after 20 iterations. Lane 0, the long shot, is left at its 31st
-        // (20 + 10 < 31); lane 2 under the usual rule runs to its end at 80 (3 x 20 + 30 = 90).
+        let (usual, long_shot) = (rule(3.0, 30), rule(1.0, 0));
+        // Lane 1 converges after 20 iterations. Lane 0, the long shot, is left at its 21st
+        // (20 < 21); lane 2 under the usual rule runs to its end at 80 (3 x 20 + 30 = 90).
         for _ in 0..20 {
             let taken = run_with(
                 &[500, 20, 80],
@@ -257,7 +257,7 @@ mod tests {
                 &[true, true, true],
                 vec![long_shot, usual, usual],
             );
-            assert_eq!(taken, vec![31, 20, 80]);
+            assert_eq!(taken, vec![21, 20, 80]);
         }
         // A long shot whose iterate is 1 % faster than the converged plan runs to its end.
         let taken = run_with(
