@@ -197,7 +197,7 @@ const LONG_WAY_LONG_SHOT_BELOW_DEG: f64 = 150.0;
 /// `lgl.race_slack_iterations`). Where it wins, its iterate is faster than the other starts'
 /// plans by then, and the rule does not touch it: on the 35 band slews of both draws where a
 /// slack of 0 could change anything it changed no plan, and against a slack of 10 it takes
-/// check_1 from 1.84 to 0.67 s (docs/survey.md, the long way round from 90 deg).
+/// check_1 from about 1.8 s to 0.7-0.8 s (docs/survey.md, the long way round from 90 deg).
 const LONG_SHOT_RULE: RaceRule = RaceRule {
     ratio: 1.0,
     slack: 0,
