@@ -54,14 +54,10 @@ pub struct Race {
 }
 
 impl Race {
-    /// A race of `starts` starts under `rule` (none: no start is ever stopped, none waits).
-    pub fn new(starts: usize, rule: Option<RaceRule>) -> Self {
-        Self::with_rules(vec![rule; starts])
-    }
-
-    /// A race with a rule for each start (`rules[i]` for start `i`): a start whose
-    /// exploration is a long shot can be left sooner than the others. With every ratio at
-    /// least 1 the start with the fewest iterations still never waits.
+    /// A race with a rule for each start (`rules[i]` for start `i`; none: that start is never
+    /// stopped and never waits): a start whose exploration is a long shot can be left sooner
+    /// than the others. With every ratio at least 1 the start with the fewest iterations
+    /// never waits.
     pub fn with_rules(rules: Vec<Option<RaceRule>>) -> Self {
         Self {
             lanes: Mutex::new(vec![Lane::default(); rules.len()]),

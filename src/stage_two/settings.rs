@@ -67,7 +67,8 @@ pub struct LglSettings {
     pub routes: usize,
     /// From this rotation angle (degrees) up, the eigenaxis rotation the long way round (360
     /// deg minus the angle, about the opposite axis) is refined too. Default 90 (docs/survey.md,
-    /// routes: from 90 to 150 deg it was kept on 20 of the corpus's 67 slews); below it (or
+    /// the long way round from 90 deg: from 90 to 150 deg it was kept on 20 of the corpus's 67
+    /// slews); below it (or
     /// above 180), `slew pipeline` refines it only when no other start converged and flew,
     /// last and alone.
     pub long_way_from_deg: f64,
