@@ -162,8 +162,18 @@ fn tf(plan: &Value) -> f64 {
 /// The plan is converged, feasible and verified, and its certified clearance of every cone
 /// is within the strict-clearance goal (1e-4 deg of intrusion at most).
 fn flies(plan: &Value) {
+    assert_eq!(plan["status"], "converged", "{}", plan["scenario_name"]);
+    flies_solved(plan);
+}
+
+/// [`flies`], the plan converged or at the SQP's acceptable level.
+fn flies_solved(plan: &Value) {
     let name = &plan["scenario_name"];
-    assert_eq!(plan["status"], "converged", "{name}");
+    assert!(
+        plan["status"] == "converged" || plan["status"] == "acceptable",
+        "{name}: {}",
+        plan["status"]
+    );
     assert_eq!(plan["feasible"], true, "{name}");
     assert_eq!(plan["verified"], true, "{name}");
     for c in plan["cone_clearance_certified_deg"].as_array().unwrap() {
@@ -349,9 +359,10 @@ fn a_binding_rate_limit_coasts_between_the_geodesic_and_the_eigenaxis_times() {
     // An asymmetric body turned 60 deg about an oblique axis (no closed form): the coast steers
     // the rate along the limit against the gyroscopic torque. Above the geodesic bound, below
     // the eigenaxis formula phi / w + w / alpha (alpha = 0.006 rad/s^2, the third axis's; 44.36
-    // s; measured 43.23 s), the limit binding on most of the slew.
+    // s; measured 43.23 s converged, 42.70 s at the SQP's acceptable level, kept as 1.2 %
+    // faster), the limit binding on most of the slew.
     let general = &p[2];
-    flies(general);
+    flies_solved(general);
     let w_max = general["scenario"]["rate_limit"].as_f64().unwrap();
     let theta = 60f64.to_radians();
     let alpha = 1.0 / (250.0 * 2.0 / 3.0);
@@ -552,13 +563,18 @@ fn every_kind_of_constraint_goes_through_diff_and_survey() {
         for (side, plan) in ["f", "g"].iter().zip(&plans) {
             assert_eq!(diff[side]["status"], plan["status"], "{kind} {side}");
         }
+        // Solved: rate_limited_asymmetric's F and G end at the acceptable level (42.70 and
+        // 42.83 s, where both converged at 43.23 s before the level was kept).
         let flying = plans.iter().filter(|p| {
-            p["status"] == "converged" && p["feasible"] == true && p["verified"] == true
+            let solved = p["status"] == "converged" || p["status"] == "acceptable";
+            solved && p["feasible"] == true && p["verified"] == true
         });
         let best = flying.min_by(|a, b| tf(a).total_cmp(&tf(b)));
         assert!(best.is_some(), "{kind}: neither F nor G flies");
     }
-    // `slew survey`, the pipeline's several starts: every one converged, feasible, verified.
+    // `slew survey`, the pipeline's several starts: every one solved, feasible, verified
+    // (rate_limited_asymmetric is kept at the acceptable level: 42.70 s against the converged
+    // 43.23 s).
     let files: Vec<String> = ONE_OF_EACH_KIND
         .iter()
         .map(|k| format!("fixtures/mission/{k}.json"))
@@ -572,8 +588,9 @@ fn every_kind_of_constraint_goes_through_diff_and_survey() {
     let rows = read_json(&survey)["rows"].as_array().unwrap().clone();
     assert_eq!(rows.len(), ONE_OF_EACH_KIND.len());
     for r in &rows {
+        let solved = r["status"] == "converged" || r["status"] == "acceptable";
         assert!(
-            r["status"] == "converged" && r["feasible"] == true && r["verified"] == true,
+            solved && r["feasible"] == true && r["verified"] == true,
             "{} {} feasible {}",
             r["scenario"],
             r["status"],

@@ -103,6 +103,16 @@ fn a_survey_counts_every_slew_once_and_its_figures_come_from_its_rows() {
         summary["converged_and_feasible"].as_f64().unwrap(),
         both / 2.0
     );
+    let solved = rows
+        .iter()
+        .filter(|r| {
+            r["feasible"] == true && (r["status"] == "converged" || r["status"] == "acceptable")
+        })
+        .count() as f64;
+    assert_eq!(
+        summary["solved_and_feasible"].as_f64().unwrap(),
+        solved / 2.0
+    );
     let largest = rows
         .iter()
         .map(|r| r["total_s"].as_f64().unwrap())
@@ -123,9 +133,13 @@ fn a_survey_counts_every_slew_once_and_its_figures_come_from_its_rows() {
 /// the pipeline's defaults: the share measured when the floor was set (docs/survey.md), so
 /// that a change that loses any of them fails CI (19 measured with the end quaternion's sign
 /// bound and the long way round as a last start, all but corpus_2026_019, which flies at
-/// `max_iterations`; 16 with the switch-time pass, 15 before it; one below the measurement).
-/// Issue 13 asks for all 20.
+/// `max_iterations`; 16 with the switch-time pass, 15 before it; one below the measurement;
+/// 19 again with the SQP's acceptable level, 019 then flying at `acceptable`). Issue 13 asks
+/// for all 20.
 const FIRST_TWENTY_FLOOR: usize = 18;
+/// Of the same 20, at least this many must be solved (converged, or at the acceptable level),
+/// fly and be verified: all 20 measured with the acceptable level, one below.
+const FIRST_TWENTY_SOLVED_FLOOR: usize = 19;
 
 #[test]
 fn the_corpus_first_twenty_slews_keep_their_measured_floor() {
@@ -162,6 +176,18 @@ fn the_corpus_first_twenty_slews_keep_their_measured_floor() {
         good.len() >= FIRST_TWENTY_FLOOR,
         "{} of 20 converged, feasible and verified (floor {FIRST_TWENTY_FLOOR}); not: {bad:?}",
         good.len()
+    );
+    let solved = rows
+        .iter()
+        .filter(|r| {
+            let solved = r["status"] == "converged" || r["status"] == "acceptable";
+            solved && r["feasible"] == true && r["verified"] == true
+        })
+        .count();
+    assert!(
+        solved >= FIRST_TWENTY_SOLVED_FLOOR,
+        "{solved} of 20 solved, feasible and verified (floor {FIRST_TWENTY_SOLVED_FLOOR}); \
+         not converged: {bad:?}"
     );
     // Feasible means proven clear: every feasible plan's certified clearance is within the goal.
     for r in rows.iter().filter(|r| r["feasible"] == true) {

@@ -237,8 +237,8 @@ class Plan(_Result):
 
     @property
     def status(self) -> str:
-        """Stage two's status: ``converged``, ``max_iterations``, ``stalled``, ``infeasible``,
-        ``deadline``, ..."""
+        """Stage two's status: ``converged``, ``acceptable``, ``max_iterations``, ``stalled``,
+        ``infeasible``, ``deadline``, ..."""
         return str(self._data["status"])
 
     @property

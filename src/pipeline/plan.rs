@@ -8,7 +8,7 @@ use crate::domain::units::NormalisedSlew;
 use crate::pipeline::load::{remaining, Loaded};
 use crate::pipeline::race::{Race, RaceRule};
 use crate::stage_one::{self, Budget};
-use crate::stage_two::plan::{preference, RouteTried};
+use crate::stage_two::plan::{kept_index, RouteTried};
 use crate::stage_two::start::long_way_start;
 use crate::stage_two::{eigenaxis_start, explore, finish, Explored};
 use slew_lgl::SqpStatus;
@@ -32,9 +32,11 @@ pub struct Planned {
 /// each, racing on a clock of SQP iterations: `pipeline::race`):
 /// stage one's best, the best particles of its other routes (`lgl.routes` in all), the
 /// eigenaxis rotation, and for large angles the eigenaxis rotation the long way round
-/// (`lgl.long_way_from_deg`; at any angle, alone and last, when no other start converged and
-/// flew). The plan kept is the fastest that is converged and feasible (else the fastest
-/// feasible, else the nearest to feasible: `stage_two::plan::preference`). All within
+/// (`lgl.long_way_from_deg`; at any angle, alone and last, when no other start was solved
+/// and flew). The plan kept is the fastest that is solved (converged, or at the SQP's
+/// acceptable level) and feasible, a converged one before an acceptable one up to 0.1 %
+/// faster (else the fastest feasible, else the nearest to feasible:
+/// `stage_two::plan::kept_index`). All within
 /// `deadline` seconds if given (each stage keeps its best so far, with status `deadline`).
 /// `guess_path` is how the plan names its guess. `progress` is told each stage as it starts
 /// (the command line prints it).
@@ -72,15 +74,16 @@ pub fn plan(
     let long_shot = angle_deg < LONG_WAY_LONG_SHOT_BELOW_DEG;
     let explored = explore_racing(scenario, &starts, &lgl, long_shot);
     let (mut plans, mut failure) = finish_in_turn(scenario, &lgl, explored, &starts);
-    // No start converged and flew, and the long way round was not among them: it is tried
+    // No start was solved and flew, and the long way round was not among them: it is tried
     // last, alone. Two cones that overlap across the short way leave no way past on it
     // (corpus slew 30, 96 deg: every short-way start converges threading between them, the
     // long way flies in 10.6 s); trying it only here costs time on such slews alone. It runs
-    // where a start flew unconverged too, as the plan kept is the fastest converged one that
-    // flies where there is one (`preference`): on corpus slew 88 that is the long way's
-    // 32.97 s over the short way's 22.74 s flown at `max_iterations` (docs/survey.md).
+    // where a start flew unsolved too, as the plan kept is the fastest solved one that flies
+    // where there is one (`kept_index`). (Corpus slew 88 kept the long way's converged
+    // 32.97 s over the short way's 22.74 s flown at `max_iterations`, until that solve's last
+    // acceptable iterate was kept: docs/survey.md.)
     let converged_and_flew = |(o, _): &(Outcome, String)| match o {
-        Outcome::Finished(p) => p.feasible && p.status == SqpStatus::Converged,
+        Outcome::Finished(p) => p.feasible && p.status.solved(),
         Outcome::Explored { .. } => false,
     };
     let long_way_tried = starts.iter().any(|(_, name)| name == LONG_WAY);
@@ -89,7 +92,7 @@ pub fn plan(
             lgl.deadline_s = remaining(deadline, clock.elapsed().as_secs_f64());
         }
         progress(&format!(
-            "{}: stage two the long way round (no start converged and flew)",
+            "{}: stage two the long way round (no start was solved and flew)",
             scenario.name
         ));
         let last = vec![(long_way_start(&slew), LONG_WAY.to_string())];
@@ -146,6 +149,8 @@ pub fn plan(
     plan.routes = tried;
     let why_kept = if plan.feasible && plan.status == SqpStatus::Converged {
         "the fastest that is converged and feasible"
+    } else if plan.feasible && plan.status.solved() {
+        "the fastest that is solved (here at the acceptable level) and feasible"
     } else if plan.feasible {
         "none converged and feasible; the fastest feasible"
     } else {
@@ -261,7 +266,7 @@ fn explore_racing(
                     let mut runner = race.runner(lane);
                     let explored = explore(scenario, start, lgl, &mut runner);
                     runner.end(match &explored {
-                        Ok(e) if e.converged() => Some(e.tf()),
+                        Ok(e) if e.solved() => Some(e.tf()),
                         _ => None,
                     });
                     explored
@@ -297,9 +302,9 @@ enum Outcome {
     },
 }
 
-/// The explored starts finished one at a time, the most promising first (converged before
-/// not, then the shortest): tightening the cones and the strict-clearance passes only make
-/// a plan slower, so once a finished plan is converged and feasible, a start whose explored
+/// The explored starts finished one at a time, the most promising first (solved before not,
+/// then the shortest): tightening the cones and the strict-clearance passes only make a plan
+/// slower, so once a finished plan is solved and feasible, a start whose explored
 /// time is no shorter cannot beat it and is left. Deterministic: no start's fate depends on
 /// another's timing. Returns every start's outcome (in the order of `starts`) and the first
 /// error met.
@@ -321,7 +326,7 @@ fn finish_in_turn(
         }
     }
     let mut order: Vec<usize> = (0..slots.len()).filter(|&i| slots[i].is_some()).collect();
-    let key = |e: &Explored| (!e.converged(), e.tf());
+    let key = |e: &Explored| (!e.solved(), e.tf());
     order.sort_by(|&a, &b| {
         let (ea, eb) = (slots[a].as_ref().unwrap(), slots[b].as_ref().unwrap());
         let (ka, kb) = (key(ea), key(eb));
@@ -331,7 +336,7 @@ fn finish_in_turn(
     let mut best_done: Option<f64> = None;
     for i in order {
         let e = slots[i].take().expect("each start once");
-        let beaten = best_done.is_some_and(|tf| !e.converged() || e.tf() >= tf);
+        let beaten = best_done.is_some_and(|tf| !e.solved() || e.tf() >= tf);
         if beaten {
             outcomes[i] = Some(Outcome::Explored {
                 status: e.status(),
@@ -343,7 +348,7 @@ fn finish_in_turn(
         }
         match finish(e, lgl, &mut ()) {
             Ok(p) => {
-                if p.feasible && p.status == SqpStatus::Converged {
+                if p.feasible && p.status.solved() {
                     let tf = NormalisedSlew::new(scenario).scaling.from_time(p.tf);
                     best_done = Some(best_done.map_or(tf, |b: f64| b.min(tf)));
                 }
@@ -360,16 +365,19 @@ fn finish_in_turn(
     (outcomes, failure)
 }
 
-/// The index of the plan to keep among the finished, by `stage_two`'s preference with
-/// `feasible` as flying: converged and feasible before feasible, then the shortest; of plans
-/// that are not feasible, the nearest to it. Ties to the earliest start (stage one's best first).
+/// The index of the plan to keep among the finished, by `stage_two::plan::kept_index` with
+/// `feasible` as flying: solved and feasible before feasible, then the shortest (a converged
+/// plan before an acceptable one up to 0.1 % faster); of plans that are not feasible, the
+/// nearest to it. Ties to the earliest start (stage one's best first).
 fn best_of(plans: &[(Outcome, String)]) -> Option<usize> {
-    (0..plans.len())
-        .filter(|&i| matches!(plans[i].0, Outcome::Finished(_)))
-        .min_by(|&a, &b| {
-            let (Outcome::Finished(pa), Outcome::Finished(pb)) = (&plans[a].0, &plans[b].0) else {
-                unreachable!("filtered to finished plans")
-            };
-            preference((pa, pa.feasible), (pb, pb.feasible)).then(a.cmp(&b))
+    let finished: Vec<(usize, &crate::stage_two::Plan)> = plans
+        .iter()
+        .enumerate()
+        .filter_map(|(i, (o, _))| match o {
+            Outcome::Finished(p) => Some((i, p.as_ref())),
+            Outcome::Explored { .. } => None,
         })
+        .collect();
+    let flying: Vec<_> = finished.iter().map(|(_, p)| (*p, p.feasible)).collect();
+    kept_index(&flying).map(|k| finished[k].0)
 }

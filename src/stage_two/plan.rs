@@ -217,15 +217,43 @@ impl Plan {
     }
 }
 
+/// A converged plan that flies is kept over a faster acceptable one
+/// ([`SqpStatus::Acceptable`]) unless that is faster by more than this share of its tf (0.1 %,
+/// the survey's "within the best"): the strict optimality certificate is worth that much and
+/// no more. Corpus slew 88: the short way flies at the acceptable level in 22.74 s, the long
+/// way converges in 32.97 s.
+pub const CONVERGED_PREFERRED_WITHIN: f64 = 1e-3;
+
+/// The index of the plan to keep among `plans` (each with whether it flies): the first by
+/// [`preference`] (ties to the earlier), unless that is an acceptable plan that flies and a
+/// converged one that flies is within [`CONVERGED_PREFERRED_WITHIN`] of its tf: then the
+/// fastest such converged plan.
+pub(crate) fn kept_index(plans: &[(&Plan, bool)]) -> Option<usize> {
+    let best = (0..plans.len()).min_by(|&a, &b| preference(plans[a], plans[b]).then(a.cmp(&b)))?;
+    let (plan, flies) = plans[best];
+    if !(flies && plan.status == SqpStatus::Acceptable) {
+        return Some(best);
+    }
+    let bound = plan.tf * (1.0 + CONVERGED_PREFERRED_WITHIN);
+    let converged_near = (0..plans.len())
+        .filter(|&i| {
+            let (p, f) = plans[i];
+            f && p.status == SqpStatus::Converged && p.tf <= bound
+        })
+        .min_by(|&a, &b| plans[a].0.tf.total_cmp(&plans[b].0.tf).then(a.cmp(&b)));
+    Some(converged_near.unwrap_or(best))
+}
+
 /// Which of two plans to keep, given whether each flies (by the grid the caller goes by):
-/// one that flies before one that does not, then converged before not, then the shorter.
+/// one that flies before one that does not, then solved (converged or acceptable) before
+/// not, then the shorter.
 /// Between two that do not fly, the nearer to flying is kept before the shorter: one that
 /// meets its target before one that does not, then the lesser cone intrusion. A user with
 /// no feasible plan wants the one that needs least to fly, not the one that promises most
 /// (corpus slew 13 kept a 75 s plan 120 deg from its target over 132 s ones that met it).
 pub(crate) fn preference(a: (&Plan, bool), b: (&Plan, bool)) -> std::cmp::Ordering {
     let ((pa, a_flies), (pb, b_flies)) = (a, b);
-    let unconverged = |p: &Plan| p.status != SqpStatus::Converged;
+    let unconverged = |p: &Plan| !p.status.solved();
     let grounded = !a_flies && !b_flies;
     (!a_flies)
         .cmp(&!b_flies)
@@ -562,5 +590,28 @@ mod tests {
         // Equal in everything but tf: the shorter.
         let shallow_fast = intruding(0.01, 1.1, true);
         assert_eq!(order(&shallow_fast, &shallow), Less);
+
+        // An acceptable plan is solved: it comes before an unsolved one, even a faster one,
+        // and is kept over a converged one only when faster by more than 0.1 %.
+        let acceptable = |tf: f64| {
+            with(&move |p| {
+                p.status = SqpStatus::Acceptable;
+                p.tf *= tf;
+            })
+        };
+        let (near, far) = (acceptable(1.0 - 0.5e-3), acceptable(0.99));
+        assert_eq!(order(&acceptable(1.2), &faster_unconverged), Less);
+        let keep = |plans: &[&Plan]| {
+            let flying: Vec<_> = plans.iter().map(|p| (*p, flies(p))).collect();
+            kept_index(&flying).unwrap()
+        };
+        assert_eq!(keep(&[&near, &good]), 1);
+        assert_eq!(keep(&[&far, &good]), 0);
+        assert_eq!(keep(&[&far, &slower]), 0);
+        // A converged plan that does not fly is no reason to give up a faster one that does.
+        let grounded = with(&|p| p.feasible = false);
+        assert_eq!(keep(&[&near, &grounded]), 0);
+        // Neither acceptable: the order alone (ties to the earlier).
+        assert_eq!(keep(&[&slower, &good, &good]), 1);
     }
 }

@@ -12,7 +12,8 @@ use crate::domain::start::Start;
 use crate::domain::units::NormalisedSlew;
 use crate::stage_two::mesh::{arc_mesh, mesh_joints, worst_intrusion};
 use crate::stage_two::plan::{
-    assemble_plan, preference, PassLog, Plan, CONE_TOLERANCE_DEG, EXTREMAL_METHOD,
+    assemble_plan, kept_index, PassLog, Plan, CONE_TOLERANCE_DEG, CONVERGED_PREFERRED_WITHIN,
+    EXTREMAL_METHOD,
 };
 use crate::stage_two::problem::{AttitudeProblem, Tightening};
 use crate::stage_two::settings::LglSettings;
@@ -62,9 +63,9 @@ pub struct Explored {
 }
 
 impl Explored {
-    /// The best solve so far converged.
-    pub fn converged(&self) -> bool {
-        self.best.outcome.solution.status == SqpStatus::Converged
+    /// The best solve so far converged, or ended at the acceptable level.
+    pub fn solved(&self) -> bool {
+        self.best.outcome.solution.status.solved()
     }
 
     /// Its final time, normalised.
@@ -459,10 +460,7 @@ impl Passes<'_> {
         for _ in 0..settings.tightening_passes {
             let previous = &best.outcome.solution;
             let intrusion = worst_intrusion(self.slew, previous, settings.dense_factor);
-            if intrusion <= CONE_TOLERANCE_DEG
-                || previous.status != SqpStatus::Converged
-                || self.late()
-            {
+            if intrusion <= CONE_TOLERANCE_DEG || !previous.status.solved() || self.late() {
                 break;
             }
             let tightening = Tightening {
@@ -490,7 +488,7 @@ impl Passes<'_> {
                 extremal: false,
             };
             candidates.push(attempt.clone());
-            if attempt.outcome.solution.status != SqpStatus::Converged {
+            if !attempt.outcome.solution.status.solved() {
                 break;
             }
             *best = attempt;
@@ -510,9 +508,12 @@ pub(super) fn refining(settings: &LglSettings) -> SqpSettings {
     }
 }
 
-/// The plan kept, by [`preference`]: one that flies before one that does not, converged
-/// before not, then the shortest (of those that do not fly, the nearest to flying). Converged
-/// candidates are verified first, fastest first, so the first feasible one ends the search.
+/// The plan kept, by [`kept_index`]: one that flies before one that does not, solved
+/// (converged or acceptable) before not, then the shortest, a converged plan before an
+/// acceptable one up to `CONVERGED_PREFERRED_WITHIN` faster (of those that do not fly, the
+/// nearest to flying). Solved candidates are verified first, fastest first, so the first
+/// converged one that flies ends the search, as does the first candidate beyond that share of
+/// the first acceptable one that flies.
 /// With the plan, the solve it came from, for the strict-clearance passes; `grid` says which
 /// clearance counts as flying while choosing.
 fn choose(
@@ -533,7 +534,7 @@ fn choose(
             p.verified && within(&p.cone_clearance_deg) && within(&p.cone_clearance_executed_deg)
         }
     };
-    let unconverged = |a: &Attempt| a.outcome.solution.status != SqpStatus::Converged;
+    let unconverged = |a: &Attempt| !a.outcome.solution.status.solved();
     candidates.sort_by(|a, b| {
         unconverged(a)
             .cmp(&unconverged(b))
@@ -541,7 +542,14 @@ fn choose(
     });
     let mut plans = Vec::new();
     let mut failure = None;
+    // The tf of the first acceptable plan that flies: converged ones up to
+    // `CONVERGED_PREFERRED_WITHIN` slower are still looked at (`kept_index`).
+    let mut acceptable_tf: Option<f64> = None;
     for c in candidates {
+        let beyond = |tf: f64| tf * (1.0 + CONVERGED_PREFERRED_WITHIN);
+        if acceptable_tf.is_some_and(|tf| c.outcome.solution.tf > beyond(tf)) {
+            break;
+        }
         let outcome = c.outcome.clone();
         match assemble_plan(
             scenario,
@@ -556,6 +564,9 @@ fn choose(
                     p.hamiltonian_method = EXTREMAL_METHOD.into();
                 }
                 let done = flies(&p) && p.status == SqpStatus::Converged;
+                if flies(&p) && p.status == SqpStatus::Acceptable && acceptable_tf.is_none() {
+                    acceptable_tf = Some(c.outcome.solution.tf);
+                }
                 plans.push((p, c));
                 if done {
                     break;
@@ -564,11 +575,12 @@ fn choose(
             Err(e) => failure = Some(e),
         }
     }
-    match plans
-        .into_iter()
-        .min_by(|a, b| preference((&a.0, flies(&a.0)), (&b.0, flies(&b.0))))
-    {
-        Some((plan, attempt)) => Ok((plan, Some(attempt))),
+    let flying: Vec<_> = plans.iter().map(|(p, _)| (p, flies(p))).collect();
+    match kept_index(&flying) {
+        Some(k) => {
+            let (plan, attempt) = plans.swap_remove(k);
+            Ok((plan, Some(attempt)))
+        }
         None => {
             Err(failure
                 .unwrap_or_else(|| SlewError::Bug("stage two made no candidate plan".into())))

@@ -2,7 +2,7 @@
 //! outside every keep-out cone at every instant (`domain::clearance`, within
 //! [`CERTIFIED_GOAL_DEG`]) and meeting the target, or solved again until it does.
 
-use slew_lgl::{Mesh, SqpStatus};
+use slew_lgl::Mesh;
 
 use crate::domain::error::Result;
 use crate::domain::scenario::Scenario;
@@ -57,7 +57,7 @@ impl Passes<'_> {
             let rate_over = plan.rate_limit_usage.filter(|u| *u > 1.0 + RATE_TOLERANCE);
             let rate_kept = rate_over.is_none();
             if (clear && plan.verified && rate_kept)
-                || plan.status != SqpStatus::Converged
+                || !plan.status.solved()
                 || self.late()
                 || (clear && rate_kept && !finer_allowed)
             {
@@ -94,7 +94,7 @@ impl Passes<'_> {
                 (previous.mesh.clone(), "certified, tightened", true, false)
             };
             let outcome = self.solve(&mesh, name, &refining, &tightening, previous.tf, &sampled)?;
-            if outcome.solution.status != SqpStatus::Converged {
+            if !outcome.solution.status.solved() {
                 if widening && !cut {
                     straddled = true;
                     continue;
@@ -121,7 +121,7 @@ impl Passes<'_> {
                 label.to_string(),
                 clock,
             )?;
-            let better = |p: &Plan| (!p.feasible, p.status != SqpStatus::Converged);
+            let better = |p: &Plan| (!p.feasible, !p.status.solved());
             if widening && !next.feasible {
                 straddled = deepest_dip(&next) > STRADDLE_SHARE * worst;
             }

@@ -23,8 +23,17 @@ pub(super) fn findings(
                 s.final_attitude_error_deg, s.final_rate_error
             )
         };
-        match (s.status == "converged", s.feasible) {
+        let acceptable = s.status == "acceptable";
+        match (s.status == "converged" || acceptable, s.feasible) {
+            (true, true) if acceptable => out.push(format!(
+                "{} ended at the SQP's acceptable level (its last iterate within 100 times the KKT and violation tolerances) and flies: its tf is nearly, not strictly, proven optimal.",
+                s.label
+            )),
             (true, true) => {}
+            (true, false) if acceptable => out.push(format!(
+                "{} ended at the SQP's acceptable level but is not feasible: {why}.",
+                s.label
+            )),
             (true, false) => out.push(format!("{} converged but is not feasible: {why}.", s.label)),
             (false, true) => out.push(format!(
                 "{} did not converge (status {}); the plan kept flies (clear of every cone on the dense grid, verified by integration) but its tf is not proven optimal.",
@@ -45,7 +54,8 @@ pub(super) fn findings(
             ));
         }
     }
-    if f.status == "converged" && g.status == "converged" {
+    let solved = |s: &str| s == "converged" || s == "acceptable";
+    if solved(&f.status) && solved(&g.status) {
         let d = g.tf - f.tf;
         out.push(if d.abs() < 1e-4 * f.tf {
             format!("F and G reach the same tf ({:.4} {unit}).", f.tf)

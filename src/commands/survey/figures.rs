@@ -43,6 +43,9 @@ pub struct SurveySummary {
     pub statuses: std::collections::BTreeMap<String, usize>,
     /// Share of plans that converged and fly.
     pub converged_and_feasible: f64,
+    /// Share of plans that are solved (converged, or at the SQP's acceptable level:
+    /// `slew_lgl::SqpStatus::Acceptable`) and fly.
+    pub solved_and_feasible: f64,
     /// Share of plans that fly, converged or not.
     pub feasible: f64,
     /// Plans per execution kind.
@@ -71,10 +74,11 @@ pub struct SurveySummary {
     pub max_hamiltonian_error_converged: Option<Spread>,
     /// Slews whose tf was compared with a best known (`--exhaustive`, `--reference`).
     pub compared: usize,
-    /// Of those, the share whose plan converged, flies, and is within [`TF_WITHIN`] of the
-    /// best known tf (a slew no run converged on counts against it).
+    /// Of those, the share whose plan is solved (converged or acceptable), flies, and is
+    /// within [`TF_WITHIN`] of the best known tf (a slew no run converged on counts against
+    /// it).
     pub within_best: Option<f64>,
-    /// `tf / best - 1` over the compared plans that converged and fly.
+    /// `tf / best - 1` over the compared plans that are solved and fly.
     pub tf_gap: Option<Spread>,
 }
 
@@ -88,6 +92,7 @@ pub fn summarise(rows: &[SurveyRow]) -> SurveySummary {
         *executed.entry(r.executed.clone()).or_insert(0) += 1;
     }
     let converged = SqpStatus::Converged.name();
+    let acceptable = SqpStatus::Acceptable.name();
     let compared: Vec<&SurveyRow> = rows.iter().filter(|r| r.compared).collect();
     let figure = |f: &dyn Fn(&SurveyRow) -> Option<f64>| {
         Spread::of(&rows.iter().filter_map(f).collect::<Vec<_>>())
@@ -98,6 +103,11 @@ pub fn summarise(rows: &[SurveyRow]) -> SurveySummary {
         converged_and_feasible: rows
             .iter()
             .filter(|r| r.feasible && r.status == converged)
+            .count() as f64
+            / n,
+        solved_and_feasible: rows
+            .iter()
+            .filter(|r| r.feasible && (r.status == converged || r.status == acceptable))
             .count() as f64
             / n,
         feasible: rows.iter().filter(|r| r.feasible).count() as f64 / n,
@@ -175,12 +185,14 @@ pub fn markdown(s: &Survey) -> String {
     let m = &s.summary;
     let _ = writeln!(
         out,
-        "\n{} slews (seed {}, {} threads): {:.1} % converged and feasible, {:.1} % feasible; \
-         kept from no guess {}, from another of stage one's routes {}",
+        "\n{} slews (seed {}, {} threads): {:.1} % converged and feasible ({:.1} % with the \
+         acceptable level), {:.1} % feasible; kept from no guess {}, from another of stage \
+         one's routes {}",
         m.slews,
         s.seed,
         s.threads,
         100.0 * m.converged_and_feasible,
+        100.0 * m.solved_and_feasible,
         100.0 * m.feasible,
         m.from_no_guess,
         m.from_other_route

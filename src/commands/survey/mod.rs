@@ -124,8 +124,11 @@ fn row(
 ) -> SurveyRow {
     let compared = exhaustive.is_some() || reference.is_some();
     let (guess, plan) = (&planned.guess, &planned.plan);
+    // The best known tf comes from converged plans only (as the references' do); the gap is
+    // measured for every solved plan that flies, an acceptable one included.
     let own = (plan.feasible && plan.status == SqpStatus::Converged).then_some(plan.tf);
     let reference_tf = best_known(own, exhaustive.as_ref(), reference);
+    let gapped = (plan.feasible && plan.status.solved()).then_some(plan.tf);
     SurveyRow {
         file: file.to_string(),
         scenario: loaded.scenario.name.clone(),
@@ -157,7 +160,7 @@ fn row(
         route: plan.route.clone(),
         guess_routes: guess.routes.len(),
         routes: plan.routes.clone(),
-        tf_gap: own.zip(reference_tf).map(|(tf, best)| tf / best - 1.0),
+        tf_gap: gapped.zip(reference_tf).map(|(tf, best)| tf / best - 1.0),
         exhaustive,
         reference_tf,
         compared,

@@ -124,6 +124,15 @@ pub struct SqpSettings {
     pub feasibility_tolerance: f64,
     /// Largest KKT stationarity residual accepted at convergence. Default 1e-6.
     pub optimality_tolerance: f64,
+    /// The acceptable level ([`crate::SqpStatus::Acceptable`]): a solve that ends on its
+    /// iteration limit or a stall returns the last iterate whose QP stationarity estimate
+    /// was within this, and its violation within `acceptable_feasibility_tolerance`. Default
+    /// 1e-4, 100 times `optimality_tolerance`, IPOPT's ratio of `acceptable_tol` to `tol`.
+    /// Set it to `optimality_tolerance` to (nearly) turn the level off.
+    pub acceptable_optimality_tolerance: f64,
+    /// The violation half of the acceptable level. Default 1e-5, 100 times
+    /// `feasibility_tolerance`.
+    pub acceptable_feasibility_tolerance: f64,
     /// Hessian of the Lagrangian: `exact` (per-node blocks by differences of the analytic
     /// gradients, eigenvalues clipped) or `identity` (the adaptive proximal term alone, a
     /// damped sequential linear programming that converges linearly). Default `exact`.
@@ -221,6 +230,8 @@ impl Default for SqpSettings {
             max_iterations: 300,
             feasibility_tolerance: 1e-7,
             optimality_tolerance: 1e-6,
+            acceptable_optimality_tolerance: 1e-4,
+            acceptable_feasibility_tolerance: 1e-5,
             hessian: HessianKind::Exact,
             hessian_floor: 1e-6,
             curvature_weight: 0.03,
@@ -254,6 +265,28 @@ impl SqpSettings {
         }
         positive("feasibility_tolerance", self.feasibility_tolerance)?;
         positive("optimality_tolerance", self.optimality_tolerance)?;
+        let at_least = |name: &str, v: f64, strict: f64| {
+            if v.is_finite() && v >= strict {
+                Ok(())
+            } else {
+                Err(SettingsError::new(
+                    name,
+                    format!(
+                        "expected a finite number at least the strict tolerance {strict}, got {v}"
+                    ),
+                ))
+            }
+        };
+        at_least(
+            "acceptable_optimality_tolerance",
+            self.acceptable_optimality_tolerance,
+            self.optimality_tolerance,
+        )?;
+        at_least(
+            "acceptable_feasibility_tolerance",
+            self.acceptable_feasibility_tolerance,
+            self.feasibility_tolerance,
+        )?;
         positive("hessian_floor", self.hessian_floor)?;
         positive("qp_tolerance", self.qp_tolerance)?;
         if !(self.curvature_weight > 0.0 && self.curvature_weight <= 1.0) {

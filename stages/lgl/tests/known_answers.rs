@@ -308,6 +308,50 @@ fn a_time_limit_ends_the_solve_with_status_deadline() {
     assert_eq!(e.field, "time_limit");
 }
 
+/// Strict tolerances no iterate can meet (1e-15) leave the solve to its iteration limit; the
+/// last iterate at the acceptable level comes back instead of the last one, reported as such,
+/// and it is the optimum 2 sqrt 2 to about the acceptable tolerance. With the acceptable
+/// level at the strict tolerances the same solve ends `max_iterations`.
+#[test]
+fn a_solve_that_ends_on_its_limit_returns_its_last_acceptable_iterate() {
+    let (p, guess) = (rest_to_rest_over_two(), linear_guess(2.0));
+    let g = InitialGuess {
+        tf: 4.0,
+        at: &guess,
+    };
+    let unreachable = SqpSettings {
+        max_iterations: 60,
+        optimality_tolerance: 1e-15,
+        feasibility_tolerance: 1e-15,
+        ..SqpSettings::default()
+    };
+    let (s, info) = run(&p, &free(2, 8), &g, &unreachable);
+    assert_eq!(s.status, SqpStatus::Acceptable, "{:?}", info.log.last());
+    assert!(s.status.solved() && !SqpStatus::MaxIterations.solved());
+    assert!(info.kkt_residual <= unreachable.acceptable_optimality_tolerance);
+    assert!(info.max_violation <= unreachable.acceptable_feasibility_tolerance);
+    assert!(
+        (s.tf - 2.0 * 2f64.sqrt()).abs() < 1e-4,
+        "tf {} against 2 sqrt 2",
+        s.tf
+    );
+    let off = SqpSettings {
+        acceptable_optimality_tolerance: 1e-15,
+        acceptable_feasibility_tolerance: 1e-15,
+        ..unreachable.clone()
+    };
+    let (s, info) = run(&p, &free(2, 8), &g, &off);
+    assert_eq!(s.status, SqpStatus::MaxIterations);
+    assert_eq!(info.iterations, 60);
+    // An acceptable level stricter than the strict tolerance is a setup error naming it.
+    let bad = SqpSettings {
+        acceptable_optimality_tolerance: 1e-7,
+        ..SqpSettings::default()
+    };
+    let e = solve(&p, &free(2, 8), &g, &bad, &mut ()).unwrap_err();
+    assert_eq!(e.field, "acceptable_optimality_tolerance");
+}
+
 /// The double integrator of `rest_to_rest_over_two` with the end condition replaced by the
 /// linear one `x(tf) - v(tf) = 1` (both components free).
 struct ToALine(DoubleIntegrator);

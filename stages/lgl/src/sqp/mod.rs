@@ -129,6 +129,13 @@ enum Checkpoint {
     },
 }
 
+/// An iterate at the acceptable level: the point, the QP's duals there, its stationarity.
+struct AcceptablePoint {
+    z: Vec<f64>,
+    multipliers: Vec<f64>,
+    kkt: f64,
+}
+
 /// The SQP's state between iterations.
 pub struct Sqp<'a, P: OptimalControlProblem> {
     t: &'a Transcription<'a, P>,
@@ -153,6 +160,9 @@ pub struct Sqp<'a, P: OptimalControlProblem> {
     iteration: usize,
     qp_solves: usize,
     kkt: f64,
+    /// The last iterate at the acceptable level, returned if the solve ends without
+    /// converging ([`SqpStatus::Acceptable`]).
+    acceptable: Option<AcceptablePoint>,
     log: Vec<IterationLog>,
     /// When the solve began, for the time limit and the info.
     start: Instant,
@@ -182,6 +192,7 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
             iteration: 0,
             qp_solves: 0,
             kkt: f64::INFINITY,
+            acceptable: None,
             log: Vec::new(),
             start,
         }
@@ -334,6 +345,12 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
             }
             Some(status) => return Some(status),
             None => {}
+        }
+        if !elastic
+            && violation <= self.settings.acceptable_feasibility_tolerance
+            && self.kkt <= self.settings.acceptable_optimality_tolerance
+        {
+            self.remember_acceptable(&duals);
         }
         self.update_penalty(&duals);
         let (step, alpha, accepted) = self.search(&qp, step, elastic);
@@ -493,8 +510,37 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
         self.iteration += 1;
     }
 
-    /// The outcome at the last iterate.
+    /// Keeps the iterate, with the QP's duals and stationarity estimate at it, as the last
+    /// one at the acceptable level (buffers reused after the first).
+    fn remember_acceptable(&mut self, duals: &[f64]) {
+        match &mut self.acceptable {
+            Some(p) => {
+                p.z.copy_from_slice(&self.z);
+                p.multipliers.copy_from_slice(duals);
+                p.kkt = self.kkt;
+            }
+            None => {
+                self.acceptable = Some(AcceptablePoint {
+                    z: self.z.clone(),
+                    multipliers: duals.to_vec(),
+                    kkt: self.kkt,
+                })
+            }
+        }
+    }
+
+    /// The outcome at the last iterate, or at the last acceptable one when the solve ended
+    /// on its iteration limit or a stall.
     fn finish(mut self, status: SqpStatus) -> SqpOutcome {
+        let status = match (status, self.acceptable.take()) {
+            (SqpStatus::MaxIterations | SqpStatus::Stalled, Some(point)) => {
+                self.z = point.z;
+                self.multipliers = point.multipliers;
+                self.kkt = point.kkt;
+                SqpStatus::Acceptable
+            }
+            (status, _) => status,
+        };
         let t = self.t;
         t.assemble(&self.z, &mut self.eval, &mut |_| {});
         let max_violation = max_violation(&self.eval, t.path_rows);

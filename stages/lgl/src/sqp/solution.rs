@@ -17,6 +17,13 @@ use crate::transcription::Transcription;
 pub enum SqpStatus {
     /// KKT residual and constraint violation within the tolerances.
     Converged,
+    /// The iteration limit or a stall came first, but an iterate on the way met the
+    /// acceptable tolerances ([`crate::SqpSettings::acceptable_optimality_tolerance`] and
+    /// [`crate::SqpSettings::acceptable_feasibility_tolerance`]); the last such iterate is
+    /// returned. IPOPT's "solved to acceptable level": near a bang-bang optimum with a
+    /// pulse shorter than the mesh resolves, the steps wander along a direction without
+    /// curvature and the strict residual is never met, while tf has settled.
+    Acceptable,
     /// The iteration limit came first.
     MaxIterations,
     /// The linearised constraints stayed inconsistent: a (local) minimiser of infeasibility.
@@ -37,10 +44,17 @@ pub enum SqpStatus {
 }
 
 impl SqpStatus {
+    /// Converged, or acceptable: the solve ended at a point that meets the strict or the
+    /// acceptable tolerances. What a caller may treat as solved.
+    pub fn solved(self) -> bool {
+        matches!(self, Self::Converged | Self::Acceptable)
+    }
+
     /// The status as the plan files write it: `converged`, `max_iterations`, ...
     pub fn name(self) -> &'static str {
         match self {
             Self::Converged => "converged",
+            Self::Acceptable => "acceptable",
             Self::MaxIterations => "max_iterations",
             Self::Infeasible => "infeasible",
             Self::QpFailed => "qp_failed",
