@@ -380,7 +380,9 @@ fn a_plan_along_the_sun_cone_is_shot_onto_the_target_by_moving_its_joints() {
 #[test]
 fn a_switch_mesh_cut_short_is_read_again_and_the_next_one_converges() {
     // Case B's switch mesh takes 7 iterations from no guess; stopped after 3, the switches are
-    // read again from where it got to and the second switch mesh must finish the job.
+    // read again from where it got to and the second switch mesh must finish the job. Its
+    // strict-clearance segment cut then ends `acceptable` on its limit (3.06641): set aside,
+    // the widening after it converges 0.012 % slower, which is kept (strict.rs, `kept_index`).
     let (_, plan) = refined_from_no_guess(
         "refine-remesh",
         "case_b",

@@ -2,13 +2,13 @@
 //! outside every keep-out cone at every instant (`domain::clearance`, within
 //! [`CERTIFIED_GOAL_DEG`]) and meeting the target, or solved again until it does.
 
-use slew_lgl::Mesh;
+use slew_lgl::{Mesh, SqpStatus};
 
 use crate::domain::error::Result;
 use crate::domain::scenario::Scenario;
 use crate::domain::units::NormalisedSlew;
 use crate::stage_two::mesh::interpolated_intrusion_deg;
-use crate::stage_two::plan::{assemble_plan, Plan, CERTIFIED_GOAL_DEG, RATE_TOLERANCE};
+use crate::stage_two::plan::{assemble_plan, kept_index, Plan, CERTIFIED_GOAL_DEG, RATE_TOLERANCE};
 use crate::stage_two::refine::{refining, Attempt, Passes};
 use crate::stage_two::settings::LglSettings;
 
@@ -25,7 +25,9 @@ impl Passes<'_> {
     /// executed rate above the limit by more than [`RATE_TOLERANCE`] holds the limit lower by
     /// the overshoot in the same solve ("certified, rate tightened" when nothing else is
     /// wrong). The plan kept is the last one whose clearance is proven, else the best of
-    /// those made.
+    /// those made; a pass that ends `acceptable` is set aside (if it flies) and the passes go
+    /// on as for an unconverged one, and the set-aside plan is kept only where [`kept_index`]
+    /// prefers it (no converged plan that flies within its 0.1 %).
     pub(super) fn certified(
         &mut self,
         scenario: &Scenario,
@@ -42,6 +44,8 @@ impl Passes<'_> {
         // 0.084 deg after a widening). The next pass cuts that segment, once.
         let mut straddled = false;
         let mut cut = false;
+        // The fastest acceptable pass that flies (see below).
+        let mut set_aside: Option<Plan> = None;
         for _ in 0..settings.tightening_passes {
             let dips: Vec<f64> = plan
                 .cone_clearance_certified_deg
@@ -94,7 +98,25 @@ impl Passes<'_> {
                 (previous.mesh.clone(), "certified, tightened", true, false)
             };
             let outcome = self.solve(&mesh, name, &refining, &tightening, previous.tf, &sampled)?;
-            if !outcome.solution.status.solved() {
+            if outcome.solution.status == SqpStatus::Acceptable {
+                // Ended on its limit or a stall at the acceptable level: set aside if it
+                // flies, and the passes go on as for an unconverged one, after a converged
+                // plan ([`kept_index`] chooses). Case B with its switch mesh cut short: the
+                // cut ends acceptable after 100 iterations at 3.06641, the widening after it
+                // converges at 3.06651 (0.003 % slower).
+                let aside = assemble_plan(
+                    scenario,
+                    self.slew,
+                    outcome.clone(),
+                    settings,
+                    label.to_string(),
+                    clock,
+                )?;
+                if aside.feasible && !matches!(&set_aside, Some(a) if a.tf <= aside.tf) {
+                    set_aside = Some(aside);
+                }
+            }
+            if outcome.solution.status != SqpStatus::Converged {
                 if widening && !cut {
                     straddled = true;
                     continue;
@@ -130,6 +152,11 @@ impl Passes<'_> {
                 kept = attempt;
             } else {
                 break;
+            }
+        }
+        if let Some(aside) = set_aside {
+            if kept_index(&[(&plan, plan.feasible), (&aside, true)]) == Some(1) {
+                return Ok(aside);
             }
         }
         Ok(plan)
