@@ -100,10 +100,10 @@ impl Passes<'_> {
             let outcome = self.solve(&mesh, name, &refining, &tightening, previous.tf, &sampled)?;
             if outcome.solution.status == SqpStatus::Acceptable {
                 // Ended on its limit or a stall at the acceptable level: set aside if it
-                // flies, and the passes go on as for an unconverged one, after a converged
-                // plan ([`kept_index`] chooses). Case B with its switch mesh cut short: the
-                // cut ends acceptable after 100 iterations at 3.06641, the widening after it
-                // converges at 3.06651 (0.003 % slower).
+                // flies, and the passes go on as for an unconverged one, in search of a
+                // converged plan ([`kept_index`] chooses at the end). Case B with its switch
+                // mesh cut short: the cut ends acceptable after 100 iterations at 3.06641, the
+                // widening after it converges at 3.06679 (0.012 % slower, so it is kept).
                 let aside = assemble_plan(
                     scenario,
                     self.slew,
