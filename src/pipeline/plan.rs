@@ -82,12 +82,12 @@ pub fn plan(
     // where there is one (`kept_index`). (Corpus slew 88 kept the long way's converged
     // 32.97 s over the short way's 22.74 s flown at `max_iterations`, until that solve's last
     // acceptable iterate was kept: docs/survey.md.)
-    let converged_and_flew = |(o, _): &(Outcome, String)| match o {
+    let solved_and_flew = |(o, _): &(Outcome, String)| match o {
         Outcome::Finished(p) => p.feasible && p.status.solved(),
         Outcome::Explored { .. } => false,
     };
     let long_way_tried = starts.iter().any(|(_, name)| name == LONG_WAY);
-    if !plans.iter().any(converged_and_flew) && !long_way_tried {
+    if !plans.iter().any(solved_and_flew) && !long_way_tried {
         if deadline.is_some() {
             lgl.deadline_s = remaining(deadline, clock.elapsed().as_secs_f64());
         }

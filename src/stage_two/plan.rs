@@ -253,7 +253,7 @@ pub(crate) fn kept_index(plans: &[(&Plan, bool)]) -> Option<usize> {
 /// (corpus slew 13 kept a 75 s plan 120 deg from its target over 132 s ones that met it).
 pub(crate) fn preference(a: (&Plan, bool), b: (&Plan, bool)) -> std::cmp::Ordering {
     let ((pa, a_flies), (pb, b_flies)) = (a, b);
-    let unconverged = |p: &Plan| !p.status.solved();
+    let unsolved = |p: &Plan| !p.status.solved();
     let grounded = !a_flies && !b_flies;
     (!a_flies)
         .cmp(&!b_flies)
@@ -264,7 +264,7 @@ pub(crate) fn preference(a: (&Plan, bool), b: (&Plan, bool)) -> std::cmp::Orderi
                 std::cmp::Ordering::Equal
             }
         })
-        .then(unconverged(pa).cmp(&unconverged(pb)))
+        .then(unsolved(pa).cmp(&unsolved(pb)))
         .then_with(|| {
             if grounded {
                 pa.worst_intrusion_deg()

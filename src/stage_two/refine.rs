@@ -534,10 +534,10 @@ fn choose(
             p.verified && within(&p.cone_clearance_deg) && within(&p.cone_clearance_executed_deg)
         }
     };
-    let unconverged = |a: &Attempt| !a.outcome.solution.status.solved();
+    let unsolved = |a: &Attempt| !a.outcome.solution.status.solved();
     candidates.sort_by(|a, b| {
-        unconverged(a)
-            .cmp(&unconverged(b))
+        unsolved(a)
+            .cmp(&unsolved(b))
             .then(a.outcome.solution.tf.total_cmp(&b.outcome.solution.tf))
     });
     let mut plans = Vec::new();
@@ -545,8 +545,8 @@ fn choose(
     // The tf of the first acceptable plan that flies: converged ones up to
     // `CONVERGED_PREFERRED_WITHIN` slower are still looked at (`kept_index`).
     let mut acceptable_tf: Option<f64> = None;
+    let beyond = |tf: f64| tf * (1.0 + CONVERGED_PREFERRED_WITHIN);
     for c in candidates {
-        let beyond = |tf: f64| tf * (1.0 + CONVERGED_PREFERRED_WITHIN);
         if acceptable_tf.is_some_and(|tf| c.outcome.solution.tf > beyond(tf)) {
             break;
         }
