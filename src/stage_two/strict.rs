@@ -9,6 +9,7 @@ use crate::domain::scenario::Scenario;
 use crate::domain::units::NormalisedSlew;
 use crate::stage_two::mesh::interpolated_intrusion_deg;
 use crate::stage_two::plan::{assemble_plan, kept_index, Plan, CERTIFIED_GOAL_DEG, RATE_TOLERANCE};
+use crate::stage_two::problem::Tightening;
 use crate::stage_two::refine::{refining, Attempt, Passes};
 use crate::stage_two::settings::LglSettings;
 
@@ -46,6 +47,12 @@ impl Passes<'_> {
         let mut cut = false;
         // The fastest acceptable pass that flies (see below).
         let mut set_aside: Option<Plan> = None;
+        // Every solve made: its mesh, its tightening and the final time of the plan it
+        // started from. A cut that does not converge hands back to widening on the old mesh,
+        // and where the widening before the cut did not converge either, the kept plan has not
+        // moved: that widening would be the same solve again, from the same start, to the same
+        // end (the SQP is deterministic), so it is not made (corpus slew 19: 27 s of 139).
+        let mut made: Vec<(Mesh, Tightening, f64)> = Vec::new();
         for _ in 0..settings.tightening_passes {
             let dips: Vec<f64> = plan
                 .cone_clearance_certified_deg
@@ -97,6 +104,12 @@ impl Passes<'_> {
                 tightening.cones_deg = widened(&tightening.cones_deg, &dips);
                 (previous.mesh.clone(), "certified, tightened", true, false)
             };
+            let key = (mesh, tightening, previous.tf);
+            if made.contains(&key) {
+                break;
+            }
+            made.push(key.clone());
+            let (mesh, tightening, _) = key;
             let outcome = self.solve(&mesh, name, &refining, &tightening, previous.tf, &sampled)?;
             if outcome.solution.status == SqpStatus::Acceptable {
                 // Ended on its limit or a stall at the acceptable level: set aside if it
