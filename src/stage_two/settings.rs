@@ -51,6 +51,12 @@ pub struct LglSettings {
     pub cone_margin_deg: f64,
     /// Solves allowed for tightening the cones after a dense-grid intrusion. Default 3.
     pub tightening_passes: usize,
+    /// The strict-clearance passes (`stage_two::strict`) end a solve `acceptable` after this
+    /// many iterates in a row at the acceptable level, in place of the SQP's own
+    /// `acceptable_iterations`; none (`null`): as the SQP's. These passes start from a plan
+    /// that is solved already and move it a little, and one that ends acceptable is set aside
+    /// and the passes go on (docs/survey.md). Default none.
+    pub strict_acceptable_iterations: Option<usize>,
     /// The dense check grid has this many times the nodes. Default 10.
     pub dense_factor: usize,
     /// Verification tolerance. Default 1e-10.
@@ -95,6 +101,7 @@ impl Default for LglSettings {
             refinement_max_iterations: 100,
             cone_margin_deg: 0.0,
             tightening_passes: 3,
+            strict_acceptable_iterations: None,
             dense_factor: 10,
             verify_tolerance: 1e-10,
             deadline_s: None,

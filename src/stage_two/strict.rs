@@ -38,7 +38,15 @@ impl Passes<'_> {
         label: &str,
         clock: std::time::Instant,
     ) -> Result<Plan> {
-        let refining = refining(settings);
+        let refining = {
+            let sqp = refining(settings);
+            slew_lgl::SqpSettings {
+                acceptable_iterations: settings
+                    .strict_acceptable_iterations
+                    .unwrap_or(sqp.acceptable_iterations),
+                ..sqp
+            }
+        };
         // A widening that did not converge, or left the dip as deep: the nodes either side of
         // the cone's edge hold the path out there and the segment's polynomial bends in
         // between them, however wide the cone (corpus slew 39's proven dip: 0.064 deg, then

@@ -133,6 +133,9 @@ pub struct SqpSettings {
     /// The violation half of the acceptable level. Default 1e-5, 100 times
     /// `feasibility_tolerance`.
     pub acceptable_feasibility_tolerance: f64,
+    /// End a solve `acceptable` once this many iterates in a row have been at the acceptable
+    /// level (IPOPT's `acceptable_iter`, whose default is 15); 0 never does. Default 0.
+    pub acceptable_iterations: usize,
     /// Hessian of the Lagrangian: `exact` (per-node blocks by differences of the analytic
     /// gradients, eigenvalues clipped) or `identity` (the adaptive proximal term alone, a
     /// damped sequential linear programming that converges linearly). Default `exact`.
@@ -232,6 +235,7 @@ impl Default for SqpSettings {
             optimality_tolerance: 1e-6,
             acceptable_optimality_tolerance: 1e-4,
             acceptable_feasibility_tolerance: 1e-5,
+            acceptable_iterations: 0,
             hessian: HessianKind::Exact,
             hessian_floor: 1e-6,
             curvature_weight: 0.03,

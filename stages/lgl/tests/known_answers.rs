@@ -308,6 +308,16 @@ fn a_time_limit_ends_the_solve_with_status_deadline() {
     assert_eq!(e.field, "time_limit");
 }
 
+/// Strict tolerances no iterate can meet (1e-15), and a limit of 60 iterations.
+fn unreachable_tolerances() -> SqpSettings {
+    SqpSettings {
+        max_iterations: 60,
+        optimality_tolerance: 1e-15,
+        feasibility_tolerance: 1e-15,
+        ..SqpSettings::default()
+    }
+}
+
 /// Strict tolerances no iterate can meet (1e-15) leave the solve to its iteration limit; the
 /// last iterate at the acceptable level comes back instead of the last one, reported as such,
 /// and it is the optimum 2 sqrt 2 to about the acceptable tolerance. With the acceptable
@@ -319,12 +329,7 @@ fn a_solve_that_ends_on_its_limit_returns_its_last_acceptable_iterate() {
         tf: 4.0,
         at: &guess,
     };
-    let unreachable = SqpSettings {
-        max_iterations: 60,
-        optimality_tolerance: 1e-15,
-        feasibility_tolerance: 1e-15,
-        ..SqpSettings::default()
-    };
+    let unreachable = unreachable_tolerances();
     let (s, info) = run(&p, &free(2, 8), &g, &unreachable);
     assert_eq!(s.status, SqpStatus::Acceptable, "{:?}", info.log.last());
     assert!(s.status.solved() && !SqpStatus::MaxIterations.solved());
@@ -350,6 +355,43 @@ fn a_solve_that_ends_on_its_limit_returns_its_last_acceptable_iterate() {
     };
     let e = solve(&p, &free(2, 8), &g, &bad, &mut ()).unwrap_err();
     assert_eq!(e.field, "acceptable_optimality_tolerance");
+}
+
+/// With `acceptable_iterations` the same unreachable solve ends `acceptable` as soon as that
+/// many iterates in a row are at the acceptable level (IPOPT's `acceptable_iter`), on the
+/// optimum to the same accuracy and well before its limit; every iterate before the last
+/// `acceptable_iterations` was outside the level, or the solve would have ended sooner.
+#[test]
+fn a_streak_of_acceptable_iterates_ends_the_solve_acceptable() {
+    let (p, guess) = (rest_to_rest_over_two(), linear_guess(2.0));
+    let g = InitialGuess {
+        tf: 4.0,
+        at: &guess,
+    };
+    let streak = SqpSettings {
+        acceptable_iterations: 5,
+        ..unreachable_tolerances()
+    };
+    let (s, info) = run(&p, &free(2, 8), &g, &streak);
+    assert_eq!(s.status, SqpStatus::Acceptable, "{:?}", info.log.last());
+    assert!(info.iterations < 60, "{} iterations", info.iterations);
+    assert!(info.kkt_residual <= streak.acceptable_optimality_tolerance);
+    assert!(info.max_violation <= streak.acceptable_feasibility_tolerance);
+    assert!(
+        (s.tf - 2.0 * 2f64.sqrt()).abs() < 1e-4,
+        "tf {} against 2 sqrt 2",
+        s.tf
+    );
+    // The iterates logged are those that stepped; the streak's last one ended the solve
+    // before its step, so the four before it are the log's last four, all acceptable.
+    let at_level = |e: &IterationLog| {
+        !e.elastic
+            && e.violation <= streak.acceptable_feasibility_tolerance
+            && e.kkt <= streak.acceptable_optimality_tolerance
+    };
+    let tail = info.log.len() - 4;
+    assert!(info.log[tail..].iter().all(at_level));
+    assert!(tail == 0 || !at_level(&info.log[tail - 1]));
 }
 
 /// The double integrator of `rest_to_rest_over_two` with the end condition replaced by the

@@ -157,6 +157,8 @@ pub struct Sqp<'a, P: OptimalControlProblem> {
     best_tf: f64,
     best_tf_iteration: usize,
     elastic_streak: usize,
+    /// Iterates in a row at the acceptable level (`SqpSettings::acceptable_iterations`).
+    acceptable_streak: usize,
     iteration: usize,
     qp_solves: usize,
     kkt: f64,
@@ -189,6 +191,7 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
             best_tf: f64::INFINITY,
             best_tf_iteration: 0,
             elastic_streak: 0,
+            acceptable_streak: 0,
             iteration: 0,
             qp_solves: 0,
             kkt: f64::INFINITY,
@@ -250,6 +253,10 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
                     Some(SqpStatus::Converged)
                 } else if self.elastic_streak >= INFEASIBLE_STREAK {
                     Some(SqpStatus::Infeasible)
+                } else if s.acceptable_iterations > 0
+                    && self.acceptable_streak >= s.acceptable_iterations
+                {
+                    Some(SqpStatus::Acceptable)
                 } else {
                     None
                 }
@@ -338,6 +345,15 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
             gain_after_projection,
         };
         self.elastic_streak = if stuck { self.elastic_streak + 1 } else { 0 };
+        let acceptable = !elastic
+            && violation <= self.settings.acceptable_feasibility_tolerance
+            && self.kkt <= self.settings.acceptable_optimality_tolerance;
+        if acceptable {
+            self.remember_acceptable(&duals);
+            self.acceptable_streak += 1;
+        } else {
+            self.acceptable_streak = 0;
+        }
         match self.terminate(&solved) {
             Some(SqpStatus::Converged) => {
                 self.multipliers = duals;
@@ -345,12 +361,6 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
             }
             Some(status) => return Some(status),
             None => {}
-        }
-        if !elastic
-            && violation <= self.settings.acceptable_feasibility_tolerance
-            && self.kkt <= self.settings.acceptable_optimality_tolerance
-        {
-            self.remember_acceptable(&duals);
         }
         self.update_penalty(&duals);
         let (step, alpha, accepted) = self.search(&qp, step, elastic);
@@ -533,7 +543,10 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
     /// on its iteration limit or a stall.
     fn finish(mut self, status: SqpStatus) -> SqpOutcome {
         let status = match (status, self.acceptable.take()) {
-            (SqpStatus::MaxIterations | SqpStatus::Stalled, Some(point)) => {
+            (
+                SqpStatus::MaxIterations | SqpStatus::Stalled | SqpStatus::Acceptable,
+                Some(point),
+            ) => {
                 self.z = point.z;
                 self.multipliers = point.multipliers;
                 self.kkt = point.kkt;
