@@ -17,12 +17,13 @@ impl Passes<'_> {
     /// Strict clearance: while the kept plan's command table is proven to enter a cone by more
     /// than [`CERTIFIED_GOAL_DEG`] somewhere between the nodes (`domain::clearance`), or its
     /// executed plan misses the target (not `verified`), solve again from it: a miss on a mesh
-    /// with twice the segments; where the dip is small, with that cone widened by a little more than the
-    /// dip ([`CERTIFIED_WIDENING`]); where it is large (the path cuts across the cone between two
-    /// nodes), on a mesh with twice the segments, so that nodes fall inside the cut. Where a
-    /// widening does not converge or leaves the dip more than half as deep
+    /// with twice the segments; where the dip is small, with that cone widened by a little more
+    /// than the dip ([`CERTIFIED_WIDENING`]); where it is large (the path cuts across the cone
+    /// between two nodes), on a mesh with twice the segments, so that nodes fall inside the
+    /// cut. Where a widening does not converge or leaves the dip more than half as deep
     /// ([`STRADDLE_SHARE`]), the segment holding the dip is cut in two once ([`split_at_dip`]);
-    /// a cut that does not converge hands back to widening on the old mesh. An
+    /// a cut that does not converge hands back to widening on the old mesh, unless that
+    /// widening would be a solve already made (the passes then end). An
     /// executed rate above the limit by more than [`RATE_TOLERANCE`] holds the limit lower by
     /// the overshoot in the same solve ("certified, rate tightened" when nothing else is
     /// wrong). The plan kept is the last one whose clearance is proven, else the best of

@@ -540,7 +540,7 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
     }
 
     /// The outcome at the last iterate, or at the last acceptable one when the solve ended
-    /// on its iteration limit or a stall.
+    /// on its iteration limit, a stall or a streak of acceptable iterates.
     fn finish(mut self, status: SqpStatus) -> SqpOutcome {
         let status = match (status, self.acceptable.take()) {
             (

@@ -20,9 +20,11 @@ pub enum SqpStatus {
     /// The iteration limit or a stall came first, but an iterate on the way met the
     /// acceptable tolerances ([`crate::SqpSettings::acceptable_optimality_tolerance`] and
     /// [`crate::SqpSettings::acceptable_feasibility_tolerance`]); the last such iterate is
-    /// returned. IPOPT's "solved to acceptable level": near a bang-bang optimum with a
-    /// pulse shorter than the mesh resolves, the steps wander along a direction without
-    /// curvature and the strict residual is never met, while tf has settled.
+    /// returned. Also the end of a streak of [`crate::SqpSettings::acceptable_iterations`]
+    /// such iterates in a row, where that is set. IPOPT's "solved to acceptable level": near
+    /// a bang-bang optimum with a pulse shorter than the mesh resolves, the steps wander along
+    /// a direction without curvature and the strict residual is never met, while tf has
+    /// settled.
     Acceptable,
     /// The iteration limit came first.
     MaxIterations,
