@@ -6,6 +6,7 @@
 
 pub mod catalogue;
 pub mod exhaustive;
+pub mod finishing;
 pub mod load;
 pub mod plan;
 pub mod race;

@@ -5,12 +5,13 @@
 use crate::domain::error::{Result, SlewError};
 use crate::domain::start::Start;
 use crate::domain::units::NormalisedSlew;
+use crate::pipeline::finishing::{in_turn, Board, Outcome};
 use crate::pipeline::load::{remaining, Loaded};
 use crate::pipeline::race::{Race, RaceRule};
 use crate::stage_one::{self, Budget};
 use crate::stage_two::plan::{kept_index, RouteTried};
 use crate::stage_two::start::long_way_start;
-use crate::stage_two::{eigenaxis_start, explore, finish, Explored};
+use crate::stage_two::{eigenaxis_start, explore};
 use slew_lgl::SqpStatus;
 
 /// One scenario planned as the pipeline plans it, before anything is written.
@@ -72,8 +73,7 @@ pub fn plan(
     }
     let refining = std::time::Instant::now();
     let long_shot = angle_deg < LONG_WAY_LONG_SHOT_BELOW_DEG;
-    let explored = explore_racing(scenario, &starts, &lgl, long_shot);
-    let (mut plans, mut failure) = finish_in_turn(scenario, &lgl, explored, &starts);
+    let (mut plans, mut failure) = explore_racing(scenario, &starts, &lgl, long_shot);
     // No start was solved and flew, and the long way round was not among them: it is tried
     // last, alone. Two cones that overlap across the short way leave no way past on it
     // (corpus slew 30, 96 deg: every short-way start converges threading between them, the
@@ -96,8 +96,7 @@ pub fn plan(
             scenario.name
         ));
         let last = vec![(long_way_start(&slew), LONG_WAY.to_string())];
-        let explored = explore_racing(scenario, &last, &lgl, false);
-        let (more, also) = finish_in_turn(scenario, &lgl, explored, &last);
+        let (more, also) = explore_racing(scenario, &last, &lgl, false);
         plans.extend(more);
         failure = failure.or(also);
     }
@@ -237,12 +236,18 @@ fn starts(
 /// Every start explored on its own thread, side by side in a [`Race`] (`lgl.race_ratio`):
 /// one thread per start rather than rayon's pool, since a start may wait for another. With
 /// `long_shot`, the long way round races under [`LONG_SHOT_RULE`] (where the race is on).
+/// Then each finished or left by the rule of turns (`pipeline::finishing`), a solved one's
+/// finish begun on its own thread as soon as it has explored. Returns every start's outcome
+/// with its name (in the order of `starts`; none for a start that failed) and the first
+/// error met.
 fn explore_racing(
     scenario: &crate::domain::scenario::Scenario,
     starts: &[(Start, String)],
     lgl: &crate::stage_two::LglSettings,
     long_shot: bool,
-) -> Vec<Result<Explored>> {
+) -> (Vec<(Outcome, String)>, Option<SlewError>) {
+    let slew = NormalisedSlew::new(scenario);
+    let board = Board::new(starts.len());
     let rule = lgl.race_ratio.map(|ratio| RaceRule {
         ratio,
         slack: lgl.race_slack_iterations,
@@ -261,7 +266,7 @@ fn explore_racing(
             .iter()
             .enumerate()
             .map(|(lane, (start, _))| {
-                let race = &race;
+                let (race, board, slew) = (&race, &board, &slew);
                 s.spawn(move || {
                     let mut runner = race.runner(lane);
                     let explored = explore(scenario, start, lgl, &mut runner);
@@ -269,17 +274,25 @@ fn explore_racing(
                         Ok(e) if e.solved() => Some(e.tf()),
                         _ => None,
                     });
-                    explored
+                    drop(runner);
+                    explored.map(|e| board.finish_early(lane, e, slew, lgl))
                 })
             })
             .collect();
-        running
+        let lanes = running
             .into_iter()
             .map(|r| {
                 r.join()
                     .unwrap_or_else(|_| Err(SlewError::Bug("a stage-two start panicked".into())))
             })
-            .collect()
+            .collect();
+        let (outcomes, failure) = in_turn(&slew, lgl, lanes);
+        let named = outcomes
+            .into_iter()
+            .zip(starts)
+            .filter_map(|(o, (_, name))| o.map(|o| (o, name.clone())))
+            .collect();
+        (named, failure)
     })
 }
 
@@ -289,80 +302,6 @@ fn rotation_angle_deg(slew: &NormalisedSlew) -> f64 {
     to_axis_angle(&multiply(&conjugate(&slew.initial), &slew.target))
         .1
         .to_degrees()
-}
-
-/// What became of one start: finished into a plan, or left after its first solves.
-enum Outcome {
-    Finished(Box<crate::stage_two::Plan>),
-    Explored {
-        status: SqpStatus,
-        tf: f64,
-        elapsed_s: f64,
-        iterations: usize,
-    },
-}
-
-/// The explored starts finished one at a time, the most promising first (solved before not,
-/// then the shortest): tightening the cones and the strict-clearance passes only make a plan
-/// slower, so once a finished plan is solved and feasible, a start whose explored
-/// time is no shorter cannot beat it and is left. Deterministic: no start's fate depends on
-/// another's timing. Returns every start's outcome (in the order of `starts`) and the first
-/// error met.
-fn finish_in_turn(
-    scenario: &crate::domain::scenario::Scenario,
-    lgl: &crate::stage_two::LglSettings,
-    explored: Vec<Result<Explored>>,
-    starts: &[(Start, String)],
-) -> (Vec<(Outcome, String)>, Option<SlewError>) {
-    let mut failure = None;
-    let mut slots: Vec<Option<Explored>> = Vec::new();
-    for e in explored {
-        match e {
-            Ok(e) => slots.push(Some(e)),
-            Err(e) => {
-                failure = failure.or(Some(e));
-                slots.push(None);
-            }
-        }
-    }
-    let mut order: Vec<usize> = (0..slots.len()).filter(|&i| slots[i].is_some()).collect();
-    let key = |e: &Explored| (!e.solved(), e.tf());
-    order.sort_by(|&a, &b| {
-        let (ea, eb) = (slots[a].as_ref().unwrap(), slots[b].as_ref().unwrap());
-        let (ka, kb) = (key(ea), key(eb));
-        ka.0.cmp(&kb.0).then(ka.1.total_cmp(&kb.1)).then(a.cmp(&b))
-    });
-    let mut outcomes: Vec<Option<Outcome>> = (0..slots.len()).map(|_| None).collect();
-    let mut best_done: Option<f64> = None;
-    for i in order {
-        let e = slots[i].take().expect("each start once");
-        let beaten = best_done.is_some_and(|tf| !e.solved() || e.tf() >= tf);
-        if beaten {
-            outcomes[i] = Some(Outcome::Explored {
-                status: e.status(),
-                tf: NormalisedSlew::new(scenario).scaling.to_time(e.tf()),
-                elapsed_s: e.elapsed_s(),
-                iterations: e.iterations(),
-            });
-            continue;
-        }
-        match finish(e, lgl, &mut ()) {
-            Ok(p) => {
-                if p.feasible && p.status.solved() {
-                    let tf = NormalisedSlew::new(scenario).scaling.from_time(p.tf);
-                    best_done = Some(best_done.map_or(tf, |b: f64| b.min(tf)));
-                }
-                outcomes[i] = Some(Outcome::Finished(Box::new(p)));
-            }
-            Err(e) => failure = failure.or(Some(e)),
-        }
-    }
-    let outcomes = outcomes
-        .into_iter()
-        .zip(starts)
-        .filter_map(|(o, (_, name))| o.map(|o| (o, name.clone())))
-        .collect();
-    (outcomes, failure)
 }
 
 /// The index of the plan to keep among the finished, by `stage_two::plan::kept_index` with
