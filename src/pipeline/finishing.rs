@@ -137,12 +137,11 @@ impl Board {
         slew: &NormalisedSlew,
         lgl: &LglSettings,
     ) -> Lane {
-        let turn = Turn::of(&explored, lane);
-        self.lock()[lane].turn = Some(turn);
-        if !turn.solved || self.left(lane) {
+        let summary = Summary::of(&explored, lane, slew);
+        self.lock()[lane].turn = Some(summary.turn);
+        if !summary.turn.solved || self.left(lane) {
             return Lane::Explored(explored);
         }
-        let summary = Summary::of(&explored, lane, slew);
         let mut watch = |_: &IterationLog| {
             if self.left(lane) {
                 Control::Stop

@@ -73,7 +73,7 @@ pub fn plan(
     }
     let refining = std::time::Instant::now();
     let long_shot = angle_deg < LONG_WAY_LONG_SHOT_BELOW_DEG;
-    let (mut plans, mut failure) = explore_racing(scenario, &starts, &lgl, long_shot);
+    let (mut plans, mut failure) = explore_and_finish(scenario, &starts, &lgl, long_shot);
     // No start was solved and flew, and the long way round was not among them: it is tried
     // last, alone. Two cones that overlap across the short way leave no way past on it
     // (corpus slew 30, 96 deg: every short-way start converges threading between them, the
@@ -96,7 +96,7 @@ pub fn plan(
             scenario.name
         ));
         let last = vec![(long_way_start(&slew), LONG_WAY.to_string())];
-        let (more, also) = explore_racing(scenario, &last, &lgl, false);
+        let (more, also) = explore_and_finish(scenario, &last, &lgl, false);
         plans.extend(more);
         failure = failure.or(also);
     }
@@ -240,7 +240,7 @@ fn starts(
 /// finish begun on its own thread as soon as it has explored. Returns every start's outcome
 /// with its name (in the order of `starts`; none for a start that failed) and the first
 /// error met.
-fn explore_racing(
+fn explore_and_finish(
     scenario: &crate::domain::scenario::Scenario,
     starts: &[(Start, String)],
     lgl: &crate::stage_two::LglSettings,
