@@ -122,8 +122,19 @@ pub struct SqpSettings {
     /// at convergence. Default 1e-7: as tight as clarabel's own accuracy lets the last steps
     /// achieve reliably.
     pub feasibility_tolerance: f64,
-    /// Largest KKT stationarity residual accepted at convergence. Default 1e-6.
+    /// Largest KKT stationarity residual accepted at convergence, times the multipliers'
+    /// scale when `scaled_optimality` is on. Default 1e-6.
     pub optimality_tolerance: f64,
+    /// Measure stationarity against the multipliers' size: the residual `grad f + J'y` is a
+    /// sum of terms of the size of `y`, so it is compared with the tolerance times
+    /// `max(1, |y|_inf)` (SNOPT divides its optimality measure by the multipliers' norm in
+    /// the same way). Both the converged and the acceptable level are scaled. Default `true`:
+    /// the costates of a slew's defects are 10 to 200 in normalised units, and an absolute
+    /// 1e-6 asks for a relative 1e-8, which the QPs' 1e-9 accuracy cannot give reliably; the
+    /// SQP then creeps along directions without curvature, lowering tf by 1e-8 of it an
+    /// iteration, until its iteration limit (corpus slew 19: three passes of 100 iterations,
+    /// docs/tuning.md).
+    pub scaled_optimality: bool,
     /// The acceptable level ([`crate::SqpStatus::Acceptable`]): a solve that ends on its
     /// iteration limit or a stall returns the last iterate whose QP stationarity estimate
     /// was within this, and its violation within `acceptable_feasibility_tolerance`. Default
@@ -233,6 +244,7 @@ impl Default for SqpSettings {
             max_iterations: 300,
             feasibility_tolerance: 1e-7,
             optimality_tolerance: 1e-6,
+            scaled_optimality: true,
             acceptable_optimality_tolerance: 1e-4,
             acceptable_feasibility_tolerance: 1e-5,
             acceptable_iterations: 0,

@@ -537,3 +537,41 @@ fn run_on(
     let out = solve(p, mesh, g, &SqpSettings::default(), &mut ()).expect("valid input");
     (out.solution, out.info)
 }
+
+/// The stationarity test scaled by the multipliers (`scaled_optimality`, the default) and the
+/// absolute one stop on the same optimum, 2 sqrt(d), to the strict tolerances' accuracy, over
+/// two distances 100 apart. The two solves follow the same iterates until the scaled test
+/// stops, but for the Newton projection, which the scaled test may try sooner; here the
+/// scaled solve needs no more iterations.
+#[test]
+fn the_stationarity_test_scaled_by_the_multipliers_stops_on_the_same_optimum() {
+    for distance in [2.0, 0.02] {
+        let p = DoubleIntegrator::rest_to_rest(distance);
+        let guess = p.linear_guess();
+        let g = InitialGuess {
+            tf: 2.0 * p.minimum_time(),
+            at: &guess,
+        };
+        let mut iterations = Vec::new();
+        for scaled_optimality in [false, true] {
+            let settings = SqpSettings {
+                scaled_optimality,
+                ..SqpSettings::default()
+            };
+            let (s, info) = run(&p, &free(2, 8), &g, &settings);
+            assert_eq!(s.status, SqpStatus::Converged, "{:?}", info.log.last());
+            // Tolerance: the feasibility tolerance 1e-7 on the defects moves tf by about as much.
+            let error = (s.tf - p.minimum_time()).abs() / p.minimum_time();
+            assert!(
+                error < 1e-6,
+                "d {distance}, scaled {scaled_optimality}: tf {}",
+                s.tf
+            );
+            iterations.push(info.iterations);
+        }
+        assert!(
+            iterations[1] <= iterations[0],
+            "d {distance}: {iterations:?}"
+        );
+    }
+}

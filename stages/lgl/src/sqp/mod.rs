@@ -162,6 +162,9 @@ pub struct Sqp<'a, P: OptimalControlProblem> {
     iteration: usize,
     qp_solves: usize,
     kkt: f64,
+    /// The scale of the stationarity tests at the last QP: `max(1, |y|_inf)` of its duals
+    /// with `SqpSettings::scaled_optimality`, else 1.
+    kkt_scale: f64,
     /// The last iterate at the acceptable level, returned if the solve ends without
     /// converging ([`SqpStatus::Acceptable`]).
     acceptable: Option<AcceptablePoint>,
@@ -195,9 +198,20 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
             iteration: 0,
             qp_solves: 0,
             kkt: f64::INFINITY,
+            kkt_scale: 1.0,
             acceptable: None,
             log: Vec::new(),
             start,
+        }
+    }
+
+    /// The factor on the stationarity tolerances for multipliers `y`: `max(1, |y|_inf)`
+    /// under `SqpSettings::scaled_optimality`, else 1.
+    fn scale(&self, y: &[f64]) -> f64 {
+        if self.settings.scaled_optimality {
+            infinity_norm(y).max(1.0)
+        } else {
+            1.0
         }
     }
 
@@ -222,7 +236,8 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
                 violation,
                 residual,
             } => {
-                if feasible(violation) && residual.is_some_and(|r| r <= s.optimality_tolerance) {
+                let optimal = |r: f64| r <= s.optimality_tolerance * self.scale(&self.multipliers);
+                if feasible(violation) && residual.is_some_and(optimal) {
                     Some(SqpStatus::Converged)
                 } else if s.stall_iterations > 0
                     && feasible(violation)
@@ -248,7 +263,8 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
                 if !elastic
                     && feasible(violation)
                     && settled
-                    && (self.kkt <= s.optimality_tolerance || step_size <= CONVERGED_STEP)
+                    && (self.kkt <= s.optimality_tolerance * self.kkt_scale
+                        || step_size <= CONVERGED_STEP)
                 {
                     Some(SqpStatus::Converged)
                 } else if self.elastic_streak >= INFEASIBLE_STREAK {
@@ -326,6 +342,9 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
         // Stationarity of the QP: P d + grad + A^T y = 0, so the NLP's KKT residual at z with
         // the QP's multipliers is |P d|.
         self.kkt = infinity_norm(&symmetric_product(&hessian, &step, t.variables()));
+        // An elastic QP's duals are slack prices (up to `elastic_penalty`), no measure of
+        // the multipliers' size.
+        self.kkt_scale = if elastic { 1.0 } else { self.scale(&duals) };
         let step_size = infinity_norm(&step);
         // Local infeasibility: the elastic QP cannot reduce the linearised l1 violation any
         // further (its slacks already carry all of the current violation), repeatedly.
@@ -347,7 +366,7 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
         self.elastic_streak = if stuck { self.elastic_streak + 1 } else { 0 };
         let acceptable = !elastic
             && violation <= self.settings.acceptable_feasibility_tolerance
-            && self.kkt <= self.settings.acceptable_optimality_tolerance;
+            && self.kkt <= self.settings.acceptable_optimality_tolerance * self.kkt_scale;
         if acceptable {
             self.remember_acceptable(&duals);
             self.acceptable_streak += 1;
@@ -396,8 +415,9 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
     /// are the multipliers a converged solve reports.
     fn projected(&mut self, violation: f64, residual: Option<f64>) -> (f64, Option<f64>) {
         let s = self.settings;
-        let stationary = residual.is_some_and(|r| r <= s.optimality_tolerance)
-            || self.kkt <= s.optimality_tolerance;
+        let stationary = residual
+            .is_some_and(|r| r <= s.optimality_tolerance * self.scale(&self.multipliers))
+            || self.kkt <= s.optimality_tolerance * self.kkt_scale;
         if s.projection_steps == 0
             || violation <= s.feasibility_tolerance
             || violation > PROJECTION_FROM
