@@ -129,17 +129,18 @@ pub struct SqpSettings {
     /// sum of terms of the size of `y`, so it is compared with the tolerance times
     /// `max(1, |y|_inf)` (SNOPT divides its optimality measure by the multipliers' norm in
     /// the same way). Both the converged and the acceptable level are scaled. Default `true`:
-    /// the costates of a slew's defects are 10 to 200 in normalised units, and an absolute
-    /// 1e-6 asks for a relative 1e-8, which the QPs' 1e-9 accuracy cannot give reliably; the
-    /// SQP then creeps along directions without curvature, lowering tf by 1e-8 of it an
-    /// iteration, until its iteration limit (corpus slew 19: three passes of 100 iterations,
-    /// docs/tuning.md).
+    /// the multipliers of a slew's defects are 2 to 200 in normalised units (32 at the median
+    /// over corpus slew 19's iterations), and an absolute 1e-6 asks for a relative 1e-8,
+    /// which the QPs' 1e-9 accuracy cannot give reliably; the SQP then creeps along
+    /// directions without curvature, lowering tf by 1e-8 of it an iteration, until its
+    /// iteration limit (corpus slew 19: three passes of 100 iterations, docs/tuning.md).
     pub scaled_optimality: bool,
     /// The acceptable level ([`crate::SqpStatus::Acceptable`]): a solve that ends on its
     /// iteration limit or a stall returns the last iterate whose QP stationarity estimate
-    /// was within this, and its violation within `acceptable_feasibility_tolerance`. Default
-    /// 1e-4, 100 times `optimality_tolerance`, IPOPT's ratio of `acceptable_tol` to `tol`.
-    /// Set it to `optimality_tolerance` to (nearly) turn the level off.
+    /// was within this (times the multipliers' scale, as `optimality_tolerance` is), and its
+    /// violation within `acceptable_feasibility_tolerance`. Default 1e-4, 100 times
+    /// `optimality_tolerance`, IPOPT's ratio of `acceptable_tol` to `tol`. Set it to
+    /// `optimality_tolerance` to (nearly) turn the level off.
     pub acceptable_optimality_tolerance: f64,
     /// The violation half of the acceptable level. Default 1e-5, 100 times
     /// `feasibility_tolerance`.
