@@ -327,6 +327,83 @@ fn case_b_goes_below_the_sun_and_flies_from_no_guess_and_from_the_swarm() {
 }
 
 #[test]
+fn refine_from_the_long_way_round_goes_the_long_way() {
+    // `slew refine --long-way` starts from the eigenaxis rotation the long way round, the
+    // pipeline's start `none, the long way`: the plan's route says so, and the short way's
+    // does not. A guess and the long way together are refused, as a usage error.
+    let dir = scratch("refine-long-way");
+    let plan_of = |name: &str, extra: &[&str]| {
+        let out = dir.join(name);
+        let mut args = vec!["refine", "fixtures/cases/case_a.json", "--quiet", "--out"];
+        args.push(out.to_str().unwrap());
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        assert!(o.status.success(), "{:?}", common::text(&o));
+        read_json(&out)
+    };
+    let long = plan_of("long.json", &["--long-way"]);
+    let short = plan_of("short.json", &[]);
+    let route = |p: &serde_json::Value| p["route"].as_str().unwrap().to_string();
+    assert!(route(&long).starts_with("long"), "{}", route(&long));
+    assert!(route(&short).starts_with("short"), "{}", route(&short));
+    assert_eq!(long["feasible"], true);
+    let both = run(&[
+        "refine",
+        "fixtures/cases/case_a.json",
+        "--long-way",
+        "--guess",
+        "g.json",
+    ]);
+    assert_eq!(both.status.code(), Some(2), "{:?}", common::text(&both));
+}
+
+#[test]
+fn a_uniform_mesh_plan_with_switches_inside_segments_is_shot_onto_the_target_by_its_joints() {
+    // Premise: corpus slew 063 from no guess converges on a uniform mesh (equal segments)
+    // whose torques switch inside segments, so the executed plan is the clipped interpolant;
+    // with the offsets and slopes alone (the joints moved only on a switch mesh) it missed
+    // the target by 0.3 deg on 12 segments and did not fly. With the joints moved too it
+    // must meet the target well inside the 0.01 deg the command table is held to.
+    let dir = scratch("refine-uniform-joints");
+    let out = dir.join("plan.json");
+    let o = run(&[
+        "refine",
+        "fixtures/corpus/slew_063.json",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    let plan = read_json(&out);
+    let durations: Vec<f64> = plan["segment_durations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d.as_f64().unwrap())
+        .collect();
+    let uniform = durations
+        .iter()
+        .all(|d| (d - durations[0]).abs() <= 1e-9 * durations[0]);
+    assert!(uniform, "premise: a uniform mesh, {durations:?}");
+    let executed = &plan["executed"];
+    assert_eq!(executed["kind"], "interpolant", "premise: {executed}");
+    let joints = executed["joints"]
+        .as_array()
+        .expect("joints moved by shooting");
+    assert_eq!(joints.len() + 1, durations.len());
+    assert_eq!(plan["status"], "converged");
+    assert_eq!(plan["feasible"], true, "{}", plan["verification"]);
+    let error = plan["verification"]["final_attitude_error_deg"]
+        .as_f64()
+        .unwrap();
+    assert!(error < 1e-3, "{}", plan["verification"]);
+    let table = plan["command_verification"]["final_attitude_error_deg"]
+        .as_f64()
+        .unwrap();
+    assert!(table <= 0.01, "{}", plan["command_verification"]);
+}
+
+#[test]
 fn a_plan_along_the_sun_cone_is_shot_onto_the_target_by_moving_its_joints() {
     // Premise: on a 4 x 13 first mesh case B from no guess ends on 3.0667, where the path
     // touches the Sun cone and one torque ramps beside the touch, so the executed plan is the

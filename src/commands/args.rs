@@ -115,8 +115,12 @@ pub enum Command {
         /// Scenario file (JSON).
         scenario: String,
         /// A guess written by `slew pso` (default: no guess).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "long_way")]
         guess: Option<String>,
+        /// Start from the eigenaxis rotation the long way round (360 deg minus the angle), as
+        /// the pipeline's start `none, the long way`, instead of the short way's.
+        #[arg(long)]
+        long_way: bool,
         /// Nodes per segment of the first mesh (default: the scenario's `lgl.nodes`).
         #[arg(long)]
         nodes: Option<usize>,

@@ -35,6 +35,7 @@ pub fn run() -> Result<()> {
         Command::Refine {
             scenario,
             guess,
+            long_way,
             nodes,
             segments,
             out,
@@ -44,6 +45,7 @@ pub fn run() -> Result<()> {
         } => refine::run(&refine::RefineArgs {
             scenario: &scenario,
             guess: guess.as_deref(),
+            long_way,
             nodes,
             segments,
             out: out.as_deref(),

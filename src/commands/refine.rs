@@ -4,6 +4,7 @@ use slew::domain::error::Result;
 use slew::domain::units::NormalisedSlew;
 use slew::stage_one::guess_file::load_guess;
 use slew::stage_two::refine;
+use slew::stage_two::start::long_way_start;
 
 use crate::report::progress::SqpLog;
 use crate::report::summary::plan_summary;
@@ -15,6 +16,8 @@ pub struct RefineArgs<'a> {
     pub scenario: &'a str,
     /// Guess file, if any.
     pub guess: Option<&'a str>,
+    /// Start from the eigenaxis rotation the long way round (no guess).
+    pub long_way: bool,
     /// First-mesh nodes per segment, over the scenario's.
     pub nodes: Option<usize>,
     /// First-mesh segments, over the scenario's.
@@ -46,6 +49,7 @@ pub fn run(a: &RefineArgs) -> Result<()> {
             guess.check_planned_for(path, &scenario)?;
             Some(guess.start(&NormalisedSlew::new(&scenario), path)?)
         }
+        None if a.long_way => Some(long_way_start(&NormalisedSlew::new(&scenario))),
         None => None,
     };
     let plan = if a.verbose {

@@ -77,11 +77,16 @@ fn switch_plan(
     }))
 }
 
-/// The interpolant with an offset and a slope per axis, and on a switch mesh its joints,
-/// shot onto the target. The interpolated arcs' levels and tilts, and where the arcs meet: an
-/// axis that is bang-bang throughout has no interpolated arc, so on a plan with an arc along a
-/// cone the levels alone leave fewer handles than the six end conditions, and the joints (the
-/// switch times, on a switch mesh) supply the rest.
+/// The interpolant with an offset and a slope per axis, and its joints, shot onto the
+/// target. The interpolated arcs' levels and tilts, and where the arcs meet: an axis that is
+/// bang-bang throughout has no interpolated arc, so on a plan with an arc along a cone the
+/// levels alone leave fewer handles than the six end conditions, and the joints (the switch
+/// times, on a switch mesh) supply the rest. On a uniform mesh too: a switch inside a segment
+/// is flown as that segment's clipped interpolant, a ramp whose timing the joints either side
+/// move, where an offset is clipped away at the limit (corpus slew 063: the eigenaxis start's
+/// plan converged on 12 segments and missed the target by 0.3 deg with the levels alone; with
+/// the joints, 6 segments fly it to 1e-5 deg). The command table carries the joints as
+/// flown, and the strict clearance is proven on that path.
 fn shot_interpolant(
     slew: &NormalisedSlew,
     s: &OcpSolution,
@@ -90,11 +95,8 @@ fn shot_interpolant(
 ) -> Result<ExecutedPlan> {
     let (tf, scaling) = (s.tf, slew.scaling);
     let joints = interpolant.joints();
-    let retimable = matches!(s.mesh.lengths, slew_lgl::SegmentLengths::Free { .. });
     let mut p0 = vec![0.0; 6];
-    if retimable {
-        p0.extend_from_slice(&joints);
-    }
+    p0.extend_from_slice(&joints);
     let shifted = |p: &[f64]| -> Box<dyn Fn(f64) -> Vector3 + '_> {
         let (offset, slope) = ([p[0], p[1], p[2]], [p[3], p[4], p[5]]);
         if p.len() > 6 {
