@@ -3,7 +3,8 @@
 //! left idle. The plan kept is the same bit for bit as finishing strictly one at a time.
 //!
 //! The rule of turns ([`in_turn`]): the explored starts are ordered solved before not, then
-//! the shortest final time (ties to the earlier start). Tightening the cones and the
+//! the shortest final time (ties to the earlier start), a converged one's ranked 0.1 % shorter
+//! as `kept_index` prefers it ([`ranked_tf`]). Tightening the cones and the
 //! strict-clearance passes only make a plan slower, so once a finished plan is solved and
 //! feasible, a later start in that order whose explored time is no shorter cannot beat it and
 //! is left unfinished. No start's fate depends on another's timing.
@@ -32,6 +33,7 @@ use std::sync::Mutex;
 
 use crate::domain::error::{Result, SlewError};
 use crate::domain::units::NormalisedSlew;
+use crate::stage_two::plan::CONVERGED_PREFERRED_WITHIN;
 use crate::stage_two::{finish, Explored, LglSettings, Plan};
 use slew_lgl::{Control, IterationLog, SqpStatus};
 
@@ -52,8 +54,23 @@ pub enum Outcome {
     },
 }
 
+/// The final time by which starts and plans are ranked in turn: a converged one's divided by
+/// `1 + CONVERGED_PREFERRED_WITHIN`, so that the rule of turns prefers as `kept_index` does
+/// (the fastest plan kept, but a converged one over an acceptable one up to 0.1 % faster:
+/// the plan kept is the least of these ranked times). Ranked by the plain time, corpus slew
+/// 035's eigenaxis start, explored converged at the same 243.525 s as the guess's acceptable
+/// plan, was left unfinished and the acceptable plan kept. The proof below holds for any
+/// scalar the order and the bar share.
+fn ranked_tf(tf: f64, status: SqpStatus) -> f64 {
+    if status == SqpStatus::Converged {
+        tf / (1.0 + CONVERGED_PREFERRED_WITHIN)
+    } else {
+        tf
+    }
+}
+
 /// A start's place in the order of turns: solved before not, then the shortest explored
-/// final time (normalised), then the earlier start.
+/// final time (normalised, ranked by [`ranked_tf`]), then the earlier start.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Turn {
     solved: bool,
@@ -65,7 +82,7 @@ impl Turn {
     fn of(explored: &Explored, lane: usize) -> Self {
         Self {
             solved: explored.solved(),
-            tf: explored.tf(),
+            tf: ranked_tf(explored.tf(), explored.status()),
             lane,
         }
     }
@@ -157,7 +174,7 @@ impl Board {
         }
         if let Ok(p) = &finished {
             if p.feasible && p.status.solved() {
-                self.lock()[lane].flew_tf = Some(slew.scaling.from_time(p.tf));
+                self.lock()[lane].flew_tf = Some(ranked_tf(slew.scaling.from_time(p.tf), p.status));
             }
         }
         Lane::Finished(summary, finished)
@@ -262,7 +279,7 @@ pub fn in_turn(
         match finished {
             Ok(p) => {
                 if p.feasible && p.status.solved() {
-                    let tf = slew.scaling.from_time(p.tf);
+                    let tf = ranked_tf(slew.scaling.from_time(p.tf), p.status);
                     best_done = Some(best_done.map_or(tf, |b: f64| b.min(tf)));
                 }
                 outcomes[i] = Some(Outcome::Finished(Box::new(p)));
@@ -295,6 +312,21 @@ mod tests {
         assert!(turn(true, 2.0, 1).left_by(2.0));
         assert!(turn(false, 1.0, 1).left_by(2.0));
         assert!(!turn(true, 1.9, 1).left_by(2.0));
+    }
+
+    #[test]
+    fn a_converged_start_within_the_preference_of_an_acceptable_plan_is_finished() {
+        // `kept_index` keeps a converged plan over an acceptable one up to 0.1 % faster, so a
+        // converged start explored at the acceptable plan's time (or 0.05 % slower) is not
+        // left by it, and one 0.2 % slower is; between converged ones the plain times rank.
+        let converged = |tf: f64, lane| turn(true, ranked_tf(tf, SqpStatus::Converged), lane);
+        let acceptable = ranked_tf(2.0, SqpStatus::Acceptable);
+        assert!(!converged(2.0, 1).left_by(acceptable));
+        assert!(!converged(2.001, 1).left_by(acceptable));
+        assert!(converged(2.004, 1).left_by(acceptable));
+        assert!(converged(2.0, 1).left_by(ranked_tf(2.0, SqpStatus::Converged)));
+        // An acceptable start is ranked after a converged one at the same time.
+        assert!(converged(2.0, 1).before(&turn(true, acceptable, 0)));
     }
 
     #[test]
