@@ -110,6 +110,21 @@ impl LglRule {
         self.nodes.is_empty()
     }
 
+    /// The unit left null vector of the differentiation matrix, `v' D = 0`:
+    /// `v_k = w_k P_N(tau_k) = 2 / (N (N + 1) P_N(tau_k))`, normalised. For every polynomial `p`
+    /// of degree at most N, `sum_k v_k p'(tau_k)` is the LGL quadrature of `P_N p'`, exact
+    /// (degree at most 2N - 1) and zero (`P_N` is orthogonal to every polynomial of lower degree).
+    /// It is why the defects of a short segment are nearly dependent (`sqp::recombine`).
+    pub fn left_null_vector(&self) -> Vec<f64> {
+        let norm = self
+            .inverse_legendre
+            .iter()
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt();
+        self.inverse_legendre.iter().map(|v| v / norm).collect()
+    }
+
     /// Entry `(k, l)` of the differentiation matrix.
     pub fn d(&self, k: usize, l: usize) -> f64 {
         self.differentiation[k * self.len() + l]
@@ -137,6 +152,26 @@ impl LglRule {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `v' D = 0` to round-off, for rules of 2 to 31 nodes.
+    #[test]
+    fn the_left_null_vector_annihilates_the_differentiation_matrix() {
+        for n in [1, 2, 3, 7, 12, 30] {
+            let r = LglRule::new(n);
+            let v = r.left_null_vector();
+            let count = r.len();
+            assert!((v.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-14);
+            let largest = r.differentiation.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+            for l in 0..count {
+                let s: f64 = (0..count).map(|k| v[k] * r.d(k, l)).sum();
+                // Round-off: count terms of size up to `largest`.
+                assert!(
+                    s.abs() <= 1e-13 * largest * count as f64,
+                    "n {n} column {l}: {s}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn small_rules_match_closed_forms() {

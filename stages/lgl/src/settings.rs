@@ -200,6 +200,12 @@ pub struct SqpSettings {
     /// 1e-3; 0 never projects. Default 3: each squares the violation, so three take 1e-3 to
     /// below the 1e-7 tolerance (docs/tuning.md).
     pub projection_steps: usize,
+    /// Each segment's defects at one node replaced by the recombined defect
+    /// `-sum_l v_l f(X_l, U_l) = 0` (`v` the left null vector of `D`: the transcription's
+    /// module docs, docs/method.md section 4), so that a short segment's rows are not nearly
+    /// dependent. Default off: on the corpus it cut stage two's time by a fifth, but fewer
+    /// plans converged (186 against 192) and two slews lost their best route (docs/tuning.md).
+    pub recombined_defects: bool,
     /// A wall-clock limit on the solve, seconds: checked before each iteration, after which
     /// the solve ends with status `deadline` and its current iterate. None unless set; a
     /// solve with a limit is no longer the same on every machine.
@@ -259,6 +265,7 @@ impl Default for SqpSettings {
             qp_refinement: QpRefinement::Never,
             qp_tolerance: 1e-9,
             projection_steps: 3,
+            recombined_defects: false,
             time_limit: None,
         }
     }

@@ -3,10 +3,29 @@
 //! Variables `z = [X, U, T]`: states at the state nodes (segments share their joint node, so
 //! states are continuous), controls at every node of every segment (a control may jump at a
 //! joint, which is where a bang-bang switch belongs), and each segment's duration `T_k`
-//! (`tf = sum T_k`). Defects at node i of segment k: `sum_l D_il X_l - (T_k / 2) f(X_i, U_i)`.
+//! (`tf = sum T_k`). Defects at node i of segment k: `sum_l D_il X_l - (T_k / 2) f(X_i, U_i)`;
+//! with recombined defects (`SqpSettings::recombined_defects`), at one node of each segment,
+//! the pivot, the row is replaced by the recombined defect `-sum_i v_i f(X_i, U_i)`, with `v`
+//! the left null vector of `D`.
+//!
+//! Why the recombined defect: `v' D = 0`, so `v'` times the segment's defects of one state
+//! component is `-(T_k / 2) v' f`, of order `T_k` where every row is of order 1 to `N^2`: the
+//! defects of a short segment are nearly dependent. On a switch mesh some arcs are short and
+//! the equality rows' smallest singular value falls to 4e-7 of their largest (corpus slew 95's
+//! first switch mesh, 11 segments; 4e-4 on its uniform first mesh). Clarabel's static
+//! regularisation (1e-8) then bounds how well a QP meets the rows: its primal residual stalls
+//! near 5e-9 while the rest converges, and it creeps for 40 to 200 interior-point iterations
+//! to end `AlmostSolved` at a step that violates the linearised rows by 2e-8 to 2e-7 in exactly
+//! those directions. Dividing the combination by `T_k / 2` gives a row of order 1 whatever
+//! the segment's length, and the set of rows is equivalent (the pivot's `v_p` is the largest
+//! entry of `v`, so the change of rows is invertible; `T_k > 0`). The multipliers of these
+//! rows are mapped to those of the plain defects, which the costates and the Hessian read
+//! ([`Transcription::defect_multipliers`]).
 //!
 //! The Jacobian's pattern is built once by the same routine that later fills its values, so
 //! the two can never disagree; values are written in place into a fixed triplet list.
+
+use std::borrow::Cow;
 
 use crate::nodes::LglRule;
 use crate::problem::{OptimalControlProblem, ProblemBounds};
@@ -30,6 +49,11 @@ pub struct Transcription<'a, P: OptimalControlProblem> {
     /// Which path rows the problem says are convex (asked once: the Hessian weights them apart).
     pub(crate) convex_path_rows: Vec<bool>,
     pub(crate) rules: Vec<LglRule>,
+    /// With recombined defects, each segment's pivot node (the largest entry of `v`), else
+    /// none; and `v`, its rule's unit left null vector (`LglRule::left_null_vector`) (module
+    /// docs).
+    pivots: Option<Vec<usize>>,
+    null_vectors: Vec<Vec<f64>>,
     /// First state node and first control node of each segment.
     pub(crate) state_offset: Vec<usize>,
     pub(crate) control_offset: Vec<usize>,
@@ -64,8 +88,9 @@ pub struct Evaluation {
 }
 
 impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
-    /// Transcribes `problem` on `mesh` (which must be valid).
-    pub fn new(problem: &'a P, mesh: &Mesh) -> Self {
+    /// Transcribes `problem` on `mesh` (which must be valid), with one recombined defect per
+    /// segment and state component where `recombined` (module docs), else every defect plain.
+    pub fn new(problem: &'a P, mesh: &Mesh, recombined: bool) -> Self {
         let (nx, nu, np) = (
             problem.state_dim(),
             problem.control_dim(),
@@ -81,6 +106,17 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
             s += n;
             c += n + 1;
         }
+        let null_vectors: Vec<Vec<f64>> = rules.iter().map(LglRule::left_null_vector).collect();
+        let pivots = recombined.then(|| {
+            null_vectors
+                .iter()
+                .map(|v| {
+                    (0..v.len())
+                        .max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()))
+                        .unwrap_or(0)
+                })
+                .collect()
+        });
         let bounds = problem.bounds();
         let mut t = Self {
             problem,
@@ -89,6 +125,8 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
             np,
             convex_path_rows: (0..np).map(|p| problem.path_row_is_convex(p)).collect(),
             rules,
+            pivots,
+            null_vectors,
             state_offset,
             control_offset,
             state_nodes: s + 1,
@@ -273,44 +311,106 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
         debug_assert!(equality_rows == rows.eval.equality.len());
     }
 
-    /// Defects at every node of every segment: `sum_l D_il X_l - (T_k / 2) f(X_i, U_i)`.
+    /// Defects at every node of every segment: `sum_l D_il X_l - (T_k / 2) f(X_i, U_i)`, and
+    /// at each segment's pivot node the recombined defect `-sum_l v_l f(X_l, U_l)` (module docs).
     fn defects(&self, z: &[f64], rows: &mut Rows) {
         let (nx, nu) = (self.nx, self.nu);
-        let mut f = vec![0.0; nx];
-        let mut fx = vec![0.0; nx * nx];
-        let mut fu = vec![0.0; nx * nu];
+        let (mut f, mut fx, mut fu) = (Vec::new(), Vec::new(), Vec::new());
         for k in 0..self.segments() {
             let rule = &self.rules[k];
             let n = rule.len();
             let half = 0.5 * z[self.t_index(k)];
+            // The dynamics and their Jacobians at every node of the segment, which the pivot's
+            // row needs all of.
+            f.resize(n * nx, 0.0);
+            fx.resize(n * nx * nx, 0.0);
+            fu.resize(n * nx * nu, 0.0);
             for i in 0..n {
                 let s = self.state_node(k, i);
                 let c = self.control_node(k, i);
                 let x = &z[self.x_index(s, 0)..self.x_index(s, 0) + nx];
                 let u = &z[self.u_index(c, 0)..self.u_index(c, 0) + nu];
-                self.problem.dynamics(x, u, &mut f);
-                self.problem.dynamics_jacobian(x, u, &mut fx, &mut fu);
+                self.problem.dynamics(x, u, &mut f[i * nx..(i + 1) * nx]);
+                self.problem.dynamics_jacobian(
+                    x,
+                    u,
+                    &mut fx[i * nx * nx..(i + 1) * nx * nx],
+                    &mut fu[i * nx * nu..(i + 1) * nx * nu],
+                );
+            }
+            let v = &self.null_vectors[k];
+            for i in 0..n {
+                let s = self.state_node(k, i);
+                let c = self.control_node(k, i);
+                let (fi, fxi, fui) = (
+                    &f[i * nx..(i + 1) * nx],
+                    &fx[i * nx * nx..(i + 1) * nx * nx],
+                    &fu[i * nx * nu..(i + 1) * nx * nu],
+                );
+                let pivot = self.pivots.as_ref().is_some_and(|p| p[k] == i);
                 for j in 0..nx {
-                    let mut value = -half * f[j];
+                    if pivot {
+                        let mut value = 0.0;
+                        for l in 0..n {
+                            value -= v[l] * f[l * nx + j];
+                            let (sl, cl) = (self.state_node(k, l), self.control_node(k, l));
+                            for m in 0..nx {
+                                rows.emit(self.x_index(sl, m), -v[l] * fx[(l * nx + j) * nx + m]);
+                            }
+                            for m in 0..nu {
+                                rows.emit(self.u_index(cl, m), -v[l] * fu[(l * nx + j) * nu + m]);
+                            }
+                        }
+                        rows.equality(value);
+                        continue;
+                    }
+                    let mut value = -half * fi[j];
                     for l in 0..n {
                         let d = rule.d(i, l);
                         value += d * z[self.x_index(self.state_node(k, l), j)];
-                        let extra = if l == i { -half * fx[j * nx + j] } else { 0.0 };
+                        let extra = if l == i { -half * fxi[j * nx + j] } else { 0.0 };
                         rows.emit(self.x_index(self.state_node(k, l), j), d + extra);
                     }
                     for m in 0..nx {
                         if m != j {
-                            rows.emit(self.x_index(s, m), -half * fx[j * nx + m]);
+                            rows.emit(self.x_index(s, m), -half * fxi[j * nx + m]);
                         }
                     }
                     for m in 0..nu {
-                        rows.emit(self.u_index(c, m), -half * fu[j * nu + m]);
+                        rows.emit(self.u_index(c, m), -half * fui[j * nu + m]);
                     }
-                    rows.emit(self.t_index(k), -0.5 * f[j]);
+                    rows.emit(self.t_index(k), -0.5 * fi[j]);
                     rows.equality(value);
                 }
             }
         }
+    }
+
+    /// The multipliers `y` of the rows as transcribed, with those of the defects mapped to the
+    /// plain defects' (every node's `sum_l D_il X_l - (T_k / 2) f`), which the covector mapping
+    /// and the Hessian's per-node blocks read. The recombined row is `(2 / T_k) v'` times the
+    /// plain defects, so its multiplier `y_p` adds `(2 / T_k) v_i y_p` to node `i`'s (the
+    /// pivot's own plain defect is not a row, so it gets that alone). The Lagrangian is the
+    /// same either way.
+    pub(crate) fn defect_multipliers<'y>(&self, z: &[f64], y: &'y [f64]) -> Cow<'y, [f64]> {
+        let Some(pivots) = &self.pivots else {
+            return Cow::Borrowed(y);
+        };
+        let nx = self.nx;
+        let mut out = y.to_vec();
+        for k in 0..self.segments() {
+            let factor = 2.0 / z[self.t_index(k)];
+            let v = &self.null_vectors[k];
+            let row = |i: usize, j: usize| self.control_node(k, i) * nx + j;
+            for j in 0..nx {
+                let at_pivot = y[row(pivots[k], j)];
+                out[row(pivots[k], j)] = 0.0;
+                for (i, vi) in v.iter().enumerate() {
+                    out[row(i, j)] += factor * vi * at_pivot;
+                }
+            }
+        }
+        Cow::Owned(out)
     }
 
     /// Fixed fractions: `T_k - h_k sum T = 0` for all but the last segment.
@@ -457,5 +557,196 @@ impl Rows<'_, '_> {
     fn inequality(&mut self, value: f64) {
         self.eval.inequality.push(value);
         self.row += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::DMatrix;
+
+    use super::*;
+    use crate::problem::ProblemBounds;
+    use crate::test_problems::DoubleIntegrator;
+
+    /// A pendulum with a torque, `theta'' = -sin(theta) + u theta'`: nonlinear in the state
+    /// and in the control, so every Jacobian entry of the defects moves with the point.
+    struct Pendulum;
+
+    impl OptimalControlProblem for Pendulum {
+        fn state_dim(&self) -> usize {
+            2
+        }
+        fn control_dim(&self) -> usize {
+            1
+        }
+        fn dynamics(&self, x: &[f64], u: &[f64], f: &mut [f64]) {
+            f[0] = x[1];
+            f[1] = -x[0].sin() + u[0] * x[1];
+        }
+        fn dynamics_jacobian(&self, x: &[f64], u: &[f64], fx: &mut [f64], fu: &mut [f64]) {
+            fx.copy_from_slice(&[0.0, 1.0, -x[0].cos(), u[0]]);
+            fu.copy_from_slice(&[0.0, x[1]]);
+        }
+        /// The double integrator's box and ends: rest to rest over 1.
+        fn bounds(&self) -> ProblemBounds {
+            DoubleIntegrator::rest_to_rest(1.0).bounds()
+        }
+    }
+
+    /// Three segments over 2.5 time units, the first `share` of it, at a point where nothing
+    /// is zero, transcribed with recombined defects and evaluated there.
+    fn short_first_segment(share: f64) -> (Transcription<'static, Pendulum>, Vec<f64>, Evaluation) {
+        let fractions = [share, 0.5 * (1.0 - share), 0.5 * (1.0 - share)];
+        let mesh = Mesh {
+            degrees: vec![5, 4, 6],
+            lengths: SegmentLengths::Free {
+                min_fraction: 1e-7,
+                initial: fractions.to_vec(),
+            },
+        };
+        let t = Transcription::new(&Pendulum, &mesh, true);
+        let mut z: Vec<f64> = (0..t.variables())
+            .map(|i| 0.3 + 0.5 * ((i as f64) * 0.37).sin())
+            .collect();
+        for (k, fraction) in fractions.iter().enumerate() {
+            z[t.t_index(k)] = 2.5 * fraction;
+        }
+        let mut eval = Evaluation::default();
+        t.assemble(&z, &mut eval, &mut |_| {});
+        (t, z, eval)
+    }
+
+    fn dense(t: &Transcription<Pendulum>, jacobian: &[f64], rows: usize) -> DMatrix<f64> {
+        let mut a = DMatrix::zeros(rows, t.variables());
+        for (e, &v) in t.entries.iter().zip(jacobian) {
+            if e.row < rows {
+                a[(e.row, e.col)] += v;
+            }
+        }
+        a
+    }
+
+    /// Every Jacobian entry, the recombined defects' included, against central differences
+    /// of the constraint values. Tolerance: the differences' error, `h^2` times third
+    /// derivatives of order 1 plus rounding `1e-16 / h`, with `h = 1e-6`: below 1e-8.
+    #[test]
+    fn the_jacobian_matches_central_differences() {
+        let (t, z, eval) = short_first_segment(0.002);
+        let rows = t.equality_rows + t.inequality_rows;
+        let analytic = dense(&t, &eval.jacobian, rows);
+        let values = |z: &[f64]| {
+            let mut e = Evaluation::default();
+            t.assemble(z, &mut e, &mut |_| {});
+            [e.equality, e.inequality].concat()
+        };
+        let h = 1e-6;
+        let mut worst = 0.0f64;
+        for col in 0..t.variables() {
+            let (mut up, mut down) = (z.clone(), z.clone());
+            up[col] += h;
+            down[col] -= h;
+            let (fu, fd) = (values(&up), values(&down));
+            for row in 0..rows {
+                let numeric = (fu[row] - fd[row]) / (2.0 * h);
+                worst = worst.max((numeric - analytic[(row, col)]).abs());
+            }
+        }
+        assert!(worst < 1e-8, "largest difference {worst:e}");
+    }
+
+    /// The smallest singular value of the first segment's defect rows, plain (every node's
+    /// `D X - (T / 2) f`) or as transcribed (the pivot's rows recombined).
+    fn first_segment_smallest_singular_value(share: f64, recombined: bool) -> f64 {
+        let (t, z, eval) = short_first_segment(share);
+        let nx = t.nx;
+        let rows = t.rules[0].len() * nx;
+        let mut a = dense(&t, &eval.jacobian, rows);
+        if !recombined {
+            let (p, n) = (t.pivots.as_ref().unwrap()[0], t.rules[0].len());
+            let half = 0.5 * z[t.t_index(0)];
+            let (s, c) = (t.state_node(0, p), t.control_node(0, p));
+            let x = &z[t.x_index(s, 0)..t.x_index(s, 0) + nx];
+            let u = &z[t.u_index(c, 0)..t.u_index(c, 0) + t.nu];
+            let (mut fx, mut fu, mut f) = (vec![0.0; nx * nx], vec![0.0; nx * t.nu], vec![0.0; nx]);
+            Pendulum.dynamics_jacobian(x, u, &mut fx, &mut fu);
+            Pendulum.dynamics(x, u, &mut f);
+            for j in 0..nx {
+                let r = c * nx + j;
+                a.row_mut(r).fill(0.0);
+                for l in 0..n {
+                    a[(r, t.x_index(t.state_node(0, l), j))] += t.rules[0].d(p, l);
+                }
+                for m in 0..nx {
+                    a[(r, t.x_index(s, m))] -= half * fx[j * nx + m];
+                }
+                for m in 0..t.nu {
+                    a[(r, t.u_index(c, m))] -= half * fu[j * t.nu + m];
+                }
+                a[(r, t.t_index(0))] -= 0.5 * f[j];
+            }
+        }
+        a.singular_values().min()
+    }
+
+    /// A short segment's plain defects are nearly dependent, their smallest singular value
+    /// proportional to its duration; recombined, it does not fall with the duration.
+    /// Durations 5e-3 and 5e-5: the plain value falls by about 100, the recombined one by
+    /// less than 2.
+    #[test]
+    fn the_recombined_defects_keep_a_short_segments_rows_independent() {
+        let plain = [0.002, 0.00002].map(|s| first_segment_smallest_singular_value(s, false));
+        let recombined = [0.002, 0.00002].map(|s| first_segment_smallest_singular_value(s, true));
+        assert!(plain[0] / plain[1] > 50.0, "plain {plain:?}");
+        assert!(
+            recombined[0] / recombined[1] < 2.0,
+            "recombined {recombined:?}"
+        );
+        assert!(
+            recombined[1] > 100.0 * plain[1],
+            "{plain:?} -> {recombined:?}"
+        );
+    }
+
+    /// The map of multipliers keeps the Lagrangian: `y' c(z)` over the rows as transcribed
+    /// equals the mapped multipliers times the plain defects, at any point and for any `y`.
+    #[test]
+    fn the_mapped_multipliers_give_the_same_lagrangian() {
+        let (t, z, eval) = short_first_segment(0.002);
+        let y: Vec<f64> = (0..t.equality_rows)
+            .map(|i| ((i as f64) * 1.3).cos())
+            .collect();
+        let mapped = t.defect_multipliers(&z, &y);
+        let nx = t.nx;
+        let transcribed: f64 = y.iter().zip(&eval.equality).map(|(a, b)| a * b).sum();
+        // The plain defects at every node, and the other equality rows as they are.
+        let mut plain_sum = 0.0;
+        let mut f = vec![0.0; nx];
+        for k in 0..t.segments() {
+            let half = 0.5 * z[t.t_index(k)];
+            for i in 0..t.rules[k].len() {
+                let (s, c) = (t.state_node(k, i), t.control_node(k, i));
+                Pendulum.dynamics(
+                    &z[t.x_index(s, 0)..t.x_index(s, 0) + nx],
+                    &z[t.u_index(c, 0)..t.u_index(c, 0) + t.nu],
+                    &mut f,
+                );
+                for j in 0..nx {
+                    let d: f64 = (0..t.rules[k].len())
+                        .map(|l| t.rules[k].d(i, l) * z[t.x_index(t.state_node(k, l), j)])
+                        .sum();
+                    plain_sum += mapped[c * nx + j] * (d - half * f[j]);
+                }
+            }
+        }
+        let defects = t.control_nodes * nx;
+        for r in defects..t.equality_rows {
+            plain_sum += mapped[r] * eval.equality[r];
+        }
+        // Tolerance: rounding of sums of some 100 terms of order 1 to 10 (v' D is zero to
+        // 1e-14 relative, and the short segment's factor 2 / T_1 is 400).
+        assert!(
+            (transcribed - plain_sum).abs() < 1e-9 * (1.0 + transcribed.abs()),
+            "{transcribed} against {plain_sum}"
+        );
     }
 }

@@ -47,10 +47,13 @@ fn minimum_time_double_integrator_is_bang_bang_with_tf_2_sqrt_d() {
         tf: 4.0,
         at: &guess,
     };
-    // The default nonmonotone line search and the monotone one reach the same optimum.
-    for merit_memory in [0, 4] {
+    // The default nonmonotone line search and the monotone one reach the same optimum, with
+    // the plain defects and with the recombined ones (whose multipliers are mapped to the plain
+    // defects' for the costates: the fitted H below checks the map end to end).
+    for (merit_memory, recombined_defects) in [(0, false), (4, false), (4, true)] {
         let settings = SqpSettings {
             merit_memory,
+            recombined_defects,
             ..SqpSettings::default()
         };
         let (s, info) = run(&p, &free(2, 8), &g, &settings);

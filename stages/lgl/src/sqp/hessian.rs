@@ -41,6 +41,8 @@ pub(crate) fn hessian<P: OptimalControlProblem>(
     let mut h: Triplets = Vec::new();
     let mut diagonal = vec![settings.hessian_floor.max(proximal); t.variables()];
     if settings.hessian == HessianKind::Exact {
+        // The blocks read each node's plain-defect multipliers.
+        let multipliers = &t.defect_multipliers(z, multipliers);
         let mut row = 0;
         for k in 0..t.segments() {
             for i in 0..t.rules[k].len() {
@@ -212,7 +214,7 @@ mod tests {
             base: DoubleIntegrator::rest_to_rest(1.0),
             convex,
         };
-        let t = Transcription::new(&problem, &Mesh::uniform(1, 4));
+        let t = Transcription::new(&problem, &Mesh::uniform(1, 4), false);
         let z: Vec<f64> = (0..t.variables()).map(|i| 0.1 + 0.01 * i as f64).collect();
         let mut multipliers = vec![0.0; t.equality_rows + t.inequality_rows];
         multipliers[t.equality_rows + 1] = 2.0;

@@ -139,6 +139,8 @@ pub(crate) fn extract<P: OptimalControlProblem>(
     status: SqpStatus,
 ) -> OcpSolution {
     let (nx, nu, np) = (t.nx, t.nu, t.np);
+    // The covector mapping reads each node's plain-defect multipliers.
+    let multipliers = &t.defect_multipliers(z, multipliers);
     let costates = raw_costates(t, multipliers);
     let costates_fitted = fitted_costates(t, z, multipliers, &costates);
     let mut s = OcpSolution {
