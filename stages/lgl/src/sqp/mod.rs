@@ -206,10 +206,12 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
     }
 
     /// The factor on the stationarity tolerances for multipliers `y`: `max(1, |y|_inf)`
-    /// under `SqpSettings::scaled_optimality`, else 1.
+    /// under `SqpSettings::scaled_optimality`, else 1. With recombined defects, of `y` mapped
+    /// to the plain defects (`Transcription::defect_multipliers`), whose residual `g + J'y`
+    /// is the same near a feasible point, so that the test is the same in either form.
     fn scale(&self, y: &[f64]) -> f64 {
         if self.settings.scaled_optimality {
-            infinity_norm(y).max(1.0)
+            infinity_norm(&self.t.defect_multipliers(&self.z, y)).max(1.0)
         } else {
             1.0
         }
