@@ -114,7 +114,8 @@ impl LglRule {
     /// `v_k = w_k P_N(tau_k) = 2 / (N (N + 1) P_N(tau_k))`, normalised. For every polynomial `p`
     /// of degree at most N, `sum_k v_k p'(tau_k)` is the LGL quadrature of `P_N p'`, exact
     /// (degree at most 2N - 1) and zero (`P_N` is orthogonal to every polynomial of lower degree).
-    /// It is why the defects of a short segment are nearly dependent (`sqp::recombine`).
+    /// It is why the defects of a short segment are nearly dependent (the transcription's
+    /// recombined defect, `SqpSettings::recombined_defects`).
     pub fn left_null_vector(&self) -> Vec<f64> {
         let norm = self
             .inverse_legendre

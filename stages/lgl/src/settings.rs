@@ -203,8 +203,8 @@ pub struct SqpSettings {
     /// Each segment's defects at one node replaced by the recombined defect
     /// `-sum_l v_l f(X_l, U_l) = 0` (`v` the left null vector of `D`: the transcription's
     /// module docs, docs/method.md section 4), so that a short segment's rows are not nearly
-    /// dependent. Default false: on the corpus it cut stage two's time by a fifth, but fewer
-    /// plans converged (186 against 192) and two slews lost their best route (docs/tuning.md).
+    /// dependent. Default false: on the corpus it cut stage two's time by a fifth, but every
+    /// SQP path moves, and some slews lose their best route by up to 20 % (docs/tuning.md).
     pub recombined_defects: bool,
     /// A wall-clock limit on the solve, seconds: checked before each iteration, after which
     /// the solve ends with status `deadline` and its current iterate. None unless set; a
