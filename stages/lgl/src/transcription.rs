@@ -49,11 +49,10 @@ pub struct Transcription<'a, P: OptimalControlProblem> {
     /// Which path rows the problem says are convex (asked once: the Hessian weights them apart).
     pub(crate) convex_path_rows: Vec<bool>,
     pub(crate) rules: Vec<LglRule>,
-    /// With recombined defects, each segment's pivot node (the largest entry of `v`), else
-    /// none; and `v`, its rule's unit left null vector (`LglRule::left_null_vector`) (module
-    /// docs).
-    pivots: Option<Vec<usize>>,
-    null_vectors: Vec<Vec<f64>>,
+    /// With recombined defects, each segment's pivot node (the largest entry of `v`) and `v`,
+    /// its rule's unit left null vector (`LglRule::left_null_vector`); none with plain defects
+    /// (module docs).
+    recombined: Option<Vec<(usize, Vec<f64>)>>,
     /// First state node and first control node of each segment.
     pub(crate) state_offset: Vec<usize>,
     pub(crate) control_offset: Vec<usize>,
@@ -106,14 +105,15 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
             s += n;
             c += n + 1;
         }
-        let null_vectors: Vec<Vec<f64>> = rules.iter().map(LglRule::left_null_vector).collect();
-        let pivots = recombined.then(|| {
-            null_vectors
+        let recombined = recombined.then(|| {
+            rules
                 .iter()
-                .map(|v| {
-                    (0..v.len())
+                .map(|rule| {
+                    let v = rule.left_null_vector();
+                    let pivot = (0..v.len())
                         .max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()))
-                        .unwrap_or(0)
+                        .unwrap_or(0);
+                    (pivot, v)
                 })
                 .collect()
         });
@@ -125,8 +125,7 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
             np,
             convex_path_rows: (0..np).map(|p| problem.path_row_is_convex(p)).collect(),
             rules,
-            pivots,
-            null_vectors,
+            recombined,
             state_offset,
             control_offset,
             state_nodes: s + 1,
@@ -338,7 +337,7 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
                     &mut fu[i * nx * nu..(i + 1) * nx * nu],
                 );
             }
-            let v = &self.null_vectors[k];
+            let recombined = self.recombined.as_ref().map(|r| (r[k].0, &r[k].1[..]));
             for i in 0..n {
                 let s = self.state_node(k, i);
                 let c = self.control_node(k, i);
@@ -347,9 +346,8 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
                     &fx[i * nx * nx..(i + 1) * nx * nx],
                     &fu[i * nx * nu..(i + 1) * nx * nu],
                 );
-                let pivot = self.pivots.as_ref().is_some_and(|p| p[k] == i);
                 for j in 0..nx {
-                    if pivot {
+                    if let Some((_, v)) = recombined.filter(|&(pivot, _)| pivot == i) {
                         let mut value = 0.0;
                         for l in 0..n {
                             value -= v[l] * f[l * nx + j];
@@ -393,18 +391,18 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
     /// pivot's own plain defect is not a row, so it gets that alone). The Lagrangian is the
     /// same either way.
     pub(crate) fn defect_multipliers<'y>(&self, z: &[f64], y: &'y [f64]) -> Cow<'y, [f64]> {
-        let Some(pivots) = &self.pivots else {
+        let Some(recombined) = &self.recombined else {
             return Cow::Borrowed(y);
         };
         let nx = self.nx;
         let mut out = y.to_vec();
         for k in 0..self.segments() {
             let factor = 2.0 / z[self.t_index(k)];
-            let v = &self.null_vectors[k];
+            let (pivot, v) = &recombined[k];
             let row = |i: usize, j: usize| self.control_node(k, i) * nx + j;
             for j in 0..nx {
-                let at_pivot = y[row(pivots[k], j)];
-                out[row(pivots[k], j)] = 0.0;
+                let at_pivot = y[row(*pivot, j)];
+                out[row(*pivot, j)] = 0.0;
                 for (i, vi) in v.iter().enumerate() {
                     out[row(i, j)] += factor * vi * at_pivot;
                 }
@@ -655,37 +653,17 @@ mod tests {
     }
 
     /// The smallest singular value of the first segment's defect rows, plain (every node's
-    /// `D X - (T / 2) f`) or as transcribed (the pivot's rows recombined).
+    /// `D X - (T / 2) f`, the plain transcription at the same point) or as transcribed (the
+    /// pivot's rows recombined).
     fn first_segment_smallest_singular_value(share: f64, recombined: bool) -> f64 {
-        let (t, z, eval) = short_first_segment(share);
-        let nx = t.nx;
-        let rows = t.rules[0].len() * nx;
-        let mut a = dense(&t, &eval.jacobian, rows);
+        let (t, z, mut eval) = short_first_segment(share);
+        let plain = Transcription::new(&Pendulum, &t.mesh, false);
         if !recombined {
-            let (p, n) = (t.pivots.as_ref().unwrap()[0], t.rules[0].len());
-            let half = 0.5 * z[t.t_index(0)];
-            let (s, c) = (t.state_node(0, p), t.control_node(0, p));
-            let x = &z[t.x_index(s, 0)..t.x_index(s, 0) + nx];
-            let u = &z[t.u_index(c, 0)..t.u_index(c, 0) + t.nu];
-            let (mut fx, mut fu, mut f) = (vec![0.0; nx * nx], vec![0.0; nx * t.nu], vec![0.0; nx]);
-            Pendulum.dynamics_jacobian(x, u, &mut fx, &mut fu);
-            Pendulum.dynamics(x, u, &mut f);
-            for j in 0..nx {
-                let r = c * nx + j;
-                a.row_mut(r).fill(0.0);
-                for l in 0..n {
-                    a[(r, t.x_index(t.state_node(0, l), j))] += t.rules[0].d(p, l);
-                }
-                for m in 0..nx {
-                    a[(r, t.x_index(s, m))] -= half * fx[j * nx + m];
-                }
-                for m in 0..t.nu {
-                    a[(r, t.u_index(c, m))] -= half * fu[j * t.nu + m];
-                }
-                a[(r, t.t_index(0))] -= 0.5 * f[j];
-            }
+            plain.assemble(&z, &mut eval, &mut |_| {});
         }
-        a.singular_values().min()
+        let rows = t.rules[0].len() * t.nx;
+        let t = if recombined { &t } else { &plain };
+        dense(t, &eval.jacobian, rows).singular_values().min()
     }
 
     /// A short segment's plain defects are nearly dependent, their smallest singular value
@@ -716,32 +694,17 @@ mod tests {
             .map(|i| ((i as f64) * 1.3).cos())
             .collect();
         let mapped = t.defect_multipliers(&z, &y);
-        let nx = t.nx;
         let transcribed: f64 = y.iter().zip(&eval.equality).map(|(a, b)| a * b).sum();
-        // The plain defects at every node, and the other equality rows as they are.
-        let mut plain_sum = 0.0;
-        let mut f = vec![0.0; nx];
-        for k in 0..t.segments() {
-            let half = 0.5 * z[t.t_index(k)];
-            for i in 0..t.rules[k].len() {
-                let (s, c) = (t.state_node(k, i), t.control_node(k, i));
-                Pendulum.dynamics(
-                    &z[t.x_index(s, 0)..t.x_index(s, 0) + nx],
-                    &z[t.u_index(c, 0)..t.u_index(c, 0) + t.nu],
-                    &mut f,
-                );
-                for j in 0..nx {
-                    let d: f64 = (0..t.rules[k].len())
-                        .map(|l| t.rules[k].d(i, l) * z[t.x_index(t.state_node(k, l), j)])
-                        .sum();
-                    plain_sum += mapped[c * nx + j] * (d - half * f[j]);
-                }
-            }
-        }
-        let defects = t.control_nodes * nx;
-        for r in defects..t.equality_rows {
-            plain_sum += mapped[r] * eval.equality[r];
-        }
+        // The plain defects at every node (the plain transcription at the same point, whose
+        // other equality rows are the same rows).
+        let plain = Transcription::new(&Pendulum, &t.mesh, false);
+        let mut plain_eval = Evaluation::default();
+        plain.assemble(&z, &mut plain_eval, &mut |_| {});
+        let plain_sum: f64 = mapped
+            .iter()
+            .zip(&plain_eval.equality)
+            .map(|(a, b)| a * b)
+            .sum();
         // Tolerance: rounding of sums of some 100 terms of order 1 to 10 (v' D is zero to
         // 1e-14 relative, and the short segment's factor 2 / T_1 is 400).
         assert!(
