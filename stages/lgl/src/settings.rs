@@ -195,6 +195,15 @@ pub struct SqpSettings {
     /// `AlmostSolved`, at its reduced tolerances. A QP that clarabel cannot solve to this
     /// tolerance (a numerical error, its iteration limit) is solved again at its own 1e-8.
     pub qp_tolerance: f64,
+    /// Inexact QPs far from feasibility: with `r` in (0, 1) each iteration's QP (and its
+    /// second-order correction) is solved to `min(1e-6, max(qp_tolerance, r v))`, `v` the
+    /// iterate's largest constraint violation, so that the interior-point iterations a QP
+    /// spends below the accuracy its step can use are saved (an inexact Newton method's
+    /// forcing term, Nocedal & Wright section 7.1). Near a feasible point the QPs are
+    /// solved to `qp_tolerance` as without it. 0 never loosens. Default 0: at 1e-4 the
+    /// corpus plans in a tenth less time, but the SQP's paths move and some slews lose
+    /// their best route (docs/tuning.md).
+    pub qp_tolerance_ratio: f64,
     /// Newton projections onto the constraints tried at an iterate that is stationary (KKT
     /// residual within `optimality_tolerance`) but not yet feasible, with violation at most
     /// 1e-3; 0 never projects. Default 3: each squares the violation, so three take 1e-3 to
@@ -264,6 +273,7 @@ impl Default for SqpSettings {
             stall_iterations: 30,
             qp_refinement: QpRefinement::Never,
             qp_tolerance: 1e-9,
+            qp_tolerance_ratio: 0.0,
             projection_steps: 3,
             recombined_defects: false,
             time_limit: None,
@@ -313,6 +323,16 @@ impl SqpSettings {
         )?;
         positive("hessian_floor", self.hessian_floor)?;
         positive("qp_tolerance", self.qp_tolerance)?;
+        // A ratio of 1 or more would leave a QP's rows unmet by as much as the violation.
+        if !(self.qp_tolerance_ratio >= 0.0 && self.qp_tolerance_ratio < 1.0) {
+            return Err(SettingsError::new(
+                "qp_tolerance_ratio",
+                format!(
+                    "expected a number in [0, 1), got {}",
+                    self.qp_tolerance_ratio
+                ),
+            ));
+        }
         if !(self.curvature_weight > 0.0 && self.curvature_weight <= 1.0) {
             return Err(SettingsError::new(
                 "curvature_weight",

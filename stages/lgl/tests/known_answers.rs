@@ -49,11 +49,19 @@ fn minimum_time_double_integrator_is_bang_bang_with_tf_2_sqrt_d() {
     };
     // The default nonmonotone line search and the monotone one reach the same optimum, with
     // the plain defects and with the recombined ones (whose multipliers are mapped to the plain
-    // defects' for the costates: the fitted H below checks the map end to end).
-    for (merit_memory, recombined_defects) in [(0, false), (4, false), (4, true)] {
+    // defects' for the costates: the fitted H below checks the map end to end), and with the
+    // QPs solved inexactly far from feasibility (the linear guess, at rest, violates the
+    // defects by order 1).
+    for (merit_memory, recombined_defects, qp_tolerance_ratio) in [
+        (0, false, 0.0),
+        (4, false, 0.0),
+        (4, true, 0.0),
+        (4, false, 1e-4),
+    ] {
         let settings = SqpSettings {
             merit_memory,
             recombined_defects,
+            qp_tolerance_ratio,
             ..SqpSettings::default()
         };
         let (s, info) = run(&p, &free(2, 8), &g, &settings);

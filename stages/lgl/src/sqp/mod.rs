@@ -56,6 +56,10 @@ const FAILED_STEP: f64 = 1e-10;
 const PROJECTION_FROM: f64 = 1e-3;
 /// A projection step is kept when it at least halves the violation.
 const PROJECTION_PROGRESS: f64 = 0.5;
+/// The loosest QP tolerance of an inexact iteration (`SqpSettings::qp_tolerance_ratio`, `r`):
+/// it is reached at violations of `1e-6 / r` and more, so the residual it leaves in each row
+/// is at most the share `r` of the violation the step is to remove.
+const INEXACT_QP_TOLERANCE_MAX: f64 = 1e-6;
 
 /// A starting point: `tf` and the state and control at each fraction `t / tf` of the slew.
 pub struct InitialGuess<'a> {
@@ -337,6 +341,7 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
             hessian: &hessian,
             gradient: self.gradient,
             settings: self.settings,
+            tolerance: qp_tolerance(self.settings, violation),
         };
         let Some((step, duals, elastic, slack)) = self.solve_qp(&qp) else {
             return self.terminate(&Checkpoint::QpFailed);
@@ -617,11 +622,13 @@ pub(crate) fn project_onto_constraints<P: OptimalControlProblem>(
     let n = t.variables();
     let identity: Vec<(usize, usize, f64)> = (0..n).map(|i| (i, i, 1.0)).collect();
     let zero = vec![0.0; n];
+    // A projection squares the violation only if its QP is solved well below it.
     let qp = QpData {
         t,
         hessian: &identity,
         gradient: &zero,
         settings,
+        tolerance: settings.qp_tolerance,
     };
     let mut violation = violation;
     let mut trial_eval = Evaluation::default();
@@ -645,6 +652,18 @@ pub(crate) fn project_onto_constraints<P: OptimalControlProblem>(
         }
     }
     violation
+}
+
+/// Clarabel's tolerance on the QP at an iterate of largest violation `violation`
+/// (`SqpSettings::qp_tolerance_ratio`).
+fn qp_tolerance(settings: &SqpSettings, violation: f64) -> f64 {
+    let loosened = settings.qp_tolerance_ratio * violation;
+    // A NaN violation (an iterate the problem cannot evaluate) loosens nothing.
+    if loosened > settings.qp_tolerance {
+        loosened.min(INEXACT_QP_TOLERANCE_MAX)
+    } else {
+        settings.qp_tolerance
+    }
 }
 
 /// The NLP point of `guess` on the transcription's nodes, projected onto the bounds.
@@ -723,5 +742,31 @@ mod tests {
             .zip(&feasible)
             .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
         assert!(moved < 0.05, "moved {moved}");
+    }
+
+    /// The inexact QP tolerance: the asked one near a feasible point and without the ratio,
+    /// the ratio times the violation between, never looser than the cap, and a NaN violation
+    /// loosens nothing.
+    #[test]
+    fn the_qp_tolerance_follows_the_violation_between_its_bounds() {
+        let exact = SqpSettings::default();
+        for v in [0.0, 1e-8, 1.0, f64::NAN] {
+            assert_eq!(qp_tolerance(&exact, v), exact.qp_tolerance);
+        }
+        let inexact = SqpSettings {
+            qp_tolerance_ratio: 1e-4,
+            ..SqpSettings::default()
+        };
+        assert_eq!(qp_tolerance(&inexact, 1e-6), inexact.qp_tolerance);
+        assert_eq!(qp_tolerance(&inexact, f64::NAN), inexact.qp_tolerance);
+        assert!((qp_tolerance(&inexact, 1e-3) - 1e-7).abs() < 1e-20);
+        assert_eq!(qp_tolerance(&inexact, 10.0), INEXACT_QP_TOLERANCE_MAX);
+        for r in [-1.0, 1.0, f64::NAN, f64::INFINITY] {
+            let bad = SqpSettings {
+                qp_tolerance_ratio: r,
+                ..SqpSettings::default()
+            };
+            assert!(bad.validate().is_err(), "{r}");
+        }
     }
 }

@@ -39,6 +39,9 @@ pub(crate) struct QpData<'a, P: OptimalControlProblem> {
     pub hessian: &'a Triplets,
     pub gradient: &'a [f64],
     pub settings: &'a SqpSettings,
+    /// Clarabel's tolerances on these QPs (`SqpSettings::qp_tolerance`, or looser far from
+    /// feasibility: `SqpSettings::qp_tolerance_ratio`).
+    pub tolerance: f64,
 }
 
 impl<P: OptimalControlProblem> QpData<'_, P> {
@@ -63,9 +66,8 @@ impl<P: OptimalControlProblem> QpData<'_, P> {
             .enabled(matches!(t.mesh.lengths, SegmentLengths::Free { .. }));
         // The asked tolerance first; where clarabel cannot reach it (a numerical error or its
         // iteration limit, seen on the engine's line-end problem at 1e-9), its own default.
-        let fallback =
-            (self.settings.qp_tolerance < CLARABEL_TOLERANCE).then_some(CLARABEL_TOLERANCE);
-        for tolerance in std::iter::once(self.settings.qp_tolerance).chain(fallback) {
+        let fallback = (self.tolerance < CLARABEL_TOLERANCE).then_some(CLARABEL_TOLERANCE);
+        for tolerance in std::iter::once(self.tolerance).chain(fallback) {
             let settings = DefaultSettings {
                 verbose: false,
                 max_iter: QP_MAX_ITERATIONS,
