@@ -51,12 +51,13 @@ fn minimum_time_double_integrator_is_bang_bang_with_tf_2_sqrt_d() {
     // the plain defects and with the recombined ones (whose multipliers are mapped to the plain
     // defects' for the costates: the fitted H below checks the map end to end), and with the
     // QPs solved inexactly far from feasibility (the linear guess, at rest, violates the
-    // defects by order 1).
+    // defects by order 1), each alone and both together (the default).
     for (merit_memory, recombined_defects, qp_tolerance_ratio) in [
         (0, false, 0.0),
         (4, false, 0.0),
         (4, true, 0.0),
         (4, false, 1e-4),
+        (4, true, 1e-4),
     ] {
         let settings = SqpSettings {
             merit_memory,

@@ -749,7 +749,10 @@ mod tests {
     /// loosens nothing.
     #[test]
     fn the_qp_tolerance_follows_the_violation_between_its_bounds() {
-        let exact = SqpSettings::default();
+        let exact = SqpSettings {
+            qp_tolerance_ratio: 0.0,
+            ..SqpSettings::default()
+        };
         for v in [0.0, 1e-8, 1.0, f64::NAN] {
             assert_eq!(qp_tolerance(&exact, v), exact.qp_tolerance);
         }
