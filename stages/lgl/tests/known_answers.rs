@@ -51,7 +51,7 @@ fn minimum_time_double_integrator_is_bang_bang_with_tf_2_sqrt_d() {
     // the plain defects and with the recombined ones (whose multipliers are mapped to the plain
     // defects' for the costates: the fitted H below checks the map end to end), and with the
     // QPs solved inexactly far from feasibility (the linear guess, at rest, violates the
-    // defects by order 1), each alone and both together (the default).
+    // defects by order 1), each alone and both together.
     for (merit_memory, recombined_defects, qp_tolerance_ratio) in [
         (0, false, 0.0),
         (4, false, 0.0),
