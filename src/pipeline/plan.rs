@@ -3,12 +3,14 @@
 //! (`pipeline`, `survey`, `table`) and the Python package plan through here.
 
 use crate::domain::error::{Result, SlewError};
+use crate::domain::route::RouteFrame;
 use crate::domain::start::Start;
 use crate::domain::units::NormalisedSlew;
 use crate::pipeline::finishing::{in_turn, Board, Outcome};
 use crate::pipeline::load::{remaining, Loaded};
 use crate::pipeline::race::{Race, RaceRule};
 use crate::stage_one::{self, Budget};
+use crate::stage_two::detour::detour_starts;
 use crate::stage_two::plan::{kept_index, RouteTried};
 use crate::stage_two::start::long_way_start;
 use crate::stage_two::{eigenaxis_start, explore};
@@ -81,9 +83,12 @@ pub fn plan(
     // where a start flew unsolved too, as the plan kept is the fastest solved one that flies
     // where there is one (`kept_index`). (Corpus slew 88 kept the long way's converged
     // 32.97 s over the short way's 22.74 s flown at `max_iterations`, until that solve's last
-    // acceptable iterate was kept: docs/survey.md.)
-    let solved_and_flew = |(o, _): &(Outcome, String)| match o {
-        Outcome::Finished(p) => p.feasible && p.status.solved(),
+    // acceptable iterate was kept: docs/survey.md.) A detour round a cone does not count:
+    // where it is the only one solved it is often the slow way round a cone, and the long way
+    // is faster (second draw, seed 7: slews 46 and 62 kept a detour 2.6 and 1.6 times as slow
+    // as the long way that the others' failure had tried before).
+    let solved_and_flew = |(o, name): &(Outcome, String)| match o {
+        Outcome::Finished(p) => p.feasible && p.status.solved() && !name.starts_with(DETOUR),
         Outcome::Explored { .. } => false,
     };
     let long_way_tried = starts.iter().any(|(_, name)| name == LONG_WAY);
@@ -190,6 +195,10 @@ pub fn plan(
 /// The name of the start that goes the long way round, in the plan's `routes`.
 const LONG_WAY: &str = "none, the long way";
 
+/// How the names of the detour starts (`stage_two::detour`) begin; they race as long shots
+/// under [`LONG_SHOT_RULE`].
+const DETOUR: &str = "none, round ";
+
 /// Below this rotation angle (degrees) the long way round is a long shot: from 90 to 150 deg
 /// it was kept on 20 of the corpus's 67 slews, and where it loses it is often the slowest
 /// start (case B, 3.45 against 3.0653: 50 SQP iterations against the guess's 13, which
@@ -217,20 +226,49 @@ fn starts(
     guess_path: &str,
 ) -> Result<Vec<(Start, String)>> {
     let mut starts = vec![(guess.start(slew, guess_path)?, "guess".to_string())];
+    let mut met = vec![guess.route.clone()];
     // Route 0 is the best particle's own; the others are the best of their routes.
     for k in 1..guess.routes.len().min(lgl.routes) {
         if let Some(other) = guess.on_route(k) {
             if other.route != guess.route {
                 let name = format!("guess route {k}");
                 starts.push((other.start(slew, &format!("{guess_path} ({name})"))?, name));
+                met.push(other.route.clone());
             }
         }
     }
-    starts.push((eigenaxis_start(slew), "none".to_string()));
+    let eigenaxis = eigenaxis_start(slew);
+    if let Some(window) = lgl.detour_window_deg {
+        // A detour on a route another start is on already would refine that route twice.
+        let frame = RouteFrame::new(&slew.initial, &slew.target, &slew.cones);
+        met.push(start_route(&frame, &eigenaxis));
+        starts.push((eigenaxis, "none".to_string()));
+        for (start, name) in detour_starts(slew, window) {
+            let route = start_route(&frame, &start);
+            if !met.contains(&route) {
+                met.push(route);
+                starts.push((start, name));
+            }
+        }
+    } else {
+        starts.push((eigenaxis, "none".to_string()));
+    }
     if angle_deg >= lgl.long_way_from_deg {
         starts.push((long_way_start(slew), LONG_WAY.to_string()));
     }
     Ok(starts)
+}
+
+/// The route of a start's path, as stage one names its routes.
+fn start_route(frame: &RouteFrame, start: &Start) -> String {
+    const SAMPLES: usize = 256;
+    let path: Vec<_> = (0..=SAMPLES)
+        .map(|k| {
+            let (x, _) = (start.at)(k as f64 / SAMPLES as f64);
+            [x[3], x[4], x[5], x[6]]
+        })
+        .collect();
+    frame.describe(&frame.route(&path))
 }
 
 /// Every start explored on its own thread, side by side in a [`Race`] (`lgl.race_ratio`):
@@ -257,6 +295,7 @@ fn explore_and_finish(
             .iter()
             .map(|(_, name)| match rule {
                 Some(_) if long_shot && name == LONG_WAY => Some(LONG_SHOT_RULE),
+                Some(_) if name.starts_with(DETOUR) => Some(LONG_SHOT_RULE),
                 _ => rule,
             })
             .collect(),

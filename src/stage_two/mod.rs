@@ -7,6 +7,7 @@
 //! ([`execution`], [`executed`], [`switched`]) and verified by forward integration.
 
 pub mod command;
+pub mod detour;
 pub mod executed;
 pub mod execution;
 mod extremal;

@@ -85,6 +85,14 @@ pub struct LglSettings {
     pub race_ratio: Option<f64>,
     /// See `race_ratio`. Default 30.
     pub race_slack_iterations: usize,
+    /// Also start from the eigenaxis rotation turned round the far side of each keep-out cone
+    /// it passes within this many degrees of (`stage_two::detour`; a cone it enters gets a
+    /// start on each side), each such start left as soon as it has taken more iterations than
+    /// a start that converged, unless it is on its way to a faster plan; `null`: no such
+    /// starts. Default 10 (docs/survey.md, detours: 5 more corpus slews within 0.1 % of the
+    /// best known and 2 more converged on the second draw, for about 30 % more time; the
+    /// winning detours passed their cones within 9 deg).
+    pub detour_window_deg: Option<f64>,
     /// The SQP's settings (`slew_lgl::SqpSettings`, whose fields give their defaults).
     pub sqp: SqpSettings,
 }
@@ -109,6 +117,7 @@ impl Default for LglSettings {
             long_way_from_deg: 90.0,
             race_ratio: Some(3.0),
             race_slack_iterations: 30,
+            detour_window_deg: Some(10.0),
             sqp: SqpSettings::default(),
         }
     }
@@ -218,6 +227,14 @@ impl LglSettings {
                     self.race_slack_iterations
                 ),
             );
+        }
+        if let Some(w) = self.detour_window_deg {
+            if !(w.is_finite() && (0.0..=90.0).contains(&w)) {
+                return bad(
+                    "detour_window_deg",
+                    format!("expected degrees from 0 to 90, or null for none, got {w}"),
+                );
+            }
         }
         if self.nodes * self.segments > MAX_FIRST_MESH_NODES {
             return bad(

@@ -2,7 +2,7 @@
 //! rate limit, on the eigenaxis bang-coast-bang profile).
 
 use crate::domain::attitude::{
-    conjugate, cross, from_axis_angle, multiply, to_axis_angle, State, Vector3,
+    conjugate, cross, from_axis_angle, multiply, to_axis_angle, Quaternion, State, Vector3,
 };
 use crate::domain::rate_limit::RateLimit;
 use crate::domain::start::Start;
@@ -74,6 +74,45 @@ impl Profile {
     }
 }
 
+/// One eigenaxis rotation from rest to rest on the fastest profile of its axis
+/// (accelerate, coast at the rate limit if one binds, decelerate), with the rates and the
+/// torques (gyroscopic terms included) that fly it.
+pub(super) struct Leg {
+    from: Quaternion,
+    axis: Vector3,
+    inertia: Vector3,
+    profile: Profile,
+}
+
+impl Leg {
+    /// The rotation by `angle` about unit body `axis` from attitude `from`.
+    pub(super) fn new(slew: &NormalisedSlew, from: Quaternion, axis: Vector3, angle: f64) -> Self {
+        Self {
+            from,
+            axis,
+            inertia: slew.inertia,
+            profile: Profile::new(slew, &axis, angle),
+        }
+    }
+
+    /// Its duration.
+    pub(super) fn tf(&self) -> f64 {
+        self.profile.tf
+    }
+
+    /// The state and torque at time `t` from its start.
+    pub(super) fn at(&self, t: f64) -> (Vec<f64>, Vec<f64>) {
+        let (axis, inertia) = (self.axis, self.inertia);
+        let q = multiply(&self.from, &from_axis_angle(&axis, self.profile.angle(t)));
+        let (rate, accel) = self.profile.at(t);
+        let w = axis.map(|a| a * rate);
+        let h = [0, 1, 2].map(|i| inertia[i] * w[i]);
+        let gyro = cross(&w, &h);
+        let u = [0, 1, 2].map(|i| inertia[i] * axis[i] * accel + gyro[i]);
+        (State { rates: w, q }.to_vec(), u.to_vec())
+    }
+}
+
 /// The largest rate about unit `axis` a limit allows: the norm's bound, or
 /// `min_i l_i / |a_i|`.
 fn rate_along(limit: &RateLimit, axis: &Vector3) -> f64 {
@@ -125,24 +164,13 @@ fn rotation_start(
 ) -> Start {
     let q0 = slew.initial;
     if slew.rate_limit.is_some() {
-        let profile = Profile::new(slew, &axis, angle);
-        let inertia = slew.inertia;
-        let tf = profile.tf;
-        let f = move |s: f64| {
-            let t = s * tf;
-            let q = multiply(&q0, &from_axis_angle(&axis, profile.angle(t)));
-            let (rate, accel) = profile.at(t);
-            let w = axis.map(|a| a * rate);
-            let h = [0, 1, 2].map(|i| inertia[i] * w[i]);
-            let gyro = cross(&w, &h);
-            let u = [0, 1, 2].map(|i| inertia[i] * axis[i] * accel + gyro[i]);
-            (State { rates: w, q }.to_vec(), u.to_vec())
-        };
+        let leg = Leg::new(slew, q0, axis, angle);
+        let tf = leg.tf();
         let end = multiply(&q0, &from_axis_angle(&axis, angle));
         return Start {
             label: label.to_string(),
             tf,
-            at: Box::new(f),
+            at: Box::new(move |s| leg.at(s * tf)),
             end,
         };
     }
