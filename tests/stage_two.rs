@@ -1099,7 +1099,18 @@ fn a_slew_with_no_way_out_ends_infeasible_with_its_best_plan_in_bounded_time() {
     assert_eq!(guess["feasible"], false);
     let plan = read_json(&dir.join("boxed_in/plan.json"));
     assert_eq!(plan["feasible"], false);
-    assert_ne!(plan["status"], "converged", "{}", plan["status"]);
+    // No start flew. `status` is the kept solve's own (docs/output-files.md): a detour start
+    // (`stage_two::detour`) converges on nodes that all lie outside the ring while the flown
+    // path cuts through a wall between two of them, and the strict-clearance passes that
+    // would clear it do not converge; `feasible` and the certified clearance say so.
+    let routes = plan["routes"].as_array().unwrap();
+    assert!(routes.len() >= 3, "{routes:?}");
+    assert!(routes.iter().all(|r| r["feasible"] == false), "{routes:?}");
+    let report = std::fs::read_to_string(dir.join("boxed_in/report.md")).unwrap();
+    assert!(
+        report.contains("none feasible; the nearest to it"),
+        "{report}"
+    );
     // Some cone is entered, by the certified measure too.
     let entered = plan["cone_clearance_certified_deg"]
         .as_array()
