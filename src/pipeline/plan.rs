@@ -87,11 +87,11 @@ pub fn plan(
     // where it is the only one solved it is often the slow way round a cone, and the long way
     // is faster (second draw, seed 7: slews 46 and 62 kept a detour 2.6 and 1.6 times as slow
     // as the long way that the others' failure had tried before).
-    let solved_and_flew = |(o, name): &(Outcome, String)| match o {
-        Outcome::Finished(p) => p.feasible && p.status.solved() && !name.starts_with(DETOUR),
+    let solved_and_flew = |(o, kind, _): &(Outcome, StartKind, String)| match o {
+        Outcome::Finished(p) => p.feasible && p.status.solved() && *kind != StartKind::Detour,
         Outcome::Explored { .. } => false,
     };
-    let long_way_tried = starts.iter().any(|(_, name)| name == LONG_WAY);
+    let long_way_tried = starts.iter().any(|s| s.kind == StartKind::LongWay);
     if !plans.iter().any(solved_and_flew) && !long_way_tried {
         if deadline.is_some() {
             lgl.deadline_s = remaining(deadline, clock.elapsed().as_secs_f64());
@@ -100,7 +100,11 @@ pub fn plan(
             "{}: stage two the long way round (no start was solved and flew)",
             scenario.name
         ));
-        let last = vec![(long_way_start(&slew), LONG_WAY.to_string())];
+        let last = vec![NamedStart {
+            start: long_way_start(&slew),
+            kind: StartKind::LongWay,
+            name: LONG_WAY.to_string(),
+        }];
         let (more, also) = explore_and_finish(scenario, &last, &lgl, false);
         plans.extend(more);
         failure = failure.or(also);
@@ -111,7 +115,7 @@ pub fn plan(
     };
     let mut tried = Vec::new();
     let mut finished = Vec::new();
-    for (i, (outcome, name)) in plans.into_iter().enumerate() {
+    for (i, (outcome, _, name)) in plans.into_iter().enumerate() {
         tried.push(match &outcome {
             Outcome::Finished(p) => RouteTried {
                 route: p.route.clone(),
@@ -195,10 +199,6 @@ pub fn plan(
 /// The name of the start that goes the long way round, in the plan's `routes`.
 const LONG_WAY: &str = "none, the long way";
 
-/// How the names of the detour starts (`stage_two::detour`) begin; they race as long shots
-/// under [`LONG_SHOT_RULE`].
-const DETOUR: &str = "none, round ";
-
 /// Below this rotation angle (degrees) the long way round is a long shot: from 90 to 150 deg
 /// it was kept on 20 of the corpus's 67 slews, and where it loses it is often the slowest
 /// start (case B, 3.45 against 3.0653: 50 SQP iterations against the guess's 13, which
@@ -216,45 +216,84 @@ const LONG_SHOT_RULE: RaceRule = RaceRule {
     slack: 0,
 };
 
-/// Stage two's starts, each with its name in the plan's `routes` (see [`plan`]); `angle_deg`
-/// is the slew's rotation angle.
+/// What a stage-two start is: the rules that treat starts differently (the long shots of the
+/// race, the long way tried last) go by it, not by its name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum StartKind {
+    /// Stage one's best particle.
+    Guess,
+    /// The best particle of another of stage one's routes.
+    GuessRoute,
+    /// The eigenaxis rotation (no guess).
+    Eigenaxis,
+    /// The eigenaxis rotation turned round the far side of a cone (`stage_two::detour`).
+    Detour,
+    /// The eigenaxis rotation the long way round.
+    LongWay,
+}
+
+/// One of stage two's starts, with its kind and its name in the plan's `routes`.
+struct NamedStart {
+    start: Start,
+    kind: StartKind,
+    name: String,
+}
+
+impl NamedStart {
+    fn new(start: Start, kind: StartKind, name: impl Into<String>) -> Self {
+        Self {
+            start,
+            kind,
+            name: name.into(),
+        }
+    }
+}
+
+/// Stage two's starts (see [`plan`]); `angle_deg` is the slew's rotation angle.
 fn starts(
     guess: &crate::stage_one::guess::Guess,
     slew: &NormalisedSlew,
     angle_deg: f64,
     lgl: &crate::stage_two::LglSettings,
     guess_path: &str,
-) -> Result<Vec<(Start, String)>> {
-    let mut starts = vec![(guess.start(slew, guess_path)?, "guess".to_string())];
+) -> Result<Vec<NamedStart>> {
+    let mut starts = vec![NamedStart::new(
+        guess.start(slew, guess_path)?,
+        StartKind::Guess,
+        "guess",
+    )];
     let mut met = vec![guess.route.clone()];
     // Route 0 is the best particle's own; the others are the best of their routes.
     for k in 1..guess.routes.len().min(lgl.routes) {
         if let Some(other) = guess.on_route(k) {
             if other.route != guess.route {
                 let name = format!("guess route {k}");
-                starts.push((other.start(slew, &format!("{guess_path} ({name})"))?, name));
+                let start = other.start(slew, &format!("{guess_path} ({name})"))?;
+                starts.push(NamedStart::new(start, StartKind::GuessRoute, name));
                 met.push(other.route.clone());
             }
         }
     }
     let eigenaxis = eigenaxis_start(slew);
-    if let Some(window) = lgl.detour_window_deg {
-        // A detour on a route another start is on already would refine that route twice.
+    // A detour on a route another start is on already would refine that route twice.
+    let detours = lgl.detour_window_deg.map(|window| {
         let frame = RouteFrame::new(&slew.initial, &slew.target, &slew.cones);
         met.push(start_route(&frame, &eigenaxis));
-        starts.push((eigenaxis, "none".to_string()));
+        (frame, window)
+    });
+    starts.push(NamedStart::new(eigenaxis, StartKind::Eigenaxis, "none"));
+    if let Some((frame, window)) = detours {
         for (start, name) in detour_starts(slew, window) {
             let route = start_route(&frame, &start);
             if !met.contains(&route) {
                 met.push(route);
-                starts.push((start, name));
+                starts.push(NamedStart::new(start, StartKind::Detour, name));
             }
         }
-    } else {
-        starts.push((eigenaxis, "none".to_string()));
     }
     if angle_deg >= lgl.long_way_from_deg {
-        starts.push((long_way_start(slew), LONG_WAY.to_string()));
+        let long_way = long_way_start(slew);
+        starts.push(NamedStart::new(long_way, StartKind::LongWay, LONG_WAY));
     }
     Ok(starts)
 }
@@ -280,10 +319,10 @@ fn start_route(frame: &RouteFrame, start: &Start) -> String {
 /// error met.
 fn explore_and_finish(
     scenario: &crate::domain::scenario::Scenario,
-    starts: &[(Start, String)],
+    starts: &[NamedStart],
     lgl: &crate::stage_two::LglSettings,
     long_shot: bool,
-) -> (Vec<(Outcome, String)>, Option<SlewError>) {
+) -> (Vec<(Outcome, StartKind, String)>, Option<SlewError>) {
     let slew = NormalisedSlew::new(scenario);
     let board = Board::new(starts.len());
     let rule = lgl.race_ratio.map(|ratio| RaceRule {
@@ -293,9 +332,9 @@ fn explore_and_finish(
     let race = Race::with_rules(
         starts
             .iter()
-            .map(|(_, name)| match rule {
-                Some(_) if long_shot && name == LONG_WAY => Some(LONG_SHOT_RULE),
-                Some(_) if name.starts_with(DETOUR) => Some(LONG_SHOT_RULE),
+            .map(|s| match (rule, s.kind) {
+                (Some(_), StartKind::LongWay) if long_shot => Some(LONG_SHOT_RULE),
+                (Some(_), StartKind::Detour) => Some(LONG_SHOT_RULE),
                 _ => rule,
             })
             .collect(),
@@ -304,7 +343,7 @@ fn explore_and_finish(
         let running: Vec<_> = starts
             .iter()
             .enumerate()
-            .map(|(lane, (start, _))| {
+            .map(|(lane, NamedStart { start, .. })| {
                 let (race, board, slew) = (&race, &board, &slew);
                 s.spawn(move || {
                     let mut runner = race.runner(lane);
@@ -329,7 +368,7 @@ fn explore_and_finish(
         let named = outcomes
             .into_iter()
             .zip(starts)
-            .filter_map(|(o, (_, name))| o.map(|o| (o, name.clone())))
+            .filter_map(|(o, s)| o.map(|o| (o, s.kind, s.name.clone())))
             .collect();
         (named, failure)
     })
@@ -347,11 +386,11 @@ fn rotation_angle_deg(slew: &NormalisedSlew) -> f64 {
 /// `feasible` as flying: solved and feasible before feasible, then the shortest (a converged
 /// plan before an acceptable one up to 0.1 % faster); of plans that are not feasible, the
 /// nearest to it. Ties to the earliest start (stage one's best first).
-fn best_of(plans: &[(Outcome, String)]) -> Option<usize> {
+fn best_of(plans: &[(Outcome, StartKind, String)]) -> Option<usize> {
     let finished: Vec<(usize, &crate::stage_two::Plan)> = plans
         .iter()
         .enumerate()
-        .filter_map(|(i, (o, _))| match o {
+        .filter_map(|(i, (o, _, _))| match o {
             Outcome::Finished(p) => Some((i, p.as_ref())),
             Outcome::Explored { .. } => None,
         })
