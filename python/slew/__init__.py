@@ -228,7 +228,7 @@ class Guess(_Result):
 class Plan(_Result):
     """Stage two's plan (the file ``slew refine`` and ``slew pipeline`` write). From
     :func:`plan`, ``guess`` is stage one's guess and ``start`` where the kept plan started
-    (``guess``, ``guess route k``, ``none``, ``none, the long way``)."""
+    (``guess``, ``guess route k``, ``none``, ``none, round <cone>``, ``none, the long way``)."""
 
     def __init__(self, data: Dict[str, Any], guess: Optional[Guess] = None, start: Optional[str] = None):
         super().__init__(data)

@@ -23,7 +23,7 @@ pub struct Planned {
     /// The plan kept.
     pub plan: crate::stage_two::Plan,
     /// Where the kept plan started (`RouteTried::start`): `guess`, `guess route k`, `none`,
-    /// `none, the long way`.
+    /// `none, round <cone>`, `none, the long way`.
     pub start: String,
     /// Why the plan is not the one from stage one's best, for the report (empty if it is).
     pub fallback_note: String,

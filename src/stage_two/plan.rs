@@ -283,7 +283,8 @@ pub struct RouteTried {
     /// The route of the plan it ended on.
     pub route: String,
     /// Where it started: `guess` (stage one's best), `guess route k` (the best particle of
-    /// stage one's k-th other route), `none` (the eigenaxis rotation), `none, the long way`.
+    /// stage one's k-th other route), `none` (the eigenaxis rotation), `none, round <cone>`
+    /// (a detour: that rotation turned round the far side of the cone), `none, the long way`.
     pub start: String,
     /// Stage two's status.
     pub status: SqpStatus,
