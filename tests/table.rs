@@ -184,6 +184,14 @@ fn bad_catalogues_and_options_are_refused_naming_the_field() {
             "targets[3]",
         ),
         (
+            "a sensor direction in the sun cone",
+            |c| {
+                c["targets"][3] =
+                    serde_json::json!({"name": "sunward", "direction": [0.5, 0.8660254, 0]})
+            },
+            "targets[3]",
+        ),
+        (
             "the scenario's own target",
             |c| c["scenario"]["target"] = serde_json::json!({"axis": [0, 0, 1], "angle_deg": 9}),
             "scenario.target",

@@ -14,6 +14,10 @@ pub enum SlewError {
         field: String,
         /// What was wrong and what was expected.
         message: String,
+        /// The end of the slew the error is about where `field` names something else (the
+        /// cone an end attitude lies in): a catalogue blames that end's target, not the cone
+        /// its pairs share.
+        end: Option<End>,
     },
     /// Reading or writing a file failed.
     Io {
@@ -33,6 +37,25 @@ pub enum SlewError {
     Bug(String),
 }
 
+/// One end of a slew.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum End {
+    /// The start attitude (`initial`).
+    Initial,
+    /// The target attitude or direction (`target`).
+    Target,
+}
+
+impl End {
+    /// The scenario field of this end, as messages name it.
+    pub fn field(self) -> &'static str {
+        match self {
+            Self::Initial => "initial",
+            Self::Target => "target",
+        }
+    }
+}
+
 impl SlewError {
     /// An input error.
     pub fn input(
@@ -44,7 +67,23 @@ impl SlewError {
             file: file.into(),
             field: field.into(),
             message: short_numbers(&message.into()),
+            end: None,
         }
+    }
+
+    /// An input error about one end of the slew, found through `field` (see
+    /// [`SlewError::Input`]'s `end`).
+    pub fn input_at_end(
+        file: impl Into<String>,
+        field: impl Into<String>,
+        end: End,
+        message: impl Into<String>,
+    ) -> Self {
+        let mut error = Self::input(file, field, message);
+        if let Self::Input { end: at, .. } = &mut error {
+            *at = Some(end);
+        }
+        error
     }
 
     /// The process exit code: 2 for bad input (as clap uses for bad arguments), 3 for a file
@@ -65,6 +104,7 @@ impl fmt::Display for SlewError {
                 file,
                 field,
                 message,
+                ..
             } => {
                 if field.is_empty() || field == "." {
                     write!(f, "{file}: {message}")

@@ -8,7 +8,7 @@ use serde_json::Value;
 
 use crate::domain::attitude::{norm, unit, Quaternion, Vector3};
 use crate::domain::cone::{Cone, ConeKind};
-use crate::domain::error::{Result, SlewError};
+use crate::domain::error::{End, Result, SlewError};
 
 /// The name of the shorthand's one sensor, in reports.
 pub const SHORTHAND_SENSOR: &str = "sensor";
@@ -188,8 +188,9 @@ fn keep_out(
 
 /// Refuses a start or target attitude that already violates a cone: no path can then keep
 /// the constraint, so the scenario is infeasible as written.
-pub(crate) fn ends_clear(file: &str, p: &Pointing, ends: [(&str, &Quaternion); 2]) -> Result<()> {
-    for (which, q) in ends {
+pub(crate) fn ends_clear(file: &str, p: &Pointing, ends: [(End, &Quaternion); 2]) -> Result<()> {
+    for (end, q) in ends {
+        let which = end.field();
         for (cone, field) in p.cones.iter().zip(&p.fields) {
             let s = cone.pointing(q);
             if cone.intrusion_deg(&s) <= 0.0 {
@@ -210,9 +211,10 @@ pub(crate) fn ends_clear(file: &str, p: &Pointing, ends: [(&str, &Quaternion); 2
                 ConeKind::KeepOut => "",
                 ConeKind::KeepIn => "keep-in ",
             };
-            return Err(SlewError::input(
+            return Err(SlewError::input_at_end(
                 file,
                 field,
+                end,
                 format!(
                     "infeasible scenario: the {which}{sensor} {body} lies {place} the {kind}'{}' \
                      cone ({:.3} deg from its axis, half-angle {a:.3} deg)",

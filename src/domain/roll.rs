@@ -17,7 +17,7 @@ use crate::domain::attitude::{
     cross, dot, multiply, norm, rotate, to_axis_angle, unit, Quaternion, Vector3,
 };
 use crate::domain::cone::ConeKind;
-use crate::domain::error::{Result, SlewError};
+use crate::domain::error::{End, Result, SlewError};
 use crate::domain::pointing::Pointing;
 
 /// The spacing (degrees) of the rolls scanned for the target the stages start from.
@@ -183,9 +183,10 @@ pub(crate) fn roll_free_target(
     // The pointed axis's own cones see the direction alone, whatever the roll: named as such.
     for (cone, cone_field) in pointing.cones.iter().zip(&pointing.fields) {
         if cone.axis == axis.axis && cone.intrusion_deg(&direction) > 0.0 {
-            return Err(SlewError::input(
+            return Err(SlewError::input_at_end(
                 file,
                 cone_field,
+                End::Target,
                 format!(
                     "infeasible scenario: the target direction {direction:?} of '{sensor}' \
                      lies {} the '{}' cone",

@@ -11,7 +11,7 @@ use serde_json::Value;
 
 use crate::domain::attitude::{angle_between, from_axis_angle, norm, rotate, Quaternion, Vector3};
 use crate::domain::cone::Cone;
-use crate::domain::error::{Result, SlewError};
+use crate::domain::error::{End, Result, SlewError};
 use crate::domain::json::{parse_strict, read_strict};
 use crate::domain::pointing::{
     direction, ends_clear, object_paths, pointing, ConeFile, KeepInFile, PointingFile, Sensor,
@@ -313,7 +313,7 @@ fn validate(file: &str, f: ScenarioFile, raw: Value) -> Result<Scenario> {
     ends_clear(
         file,
         &constraints,
-        [("initial", &initial), ("target", &target)],
+        [(End::Initial, &initial), (End::Target, &target)],
     )?;
     let rate_limit = match &f.rate_limit {
         Some(v) => {

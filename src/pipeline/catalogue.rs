@@ -19,7 +19,7 @@
 use serde_json::{Map, Value};
 
 use crate::domain::attitude::Quaternion;
-use crate::domain::error::{Result, SlewError};
+use crate::domain::error::{End, Result, SlewError};
 use crate::domain::json::read_strict;
 use crate::domain::roll::RollFree;
 use crate::domain::scenario::{Scenario, MAX_NAME_CHARS};
@@ -172,9 +172,14 @@ impl Catalogue {
         Scenario::from_value(&self.file, Value::Object(raw))
             .and_then(with_settings)
             .map_err(|e| match e {
-                SlewError::Input { field, message, .. } => SlewError::input(
+                SlewError::Input {
+                    field,
+                    message,
+                    end,
+                    ..
+                } => SlewError::input(
                     &self.file,
-                    renamed(&field, &message, from, to),
+                    renamed(&field, end, from, to),
                     format!("the slew from '{}' to '{}': {message}", a.name, b.name),
                 ),
                 other => other,
@@ -282,20 +287,22 @@ fn quaternion_value(q: &Quaternion) -> Value {
 }
 
 /// A pair scenario's error field as the catalogue's: `initial.x` is the start target's,
-/// `target.x` the end target's, and so is a cone that holds one of them (the cone check names
-/// the cone's field and says which end, `domain::pointing::ends_clear`).
-fn renamed(field: &str, message: &str, from: usize, to: usize) -> String {
-    if message.starts_with("infeasible scenario: the initial") {
-        format!("targets[{from}]")
-    } else if message.starts_with("infeasible scenario: the target") {
-        format!("targets[{to}]")
-    } else if let Some(rest) = field.strip_prefix("initial") {
-        format!("targets[{from}]{rest}")
-    } else if let Some(rest) = field.strip_prefix("target") {
-        format!("targets[{to}]{rest}")
-    } else {
-        format!("scenario.{field}")
-            .trim_end_matches('.')
-            .to_string()
+/// `target.x` the end target's, and so is an error about one end found through another field
+/// (a cone that holds the end: its `end`, set by `domain::pointing::ends_clear`).
+fn renamed(field: &str, end: Option<End>, from: usize, to: usize) -> String {
+    match end {
+        Some(End::Initial) => format!("targets[{from}]"),
+        Some(End::Target) => format!("targets[{to}]"),
+        None => {
+            if let Some(rest) = field.strip_prefix("initial") {
+                format!("targets[{from}]{rest}")
+            } else if let Some(rest) = field.strip_prefix("target") {
+                format!("targets[{to}]{rest}")
+            } else {
+                format!("scenario.{field}")
+                    .trim_end_matches('.')
+                    .to_string()
+            }
+        }
     }
 }

@@ -24,6 +24,7 @@ fn raised(e: SlewError) -> PyErr {
             file,
             field,
             message,
+            ..
         } => ("input", file.clone(), field.clone(), message.clone()),
         SlewError::NotVerified { file, message } => {
             ("not_verified", file.clone(), String::new(), message.clone())
