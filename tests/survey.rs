@@ -128,21 +128,13 @@ fn a_survey_counts_every_slew_once_and_its_figures_come_from_its_rows() {
     assert_eq!(o.status.code(), Some(2));
 }
 
-/// Of the corpus's first 20 slews (what `make bench` surveys), at least this many must plan
-/// to a converged plan that flies (strict clearance) and whose command table is verified, with
-/// the pipeline's defaults: the share measured when the floor was set (docs/survey.md), so
-/// that a change that loses any of them fails CI (19 measured with the end quaternion's sign
-/// bound and the long way round as a last start, all but corpus_2026_019, which flies at
-/// `max_iterations`; 16 with the switch-time pass, 15 before it; one below the measurement;
-/// 19 again with the SQP's acceptable level, 019 then flying at `acceptable`). Issue 13 asks
-/// for all 20.
-const FIRST_TWENTY_FLOOR: usize = 18;
-/// Of the same 20, at least this many must be solved (converged, or at the acceptable level),
-/// fly and be verified: all 20 measured with the acceptable level, one below.
-const FIRST_TWENTY_SOLVED_FLOOR: usize = 19;
-
+/// Every one of the corpus's first 20 slews (what `make bench` surveys) plans, with the
+/// pipeline's defaults, to a converged plan that flies (strict clearance) and whose command
+/// table is verified, as issue 13 asks of CI's subset. (Before the recombined defects and
+/// inexact QPs were the defaults, 2026-12-24, corpus_2026_008 ended at the acceptable level
+/// and the test held a floor of 18; docs/survey.md.)
 #[test]
-fn the_corpus_first_twenty_slews_keep_their_measured_floor() {
+fn the_corpus_first_twenty_slews_all_converge_fly_and_are_verified() {
     let dir = scratch("survey-first-twenty");
     let out = dir.join("survey.json");
     let files: Vec<String> = (0..20)
@@ -173,21 +165,9 @@ fn the_corpus_first_twenty_slews_keep_their_measured_floor() {
         })
         .collect();
     assert!(
-        good.len() >= FIRST_TWENTY_FLOOR,
-        "{} of 20 converged, feasible and verified (floor {FIRST_TWENTY_FLOOR}); not: {bad:?}",
+        bad.is_empty(),
+        "{} of 20 converged, feasible and verified; not: {bad:?}",
         good.len()
-    );
-    let solved = rows
-        .iter()
-        .filter(|r| {
-            let solved = r["status"] == "converged" || r["status"] == "acceptable";
-            solved && r["feasible"] == true && r["verified"] == true
-        })
-        .count();
-    assert!(
-        solved >= FIRST_TWENTY_SOLVED_FLOOR,
-        "{solved} of 20 solved, feasible and verified (floor {FIRST_TWENTY_SOLVED_FLOOR}); \
-         not converged: {bad:?}"
     );
     // Feasible means proven clear: every feasible plan's certified clearance is within the goal.
     for r in rows.iter().filter(|r| r["feasible"] == true) {

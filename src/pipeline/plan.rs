@@ -76,28 +76,33 @@ pub fn plan(
     let refining = std::time::Instant::now();
     let long_shot = angle_deg < LONG_WAY_LONG_SHOT_BELOW_DEG;
     let (mut plans, mut failure) = explore_and_finish(scenario, &starts, &lgl, long_shot);
-    // No start was solved and flew, and the long way round was not among them: it is tried
+    // No start converged and flew, and the long way round was not among them: it is tried
     // last, alone. Two cones that overlap across the short way leave no way past on it
     // (corpus slew 30, 96 deg: every short-way start converges threading between them, the
     // long way flies in 10.6 s); trying it only here costs time on such slews alone. It runs
-    // where a start flew unsolved too, as the plan kept is the fastest solved one that flies
-    // where there is one (`kept_index`). (Corpus slew 88 kept the long way's converged
-    // 32.97 s over the short way's 22.74 s flown at `max_iterations`, until that solve's last
-    // acceptable iterate was kept: docs/survey.md.) A detour round a cone does not count:
-    // where it is the only one solved it is often the slow way round a cone, and the long way
-    // is faster (second draw, seed 7: slews 46 and 62 kept a detour 2.6 and 1.6 times as slow
-    // as the long way that the others' failure had tried before).
-    let solved_and_flew = |(o, kind, _): &(Outcome, StartKind, String)| match o {
-        Outcome::Finished(p) => p.feasible && p.status.solved() && *kind != StartKind::Detour,
+    // where a start flew unsolved or at the acceptable level too: the plan kept is the
+    // fastest solved one that flies (`kept_index`), and a plan the SQP could not converge is
+    // often on a poor route (second draw, seed 7, with recombined defects and inexact QPs:
+    // slew 62 kept the guess's acceptable 72.60 s where the long way converges at 52.48 s).
+    // (Corpus slew 88 kept the long way's converged 32.97 s over the short way's 22.74 s
+    // flown at `max_iterations`, until that solve's last acceptable iterate was kept:
+    // docs/survey.md.) A detour round a cone does not count: where it is the only one
+    // converged it is often the slow way round a cone, and the long way is faster (second
+    // draw, seed 7: slews 46 and 62 kept a detour 2.6 and 1.6 times as slow as the long way
+    // that the others' failure had tried before).
+    let converged_and_flew = |(o, kind, _): &(Outcome, StartKind, String)| match o {
+        Outcome::Finished(p) => {
+            p.feasible && p.status == SqpStatus::Converged && *kind != StartKind::Detour
+        }
         Outcome::Explored { .. } => false,
     };
     let long_way_tried = starts.iter().any(|s| s.kind == StartKind::LongWay);
-    if !plans.iter().any(solved_and_flew) && !long_way_tried {
+    if !plans.iter().any(converged_and_flew) && !long_way_tried {
         if deadline.is_some() {
             lgl.deadline_s = remaining(deadline, clock.elapsed().as_secs_f64());
         }
         progress(&format!(
-            "{}: stage two the long way round (no start was solved and flew)",
+            "{}: stage two the long way round (no start converged and flew)",
             scenario.name
         ));
         let last = vec![NamedStart {

@@ -200,9 +200,9 @@ pub struct SqpSettings {
     /// iterate's largest constraint violation, so that the interior-point iterations a QP
     /// spends below the accuracy its step can use are saved (an inexact Newton method's
     /// forcing term, Nocedal & Wright section 7.1). Near a feasible point the QPs are
-    /// solved to `qp_tolerance` as without it. 0 never loosens. Default 0: at 1e-4 the
-    /// corpus plans in a tenth less time, but the SQP's paths move and some slews lose
-    /// their best route (docs/tuning.md).
+    /// solved to `qp_tolerance` as without it. 0 never loosens. Default 1e-4, with
+    /// `recombined_defects` (chosen together, on three drawn corpora and checked on a fourth:
+    /// the slew repository's docs/tuning.md).
     pub qp_tolerance_ratio: f64,
     /// Newton projections onto the constraints tried at an iterate that is stationary (KKT
     /// residual within `optimality_tolerance`) but not yet feasible, with violation at most
@@ -212,8 +212,11 @@ pub struct SqpSettings {
     /// Each segment's defects at one node replaced by the recombined defect
     /// `-sum_l v_l f(X_l, U_l) = 0` (`v` the left null vector of `D`: the transcription's
     /// module docs, docs/method.md section 4), so that a short segment's rows are not nearly
-    /// dependent. Default false: on the corpus it cut stage two's time by a fifth, but every
-    /// SQP path moves, and some slews lose their best route by up to 20 % (docs/tuning.md).
+    /// dependent: with the plain defects their near-dependence (a singular value of 4e-6
+    /// against 31 on a switch mesh of the slew repository's corpus slew 188) holds each QP's
+    /// primal residual near 1e-8, above its 1e-9 tolerance, and clarabel spends 40 to 80
+    /// interior-point iterations creeping at it before ending `AlmostSolved`. Default true
+    /// (with `qp_tolerance_ratio` 1e-4: docs/tuning.md there).
     pub recombined_defects: bool,
     /// A wall-clock limit on the solve, seconds: checked before each iteration, after which
     /// the solve ends with status `deadline` and its current iterate. None unless set; a
@@ -273,9 +276,9 @@ impl Default for SqpSettings {
             stall_iterations: 30,
             qp_refinement: QpRefinement::Never,
             qp_tolerance: 1e-9,
-            qp_tolerance_ratio: 0.0,
+            qp_tolerance_ratio: 1e-4,
             projection_steps: 3,
-            recombined_defects: false,
+            recombined_defects: true,
             time_limit: None,
         }
     }
