@@ -105,11 +105,11 @@ pub fn plan(
             "{}: stage two the long way round (no start converged and flew)",
             scenario.name
         ));
-        let last = vec![NamedStart {
-            start: long_way_start(&slew),
-            kind: StartKind::LongWay,
-            name: LONG_WAY.to_string(),
-        }];
+        let last = vec![NamedStart::new(
+            long_way_start(&slew),
+            StartKind::LongWay,
+            LONG_WAY,
+        )];
         let (more, also) = explore_and_finish(scenario, &last, &lgl, false);
         plans.extend(more);
         failure = failure.or(also);
