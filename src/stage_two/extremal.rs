@@ -9,60 +9,25 @@
 
 use slew_lgl::{LglRule, OcpSolution, SqpStatus};
 
-use crate::domain::attitude::{quaternion_rate, state_derivative, Vector3};
+use crate::domain::attitude::{state_derivative, Vector3};
 use crate::domain::units::NormalisedSlew;
-use crate::stage_two::switch_time::{end_error, rk4_step, Optimised, STEPS_PER_ARC};
+use crate::stage_two::fixed_step::{costate_rate, end_error_adjoint, rk4_step, STEPS_PER_ARC};
+use crate::stage_two::switch_time::Optimised;
 
 /// The switching function of an axis may have the torque's sign (against Pontryagin's
 /// condition) by at most this share of its largest magnitude: where it crosses zero at a
 /// switch, the samples next to it are at rounding level.
 const SIGN_TOLERANCE: f64 = 1e-6;
 
-/// Central-difference step for `dr/dx` at the end state.
-const END_STEP: f64 = 1e-6;
-
-/// The adjoint right-hand side `lambda' = -dH/dx` for `H = lambda . f(x, u)` (rigid body:
-/// Euler's equations and `q' = 1/2 q (x) [w, 0]`); `u` enters `f` linearly and not `df/dx`.
-pub(super) fn adjoint(inertia: &Vector3, x: &[f64; 7], lambda: &[f64; 7]) -> [f64; 7] {
-    let (w, q) = ([x[0], x[1], x[2]], [x[3], x[4], x[5], x[6]]);
-    let (lw, lq) = (
-        [lambda[0], lambda[1], lambda[2]],
-        [lambda[3], lambda[4], lambda[5], lambda[6]],
-    );
-    let i = inertia;
-    // d(w')/dw: w1' = (u1 - (I3 - I2) w2 w3) / I1 and its cyclic permutations.
-    let a = (i[2] - i[1]) / i[0];
-    let b = (i[0] - i[2]) / i[1];
-    let c = (i[1] - i[0]) / i[2];
-    let euler = [
-        [0.0, -a * w[2], -a * w[1]],
-        [-b * w[2], 0.0, -b * w[0]],
-        [-c * w[1], -c * w[0], 0.0],
-    ];
-    let dot4 = |a: &[f64; 4], b: &[f64; 4]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    let mut out = [0.0; 7];
-    for k in 0..3 {
-        let mut unit = [0.0; 3];
-        unit[k] = 1.0;
-        // q' is linear in w: its derivative along w_k is the rate of q under the unit rate.
-        let from_q = dot4(&lq, &quaternion_rate(&q, &unit));
-        let from_w: f64 = (0..3).map(|r| lw[r] * euler[r][k]).sum();
-        out[k] = -(from_w + from_q);
-    }
-    for m in 0..4 {
-        let mut unit = [0.0; 4];
-        unit[m] = 1.0;
-        out[3 + m] = -dot4(&lq, &quaternion_rate(&unit, &w));
-    }
-    out
-}
-
 /// One RK4 step of the state and costate together, under constant torque `u`.
 fn rk4_pair(inertia: &Vector3, y: &[f64; 14], u: &Vector3, h: f64) -> [f64; 14] {
     let rhs = |y: &[f64; 14]| -> [f64; 14] {
         let x: [f64; 7] = std::array::from_fn(|i| y[i]);
         let l: [f64; 7] = std::array::from_fn(|i| y[7 + i]);
-        let (f, g) = (state_derivative(inertia, &x, u), adjoint(inertia, &x, &l));
+        let (f, g) = (
+            state_derivative(inertia, &x, u),
+            costate_rate(inertia, &x, &l),
+        );
         std::array::from_fn(|i| if i < 7 { f[i] } else { g[i - 7] })
     };
     let along = |y: &[f64; 14], k: &[f64; 14], a: f64| std::array::from_fn(|i| y[i] + a * k[i]);
@@ -99,19 +64,6 @@ fn end_state(slew: &NormalisedSlew, arcs: &[(f64, f64, Vector3)]) -> [f64; 7] {
     x
 }
 
-/// `lambda(tf) = (dr/dx)^T mu`, `dr/dx` by central differences.
-fn end_costate(slew: &NormalisedSlew, x: &[f64; 7], mu: &[f64; 6]) -> [f64; 7] {
-    std::array::from_fn(|k| {
-        let (mut plus, mut minus) = (*x, *x);
-        plus[k] += END_STEP;
-        minus[k] -= END_STEP;
-        let (rp, rm) = (end_error(slew, &plus), end_error(slew, &minus));
-        (0..6)
-            .map(|i| mu[i] * (rp[i] - rm[i]) / (2.0 * END_STEP))
-            .sum()
-    })
-}
-
 /// Where an axis's switching function has its torque's sign, against Pontryagin's condition:
 /// `(axis, begin, end)` in normalised time. On such an interval the torque should take the
 /// other sign, so two switches are missing there (one at either end of the slew).
@@ -137,7 +89,8 @@ pub(super) fn extremal(
     let arcs = arcs(o);
     let rule = LglRule::new(nodes - 1);
     let x_end = end_state(slew, &arcs);
-    let l_end = end_costate(slew, &x_end, &o.multipliers);
+    // lambda(tf) = (dr/dx)^T mu.
+    let l_end = end_error_adjoint(slew, &x_end, &o.multipliers);
     let mut y: [f64; 14] = std::array::from_fn(|i| if i < 7 { x_end[i] } else { l_end[i - 7] });
     // Backward, arc by arc, the nodes of each arc from its last to its first: between nodes
     // the steps are the arc's RK4 step or shorter, so no node costs accuracy.
@@ -224,35 +177,4 @@ pub(super) fn extremal(
         },
     };
     Ok((solution, gain))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The adjoint right-hand side is `-dH/dx`: central differences of `H = lambda . f`.
-    #[test]
-    fn the_adjoint_is_minus_the_gradient_of_the_hamiltonian() {
-        let inertia = [1.3, 0.7, 2.1];
-        let x = [0.3, -0.2, 0.5, 0.1, -0.4, 0.2, 0.87];
-        let lambda = [0.9, -1.1, 0.4, 0.3, 0.6, -0.8, 0.2];
-        let u = [0.5, -1.0, 0.25];
-        let h = |x: &[f64; 7]| -> f64 {
-            let f = state_derivative(&inertia, x, &u);
-            lambda.iter().zip(&f).map(|(a, b)| a * b).sum()
-        };
-        let analytic = adjoint(&inertia, &x, &lambda);
-        for k in 0..7 {
-            let (mut plus, mut minus) = (x, x);
-            plus[k] += 1e-6;
-            minus[k] -= 1e-6;
-            let numeric = -(h(&plus) - h(&minus)) / 2e-6;
-            // Central differences of a quadratic form: exact up to rounding, ~1e-10 here.
-            assert!(
-                (analytic[k] - numeric).abs() < 1e-8,
-                "component {k}: {} against {numeric}",
-                analytic[k]
-            );
-        }
-    }
 }

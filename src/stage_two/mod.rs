@@ -11,6 +11,7 @@ pub mod detour;
 pub mod executed;
 pub mod execution;
 mod extremal;
+mod fixed_step;
 pub mod mesh;
 pub mod plan;
 pub mod plan_file;

@@ -8,10 +8,12 @@
 //!
 //! `r` the final attitude and rate errors of the integrated plan (6 equations). Newton's method
 //! on its KKT conditions (the Lagrange-Newton system, Nocedal & Wright, *Numerical
-//! Optimization*, 2nd ed., eq. 18.9), with `r`'s Jacobian and the Lagrangian's Hessian by
-//! central differences of a fixed-step integration: with the same number of RK4 steps between
-//! consecutive breakpoints, the end state is a smooth function of the switch times, which an
-//! adaptive integrator's step choices would not give. Near a bang-bang optimum the collocated
+//! Optimization*, 2nd ed., eq. 18.9), on a fixed-step integration: with the same number of
+//! RK4 steps between consecutive breakpoints, the end state is a smooth function of the
+//! switch times, which an adaptive integrator's step choices would not give. `r`'s Jacobian
+//! is exact for that integration, by its discrete adjoint (`stage_two::fixed_step`), and the
+//! Lagrangian's Hessian is central differences of the adjoint gradient of `lambda . r`.
+//! Near a bang-bang optimum the collocated
 //! SQP converges slowly (the controls enter linearly, the QPs are nearly LPs, docs/method.md);
 //! this problem has a handful of variables and converges quadratically from the collocated
 //! switch times. Its answer is a plan only if it is an extremal (`stage_two::extremal`, which
@@ -19,15 +21,14 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::domain::attitude::{conjugate, multiply, norm, state_derivative};
-use crate::domain::units::NormalisedSlew;
-use crate::stage_two::switched::SwitchedTorque;
+use std::cell::RefCell;
 
-/// RK4 steps between consecutive breakpoints. On case B's bang-bang optimum (2 to 10 arcs
-/// of 0.1 to 1 normalised time) 48 steps per arc put the end state within 1e-10 of a 1e-12
-/// adaptive integration: below the Newton tolerances below, which is what matters here; the
-/// plan's command table is integrated adaptively (`domain::verify`) as always.
-pub(super) const STEPS_PER_ARC: usize = 48;
+use crate::domain::attitude::norm;
+use crate::domain::units::NormalisedSlew;
+use crate::stage_two::fixed_step::{
+    end_error, end_error_adjoint, rk4_step, Arc, Recorded, STEPS_PER_ARC,
+};
+use crate::stage_two::switched::SwitchedTorque;
 
 /// Newton iterations at most: from collocated switch times the iteration converges in 3 to
 /// 6; more means it is not near a solution of this structure.
@@ -42,10 +43,9 @@ const RESIDUAL_GOAL: f64 = 1e-11;
 /// ...and the Lagrangian's gradient (normalised: tf's own gradient is 1) at most this.
 const STATIONARITY_GOAL: f64 = 1e-8;
 
-/// Central-difference steps (normalised time) for the Jacobian and for the Hessian: the
-/// Jacobian's error is about `h^2` times the third derivative plus rounding over `h`, both
-/// near 1e-10 at 1e-5; the Hessian differences Jacobians, so it takes a larger step.
-const JACOBIAN_STEP: f64 = 1e-5;
+/// Central-difference step (normalised time) of the Hessian, which differences exact
+/// gradients: its error is about `h^2` times the third derivative plus rounding over `h`,
+/// near 1e-8 relative at 1e-4; it shapes the Newton steps, not the point they converge to.
 const HESSIAN_STEP: f64 = 1e-4;
 
 /// Two switches of one axis closer than this share of tf have merged: the structure has
@@ -80,6 +80,8 @@ struct Structure<'a> {
     start: &'a SwitchedTorque,
     /// Switches per axis.
     counts: [usize; 3],
+    /// The recorded integration the derivatives run backward through, reused.
+    recorded: RefCell<Recorded>,
 }
 
 impl Structure<'_> {
@@ -119,28 +121,47 @@ impl Structure<'_> {
         true
     }
 
+    /// The arcs of the plan `p`, in order: its breakpoints (every switch inside (0, tf)),
+    /// each end named by its parameter.
+    fn arcs(&self, p: &[f64]) -> Vec<Arc> {
+        let last = p.len() - 1;
+        let tf = p[last];
+        let torque = self.torque(p);
+        let mut edges: Vec<(f64, Option<usize>)> = p[..last]
+            .iter()
+            .enumerate()
+            .filter(|&(_, &t)| t > 0.0 && t < tf)
+            .map(|(k, &t)| (t, Some(k)))
+            .collect();
+        edges.sort_by(|a, b| a.0.total_cmp(&b.0));
+        edges.insert(0, (0.0, None));
+        edges.push((tf, Some(last)));
+        edges
+            .windows(2)
+            .map(|w| Arc {
+                length: w[1].0 - w[0].0,
+                torque: torque.at(0.5 * (w[0].0 + w[1].0)),
+                begins_at: w[0].1,
+                ends_at: w[1].1,
+            })
+            .collect()
+    }
+
+    /// The initial state.
+    fn initial_state(&self) -> [f64; 7] {
+        let (w0, q0) = (self.slew.initial_rates, self.slew.initial);
+        [w0[0], w0[1], w0[2], q0[0], q0[1], q0[2], q0[3]]
+    }
+
     /// The end state of the plan `p` by RK4, `visit` told of the state at every step.
     fn integrate(&self, p: &[f64], visit: &mut dyn FnMut(&[f64; 7])) -> [f64; 7] {
-        let tf = p[p.len() - 1];
-        let torque = self.torque(p);
-        let mut edges = torque.breakpoints();
-        edges.retain(|&t| t > 0.0 && t < tf);
-        edges.insert(0, 0.0);
-        edges.push(tf);
         let inertia = self.slew.inertia;
-        let w0 = self.slew.initial_rates;
-        let q0 = self.slew.initial;
-        let mut x = [w0[0], w0[1], w0[2], q0[0], q0[1], q0[2], q0[3]];
+        let mut x = self.initial_state();
         visit(&x);
-        for arc in edges.windows(2) {
-            let length = arc[1] - arc[0];
-            if length <= 0.0 {
-                continue;
-            }
-            let u = torque.at(0.5 * (arc[0] + arc[1]));
-            let h = length / STEPS_PER_ARC as f64;
+        for arc in self.arcs(p).iter().filter(|a| a.length > 0.0) {
+            let h = arc.length / STEPS_PER_ARC as f64;
             for _ in 0..STEPS_PER_ARC {
-                x = rk4_step(&inertia, &x, &u, h);
+                x = rk4_step(&inertia, &x, &arc.torque, h);
                 visit(&x);
             }
         }
@@ -148,24 +169,41 @@ impl Structure<'_> {
     }
 
     /// The end errors of the plan `p` ([`end_error`]).
+    #[cfg(test)]
     fn residual(&self, p: &[f64]) -> DVector<f64> {
         let x = self.integrate(p, &mut |_| {});
         DVector::from_row_slice(&end_error(self.slew, &x))
     }
 
-    /// `r`'s Jacobian by central differences (6 x parameters).
-    fn jacobian(&self, p: &[f64]) -> DMatrix<f64> {
+    /// The end errors of the plan `p` and their Jacobian (6 x parameters), exact for the
+    /// integration: one pass forward and one backward per end error.
+    fn residual_and_jacobian(&self, p: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
+        let mut recorded = self.recorded.borrow_mut();
+        recorded.forward(&self.slew.inertia, self.initial_state(), &self.arcs(p));
+        let end = recorded.end;
         let mut j = DMatrix::zeros(6, p.len());
-        let mut q = p.to_vec();
-        for k in 0..p.len() {
-            q[k] = p[k] + JACOBIAN_STEP;
-            let plus = self.residual(&q);
-            q[k] = p[k] - JACOBIAN_STEP;
-            let minus = self.residual(&q);
-            q[k] = p[k];
-            j.set_column(k, &((plus - minus) / (2.0 * JACOBIAN_STEP)));
+        for i in 0..6 {
+            let mut unit = [0.0; 6];
+            unit[i] = 1.0;
+            let row = recorded.gradient(
+                &self.slew.inertia,
+                &end_error_adjoint(self.slew, &end, &unit),
+                p.len(),
+            );
+            for (k, v) in row.into_iter().enumerate() {
+                j[(i, k)] = v;
+            }
         }
-        j
+        (DVector::from_row_slice(&end_error(self.slew, &end)), j)
+    }
+
+    /// `d (lambda . r) / d p`, exact for the integration: one pass forward, one backward.
+    fn weighted_gradient(&self, p: &[f64], lambda: &DVector<f64>) -> DVector<f64> {
+        let mut recorded = self.recorded.borrow_mut();
+        recorded.forward(&self.slew.inertia, self.initial_state(), &self.arcs(p));
+        let weights: [f64; 6] = std::array::from_fn(|i| lambda[i]);
+        let end = end_error_adjoint(self.slew, &recorded.end, &weights);
+        DVector::from_vec(recorded.gradient(&self.slew.inertia, &end, p.len()))
     }
 
     /// The Lagrangian's gradient `e_tf + J^T lambda`.
@@ -177,49 +215,21 @@ impl Structure<'_> {
     }
 
     /// The Lagrangian's Hessian (of `lambda^T r`; tf is linear) by central differences of
-    /// its gradient, symmetrised.
+    /// its exact gradient, symmetrised.
     fn hessian(&self, p: &[f64], lambda: &DVector<f64>) -> DMatrix<f64> {
         let n = p.len();
         let mut h = DMatrix::zeros(n, n);
         let mut q = p.to_vec();
         for k in 0..n {
             q[k] = p[k] + HESSIAN_STEP;
-            let plus = self.jacobian(&q).transpose() * lambda;
+            let plus = self.weighted_gradient(&q, lambda);
             q[k] = p[k] - HESSIAN_STEP;
-            let minus = self.jacobian(&q).transpose() * lambda;
+            let minus = self.weighted_gradient(&q, lambda);
             q[k] = p[k];
             h.set_column(k, &((plus - minus) / (2.0 * HESSIAN_STEP)));
         }
         (&h + h.transpose()) * 0.5
     }
-}
-
-/// Final attitude error (twice the vector part of `target^-1 (x) q`, `q` normalised: radians
-/// for small errors) and rate error of the end state `x`: the constraints `r = 0`.
-pub(super) fn end_error(slew: &NormalisedSlew, x: &[f64; 7]) -> [f64; 6] {
-    let n = norm(&x[3..7]);
-    let q = [x[3] / n, x[4] / n, x[5] / n, x[6] / n];
-    let e = multiply(&conjugate(&slew.target), &q);
-    let sign = if e[3] >= 0.0 { 2.0 } else { -2.0 };
-    let w = slew.final_rates;
-    [
-        sign * e[0],
-        sign * e[1],
-        sign * e[2],
-        x[0] - w[0],
-        x[1] - w[1],
-        x[2] - w[2],
-    ]
-}
-
-/// One classical Runge-Kutta step of the rigid body under constant torque `u`.
-pub(super) fn rk4_step(inertia: &[f64; 3], x: &[f64; 7], u: &[f64; 3], h: f64) -> [f64; 7] {
-    let along = |x: &[f64; 7], k: &[f64; 7], a: f64| std::array::from_fn(|i| x[i] + a * k[i]);
-    let k1 = state_derivative(inertia, x, u);
-    let k2 = state_derivative(inertia, &along(x, &k1, 0.5 * h), u);
-    let k3 = state_derivative(inertia, &along(x, &k2, 0.5 * h), u);
-    let k4 = state_derivative(inertia, &along(x, &k3, h), u);
-    std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
 }
 
 /// The fastest plan with the switching structure of `start` (its first signs and its number
@@ -237,6 +247,7 @@ pub fn optimise(
         slew,
         start,
         counts: [0, 1, 2].map(|j| start.switches[j].len()),
+        recorded: RefCell::default(),
     };
     let mut p: Vec<f64> = start.switches.iter().flatten().copied().collect();
     p.push(tf);
@@ -244,8 +255,7 @@ pub fn optimise(
         return None;
     }
     let n = p.len();
-    let mut r = structure.residual(&p);
-    let mut jacobian = structure.jacobian(&p);
+    let (mut r, mut jacobian) = structure.residual_and_jacobian(&p);
     // nalgebra's SVD iterates without a limit: nothing that is not finite goes in.
     if !(finite(r.as_slice()) && finite(jacobian.as_slice())) {
         return None;
@@ -310,8 +320,7 @@ pub fn optimise(
                 .collect();
             if structure.valid(&trial) {
                 let trial_lambda = &lambda + (&next_lambda - &lambda) * scale;
-                let trial_r = structure.residual(&trial);
-                let trial_jacobian = structure.jacobian(&trial);
+                let (trial_r, trial_jacobian) = structure.residual_and_jacobian(&trial);
                 let trial_g = structure.gradient(&trial_jacobian, &trial_lambda);
                 if finite(trial_jacobian.as_slice()) && merit(&trial_r, &trial_g) < now {
                     (p, r, jacobian, lambda, g) =
@@ -454,26 +463,56 @@ mod tests {
         assert!(optimise(&slew, &start, 3.25, &[]).is_none());
     }
 
-    /// The Jacobian by central differences agrees with one-sided differences of a finer step
-    /// (a check of the differencing, not of the dynamics, which `domain::verify` checks).
+    /// The exact Jacobian (the integration's discrete adjoint) against central differences
+    /// of the integration (step 1e-5: truncation and rounding both near 1e-10), and the
+    /// residual it comes with is the plain integration's, bit for bit.
     #[test]
-    fn the_jacobian_agrees_with_finer_differences() {
+    fn the_jacobian_agrees_with_differences_of_the_integration() {
         let slew = bilimoria_wie();
         let start = rounded_bilimoria_wie_switches();
         let structure = Structure {
             slew: &slew,
             start: &start,
             counts: [2, 2, 1],
+            recorded: RefCell::default(),
         };
         let p = [1.18, 2.80, 0.45, 2.07, 1.62, 3.25];
-        let j = structure.jacobian(&p);
-        let r0 = structure.residual(&p);
+        let (r, j) = structure.residual_and_jacobian(&p);
+        assert_eq!(r, structure.residual(&p));
         for k in 0..p.len() {
-            let mut q = p;
-            q[k] += 1e-7;
-            let column = (structure.residual(&q) - &r0) / 1e-7;
+            let (mut plus, mut minus) = (p, p);
+            plus[k] += 1e-5;
+            minus[k] -= 1e-5;
+            let column = (structure.residual(&plus) - structure.residual(&minus)) / 2e-5;
             for i in 0..6 {
-                assert!((j[(i, k)] - column[i]).abs() < 1e-5, "({i}, {k})");
+                assert!(
+                    (j[(i, k)] - column[i]).abs() < 1e-7,
+                    "({i}, {k}): {} against {}",
+                    j[(i, k)],
+                    column[i]
+                );
+            }
+        }
+        // The Hessian of lambda . r against second differences of it (step 1e-3: truncation
+        // near 1e-7, rounding near 1e-10).
+        let lambda = DVector::from_row_slice(&[0.4, -0.9, 0.3, 1.2, -0.5, 0.7]);
+        let h = structure.hessian(&p, &lambda);
+        let phi = |q: &[f64; 6]| structure.residual(q).dot(&lambda);
+        let e = 1e-3;
+        for k in 0..6 {
+            for l in 0..6 {
+                let at = |a: f64, b: f64| {
+                    let mut q = p;
+                    q[k] += a;
+                    q[l] += b;
+                    phi(&q)
+                };
+                let fd = (at(e, e) - at(e, -e) - at(-e, e) + at(-e, -e)) / (4.0 * e * e);
+                assert!(
+                    (h[(k, l)] - fd).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "({k}, {l}): {} against {fd}",
+                    h[(k, l)]
+                );
             }
         }
     }
