@@ -12,8 +12,11 @@
 //! A parameter moves the ends of the arcs it bounds: each arc's RK4 step is its length over
 //! `STEPS_PER_ARC`, so `d phi / d s = sum over the arc's steps of d phi / d h` divided by
 //! `STEPS_PER_ARC`, with the sign of the end it is. The torque of an arc does not move with its
-//! ends, so it has no derivative (a switch tied with another axis's has the one-sided
-//! derivative of the arcs that are not empty).
+//! ends, so it has no derivative. An empty arc (two axes switching at one instant) is kept
+//! and integrated as steps of length 0, which move nothing forward but carry `d phi / d h`
+//! back: without it the arcs either side would each be moved by one of the two switches, as
+//! if the other did not exist, and the Jacobian was wrong by order 1 there (corpus slew 136's
+//! switch meshes put two such pairs on shared joints, and Newton's method failed).
 
 use crate::domain::attitude::{
     conjugate, multiply, norm, quaternion_rate, state_derivative, Vector3,
@@ -173,11 +176,12 @@ fn step_adjoint(inertia: &Vector3, step: &Step, h: f64, a: &[f64; 7]) -> ([f64; 
 }
 
 impl Recorded {
-    /// Integrates from `x0` along `arcs` (`STEPS_PER_ARC` steps each, empty arcs skipped, as
-    /// `switch_time` integrates), recording every step; the buffers are reused.
+    /// Integrates from `x0` along `arcs` (`STEPS_PER_ARC` steps each, of length 0 on an empty
+    /// arc, which leave the state as `switch_time` skipping it does), recording every step;
+    /// the buffers are reused.
     pub fn forward(&mut self, inertia: &Vector3, x0: [f64; 7], arcs: &[Arc]) {
         self.arcs.clear();
-        self.arcs.extend(arcs.iter().filter(|a| a.length > 0.0));
+        self.arcs.extend_from_slice(arcs);
         self.steps.clear();
         let mut x = x0;
         for arc in &self.arcs {

@@ -122,29 +122,48 @@ impl Structure<'_> {
     }
 
     /// The arcs of the plan `p`, in order: its breakpoints (every switch inside (0, tf)),
-    /// each end named by its parameter.
+    /// each end named by its parameter, each arc's torque its axes' signs after the switches
+    /// before it. Two axes that switch at one instant (the switch meshes' shared joints leave
+    /// them so) bound an empty arc, kept, whose torque has the first of the two switched and
+    /// not the second: the adjoint then moves each switch alone (`stage_two::fixed_step`).
     fn arcs(&self, p: &[f64]) -> Vec<Arc> {
         let last = p.len() - 1;
         let tf = p[last];
         let torque = self.torque(p);
+        let axis_of: Vec<usize> = (0..3)
+            .flat_map(|j| std::iter::repeat_n(j, self.counts[j]))
+            .collect();
         let mut edges: Vec<(f64, Option<usize>)> = p[..last]
             .iter()
             .enumerate()
             .filter(|&(_, &t)| t > 0.0 && t < tf)
             .map(|(k, &t)| (t, Some(k)))
             .collect();
+        // Stable: tied switches stay in parameter order.
         edges.sort_by(|a, b| a.0.total_cmp(&b.0));
         edges.insert(0, (0.0, None));
         edges.push((tf, Some(last)));
-        edges
-            .windows(2)
-            .map(|w| Arc {
+        // Switches at or before 0 have happened at the start (as `SwitchedTorque::at` counts).
+        let mut flips = [0usize; 3];
+        for (k, _) in p[..last].iter().enumerate().filter(|&(_, &t)| t <= 0.0) {
+            flips[axis_of[k]] += 1;
+        }
+        let mut arcs = Vec::with_capacity(edges.len() - 1);
+        for w in edges.windows(2) {
+            arcs.push(Arc {
                 length: w[1].0 - w[0].0,
-                torque: torque.at(0.5 * (w[0].0 + w[1].0)),
+                torque: [0, 1, 2].map(|j| {
+                    let sign = if flips[j] % 2 == 0 { 1.0 } else { -1.0 };
+                    sign * torque.first_sign[j] * torque.limit[j]
+                }),
                 begins_at: w[0].1,
                 ends_at: w[1].1,
-            })
-            .collect()
+            });
+            if let Some(k) = w[1].1.filter(|&k| k != last) {
+                flips[axis_of[k]] += 1;
+            }
+        }
+        arcs
     }
 
     /// The initial state.
@@ -488,6 +507,26 @@ mod tests {
                 assert!(
                     (j[(i, k)] - column[i]).abs() < 1e-7,
                     "({i}, {k}): {} against {}",
+                    j[(i, k)],
+                    column[i]
+                );
+            }
+        }
+        // Two axes switching at one instant (axis 0's first and axis 2's only, at 1.18): the
+        // end state is still continuously differentiable in each switch time (the torque
+        // enters the dynamics linearly), so central differences (step 1e-6) agree with the
+        // adjoint to 1e-5.
+        let tied = [1.18, 2.80, 0.45, 2.07, 1.18, 3.25];
+        let (_, j) = structure.residual_and_jacobian(&tied);
+        for k in 0..tied.len() {
+            let (mut plus, mut minus) = (tied, tied);
+            plus[k] += 1e-6;
+            minus[k] -= 1e-6;
+            let column = (structure.residual(&plus) - structure.residual(&minus)) / 2e-6;
+            for i in 0..6 {
+                assert!(
+                    (j[(i, k)] - column[i]).abs() < 1e-5,
+                    "tied ({i}, {k}): {} against {}",
                     j[(i, k)],
                     column[i]
                 );
