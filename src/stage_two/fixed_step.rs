@@ -1,13 +1,14 @@
 //! Exact derivatives of the switch-time problem's end errors (`stage_two::switch_time`) with
 //! respect to its parameters, by the discrete adjoint of its fixed-step RK4 integration:
 //! one pass forward, recorded, then one pass backward per weighted sum of the end errors
-//! (reverse-mode differentiation of the integrator itself; Hairer, Lubich & Wanner's
-//! *Geometric Numerical Integration* and Sandu's "On the properties of Runge-Kutta discrete
-//! adjoints", 2006, for the stage recursion). The derivative is that of the very function
-//! Newton's method drives to zero, not of the exact flow, so it agrees with differences of
-//! the integration to their own error (the tests), and it costs one forward and a few
-//! backward passes where central differences cost two integrations per parameter, and the
-//! Hessian `4 n^2` of them (`n` the number of switches plus one).
+//! (reverse-mode differentiation of the integrator itself, the stage recursion of Sandu, "On
+//! the properties of Runge-Kutta discrete adjoints", ICCS 2006, and Hager, "Runge-Kutta
+//! methods in optimal control and the transformed adjoint system", Numer. Math. 87, 2000).
+//! The derivative is that of the very function Newton's method drives to zero, not of the
+//! exact flow, so it agrees with differences of the integration to their own error (the
+//! tests). It costs one pass forward and six back for the Jacobian, where central differences
+//! cost two integrations per parameter, and the Hessian `4 n` passes instead of `4 n^2`
+//! integrations (`n` the number of switches plus one).
 //!
 //! A parameter moves the ends of the arcs it bounds: each arc's RK4 step is its length over
 //! `STEPS_PER_ARC`, so `d phi / d s = sum over the arc's steps of d phi / d h` divided by
@@ -229,7 +230,7 @@ impl Recorded {
     }
 }
 
-/// `d (w . r) / d x` for the end errors `r = switch_time::end_error(slew, x)`: the attitude
+/// `d (w . r) / d x` for the end errors `r = end_error(slew, x)`: the attitude
 /// error `2 sign vec(target* (x) x_q / |x_q|)` (linear in the normalised quaternion, whose
 /// derivative projects out the radial direction) and the rate error `x_w - w_f`.
 pub(super) fn end_error_adjoint(slew: &NormalisedSlew, x: &[f64; 7], w: &[f64; 6]) -> [f64; 7] {
