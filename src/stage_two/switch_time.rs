@@ -129,10 +129,8 @@ impl Structure<'_> {
     fn arcs(&self, p: &[f64]) -> Vec<Arc> {
         let last = p.len() - 1;
         let tf = p[last];
-        let torque = self.torque(p);
-        let axis_of: Vec<usize> = (0..3)
-            .flat_map(|j| std::iter::repeat_n(j, self.counts[j]))
-            .collect();
+        let [first, second, _] = self.counts;
+        let axis_of = |k: usize| usize::from(k >= first) + usize::from(k >= first + second);
         let mut edges: Vec<(f64, Option<usize>)> = p[..last]
             .iter()
             .enumerate()
@@ -146,21 +144,22 @@ impl Structure<'_> {
         // Switches at or before 0 have happened at the start (as `SwitchedTorque::at` counts).
         let mut flips = [0usize; 3];
         for (k, _) in p[..last].iter().enumerate().filter(|&(_, &t)| t <= 0.0) {
-            flips[axis_of[k]] += 1;
+            flips[axis_of(k)] += 1;
         }
+        let (signs, limits) = (self.start.first_sign, self.start.limit);
         let mut arcs = Vec::with_capacity(edges.len() - 1);
         for w in edges.windows(2) {
             arcs.push(Arc {
                 length: w[1].0 - w[0].0,
                 torque: [0, 1, 2].map(|j| {
                     let sign = if flips[j] % 2 == 0 { 1.0 } else { -1.0 };
-                    sign * torque.first_sign[j] * torque.limit[j]
+                    sign * signs[j] * limits[j]
                 }),
                 begins_at: w[0].1,
                 ends_at: w[1].1,
             });
             if let Some(k) = w[1].1.filter(|&k| k != last) {
-                flips[axis_of[k]] += 1;
+                flips[axis_of(k)] += 1;
             }
         }
         arcs
@@ -495,43 +494,34 @@ mod tests {
             counts: [2, 2, 1],
             recorded: RefCell::default(),
         };
-        let p = [1.18, 2.80, 0.45, 2.07, 1.62, 3.25];
-        let (r, j) = structure.residual_and_jacobian(&p);
-        assert_eq!(r, structure.residual(&p));
-        for k in 0..p.len() {
-            let (mut plus, mut minus) = (p, p);
-            plus[k] += 1e-5;
-            minus[k] -= 1e-5;
-            let column = (structure.residual(&plus) - structure.residual(&minus)) / 2e-5;
-            for i in 0..6 {
-                assert!(
-                    (j[(i, k)] - column[i]).abs() < 1e-7,
-                    "({i}, {k}): {} against {}",
-                    j[(i, k)],
-                    column[i]
-                );
+        // The adjoint's Jacobian at `p` against central differences of step `step`.
+        let agrees = |p: &[f64; 6], step: f64, tolerance: f64| {
+            let (_, j) = structure.residual_and_jacobian(p);
+            for k in 0..p.len() {
+                let (mut plus, mut minus) = (*p, *p);
+                plus[k] += step;
+                minus[k] -= step;
+                let column =
+                    (structure.residual(&plus) - structure.residual(&minus)) / (2.0 * step);
+                for i in 0..6 {
+                    assert!(
+                        (j[(i, k)] - column[i]).abs() < tolerance,
+                        "{p:?} ({i}, {k}): {} against {}",
+                        j[(i, k)],
+                        column[i]
+                    );
+                }
             }
-        }
+        };
+        let p = [1.18, 2.80, 0.45, 2.07, 1.62, 3.25];
+        let (r, _) = structure.residual_and_jacobian(&p);
+        assert_eq!(r, structure.residual(&p));
+        agrees(&p, 1e-5, 1e-7);
         // Two axes switching at one instant (axis 0's first and axis 2's only, at 1.18): the
         // end state is still continuously differentiable in each switch time (the torque
         // enters the dynamics linearly), so central differences (step 1e-6) agree with the
         // adjoint to 1e-5.
-        let tied = [1.18, 2.80, 0.45, 2.07, 1.18, 3.25];
-        let (_, j) = structure.residual_and_jacobian(&tied);
-        for k in 0..tied.len() {
-            let (mut plus, mut minus) = (tied, tied);
-            plus[k] += 1e-6;
-            minus[k] -= 1e-6;
-            let column = (structure.residual(&plus) - structure.residual(&minus)) / 2e-6;
-            for i in 0..6 {
-                assert!(
-                    (j[(i, k)] - column[i]).abs() < 1e-5,
-                    "tied ({i}, {k}): {} against {}",
-                    j[(i, k)],
-                    column[i]
-                );
-            }
-        }
+        agrees(&[1.18, 2.80, 0.45, 2.07, 1.18, 3.25], 1e-6, 1e-5);
         // The Hessian of lambda . r against second differences of it (step 1e-3: truncation
         // near 1e-7, rounding near 1e-10).
         let lambda = DVector::from_row_slice(&[0.4, -0.9, 0.3, 1.2, -0.5, 0.7]);
