@@ -146,15 +146,11 @@ impl Structure<'_> {
         for (k, _) in p[..last].iter().enumerate().filter(|&(_, &t)| t <= 0.0) {
             flips[axis_of(k)] += 1;
         }
-        let (signs, limits) = (self.start.first_sign, self.start.limit);
         let mut arcs = Vec::with_capacity(edges.len() - 1);
         for w in edges.windows(2) {
             arcs.push(Arc {
                 length: w[1].0 - w[0].0,
-                torque: [0, 1, 2].map(|j| {
-                    let sign = if flips[j] % 2 == 0 { 1.0 } else { -1.0 };
-                    sign * signs[j] * limits[j]
-                }),
+                torque: self.start.after_flips(flips),
                 begins_at: w[0].1,
                 ends_at: w[1].1,
             });

@@ -108,9 +108,17 @@ impl SwitchedTorque {
 
     /// The torque at time `t`.
     pub fn at(&self, t: f64) -> Vector3 {
+        self.after_flips([0, 1, 2].map(|j| self.switches[j].iter().filter(|&&s| s <= t).count()))
+    }
+
+    /// The torque once axis `j` has switched `flips[j]` times.
+    pub fn after_flips(&self, flips: [usize; 3]) -> Vector3 {
         [0, 1, 2].map(|j| {
-            let flips = self.switches[j].iter().filter(|&&s| s <= t).count();
-            let sign = if flips % 2 == 0 { 1.0 } else { -1.0 };
+            let sign = if flips[j].is_multiple_of(2) {
+                1.0
+            } else {
+                -1.0
+            };
             sign * self.first_sign[j] * self.limit[j]
         })
     }
