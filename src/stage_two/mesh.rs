@@ -62,29 +62,96 @@ pub fn switch_times(solution: &OcpSolution) -> Vec<f64> {
 /// ends, and its nodes there use 98 to 99.9 % of the limit.
 const ON_LIMIT: f64 = 0.99;
 
-/// The joints of the next mesh: the switch times, and under a rate limit the junctions of
-/// every arc at the limit (a coast), where the torque jumps from a bang to the gyroscopic
-/// torque that holds the rate, with the sign changes inside such an arc dropped: there the
-/// torque is small and of any sign, and its sign changes are no switches. Without a rate
-/// limit, [`switch_times`].
-pub(crate) fn mesh_joints(slew: &NormalisedSlew, solution: &OcpSolution) -> Vec<f64> {
+/// A node within this many degrees of a cone's edge (as widened for the solve) is on it: the
+/// solve holds an active cone row to its feasibility tolerance (1e-7 in the cosine, about
+/// 1e-5 deg), while a node beside a boundary arc is off it by a share of a degree.
+const ON_CONE_DEG: f64 = 1e-3;
+
+/// The joints of the next mesh: the switch times; the junctions of every constrained arc (two
+/// nodes or more in a row on a cone's edge, or under a rate limit at the limit), with the sign
+/// changes inside such an arc dropped, since there the torque is what holds the path on the
+/// constraint, small and of any sign, and its sign changes are no switches; and each node
+/// alone on a cone's edge (a touch). A cone met inside a long segment is held at a node or
+/// two, and the next solve rides it there and dips into it between them (corpus slew 197: 2.6
+/// deg into a cone, between two nodes of an 8-node segment of 8 s, which the widening of
+/// every cone then pays for in tf); with a joint at the contact the segments' end nodes
+/// cluster about it. `margins_deg` are the cones' widenings in the solve that made
+/// `solution`. Without contacts and coasts, [`switch_times`].
+pub(crate) fn mesh_joints(
+    slew: &NormalisedSlew,
+    solution: &OcpSolution,
+    margins_deg: &[f64],
+) -> Vec<f64> {
     let switches = switch_times(solution);
-    let Some(limit) = slew.rate_limit else {
+    let mut runs: Vec<Run> = Vec::new();
+    for (k, cone) in slew.cones.iter().enumerate() {
+        let margin = margins_deg.get(k).copied().unwrap_or(0.0);
+        let on = solution
+            .states
+            .iter()
+            .map(|x| {
+                let q = State::from_slice(x).q;
+                cone.intrusion_deg(&cone.pointing_normalised(&q)) + margin >= -ON_CONE_DEG
+            })
+            .collect();
+        runs.extend(runs_on(solution, on).into_iter().map(|r| Run {
+            // The two copies of a joint node are one instant.
+            touch: r.last == r.first,
+            ..r
+        }));
+    }
+    if let Some(limit) = slew.rate_limit {
+        let on = solution
+            .states
+            .iter()
+            .map(|x| limit.usage(&[x[0], x[1], x[2]]) >= ON_LIMIT)
+            .collect();
+        // A single node at the limit is no coast.
+        runs.extend(runs_on(solution, on).into_iter().filter(|r| r.nodes > 1));
+    }
+    if runs.is_empty() {
         return switches;
-    };
-    let mut on: Vec<bool> = solution
-        .states
-        .iter()
-        .map(|x| limit.usage(&[x[0], x[1], x[2]]) >= ON_LIMIT)
+    }
+    let tf = solution.tf;
+    let margin = SWITCH_MERGE_FRACTION * tf;
+    let mut joints: Vec<f64> = switches
+        .into_iter()
+        .filter(|t| {
+            !runs
+                .iter()
+                .any(|r| !r.touch && *t > r.first - margin && *t < r.last + margin)
+        })
         .collect();
-    // A node a little below the limit between two on it (a coarse segment's interior node
-    // near a joint) does not split the arc.
+    for r in runs {
+        for t in [r.first, r.last] {
+            if t > margin && t < tf - margin {
+                joints.push(t);
+            }
+        }
+    }
+    joints.sort_by(f64::total_cmp);
+    joints.dedup_by(|a, b| (*a - *b).abs() < margin);
+    joints
+}
+
+/// A run of consecutive nodes on a constraint: the times of its first and last node, how many
+/// nodes it has, and whether it is a touch (an instant on a cone's edge, not an arc along it).
+struct Run {
+    first: f64,
+    last: f64,
+    nodes: usize,
+    touch: bool,
+}
+
+/// The runs of nodes flagged `on`, a node off between two on (a coarse segment's interior
+/// node near a joint) counted on.
+fn runs_on(solution: &OcpSolution, mut on: Vec<bool>) -> Vec<Run> {
     for i in 1..on.len().saturating_sub(1) {
         if on[i - 1] && on[i + 1] {
             on[i] = true;
         }
     }
-    let mut arcs: Vec<(f64, f64)> = Vec::new();
+    let mut runs = Vec::new();
     let mut i = 0;
     while i < on.len() {
         if !on[i] {
@@ -95,27 +162,15 @@ pub(crate) fn mesh_joints(slew: &NormalisedSlew, solution: &OcpSolution) -> Vec<
         while i + 1 < on.len() && on[i + 1] {
             i += 1;
         }
-        if i > start {
-            arcs.push((solution.times[start], solution.times[i]));
-        }
+        runs.push(Run {
+            first: solution.times[start],
+            last: solution.times[i],
+            nodes: i + 1 - start,
+            touch: false,
+        });
         i += 1;
     }
-    let tf = solution.tf;
-    let margin = SWITCH_MERGE_FRACTION * tf;
-    let mut joints: Vec<f64> = switches
-        .into_iter()
-        .filter(|t| !arcs.iter().any(|(a, b)| *t > a - margin && *t < b + margin))
-        .collect();
-    for (a, b) in arcs {
-        for t in [a, b] {
-            if t > margin && t < tf - margin {
-                joints.push(t);
-            }
-        }
-    }
-    joints.sort_by(f64::total_cmp);
-    joints.dedup_by(|a, b| (*a - *b).abs() < margin);
-    joints
+    runs
 }
 
 /// A mesh of free segments between the switch times, `nodes` nodes each.
@@ -153,4 +208,123 @@ pub(crate) fn interpolated_intrusion_deg(slew: &NormalisedSlew, s: &OcpSolution,
         .iter()
         .map(|c| c.intrusion_deg(&c.pointing(&q)))
         .fold(f64::NEG_INFINITY, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::domain::attitude::Vector3;
+    use crate::domain::scenario::Scenario;
+    use slew_lgl::SqpStatus;
+
+    /// One cone of half-angle 15 deg about the horizontal direction at azimuth 45 deg, the
+    /// sensor on the body's x axis.
+    fn slew() -> NormalisedSlew {
+        let s = Scenario::parse(
+            "t.json",
+            r#"{"name": "t", "inertia": [1, 2, 3], "torque_limit": 1,
+            "initial": {"quaternion": [0, 0, 0, 1]},
+            "target": {"axis": [0, 0, 1], "angle_deg": 90}, "sensor_axis": [1, 0, 0],
+            "keep_out": [{"name": "sun", "direction": [0.7071067811865476, 0.7071067811865476, 0],
+            "half_angle_deg": 15}], "final_time": {"min": 0.5, "max": 50}}"#,
+        )
+        .unwrap();
+        NormalisedSlew::new(&s)
+    }
+
+    /// The attitude that turns the body's x axis onto the unit `s` (about `x` cross `s`).
+    fn pointing_x_at(s: Vector3) -> Vec<f64> {
+        let axis = [0.0, -s[2], s[1]];
+        let sine = (axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+        let angle = sine.atan2(s[0]);
+        let n = [0.0, axis[1] / sine, axis[2] / sine];
+        let h = 0.5 * angle;
+        vec![
+            0.0,
+            0.0,
+            0.0,
+            n[0] * h.sin(),
+            n[1] * h.sin(),
+            n[2] * h.sin(),
+            h.cos(),
+        ]
+    }
+
+    /// The sensor `separation_deg` from the cone's axis, above it.
+    fn sensor_at(separation_deg: f64) -> Vec<f64> {
+        let a = separation_deg.to_radians();
+        let d = std::f64::consts::FRAC_1_SQRT_2;
+        pointing_x_at([a.cos() * d, a.cos() * d, a.sin()])
+    }
+
+    /// Nodes at t = 0, 1, ..., 20 with the sensor `separation(t)` deg from the cone's axis,
+    /// the first torque changing sign at each of `switches`.
+    fn solution(separation: impl Fn(f64) -> f64, switches: &[f64]) -> OcpSolution {
+        let times: Vec<f64> = (0..=20).map(f64::from).collect();
+        let sign = |t: f64| {
+            if switches.iter().filter(|s| **s < t).count() % 2 == 0 {
+                1.0
+            } else {
+                -1.0
+            }
+        };
+        OcpSolution {
+            status: SqpStatus::Converged,
+            tf: 20.0,
+            durations: vec![20.0],
+            states: times.iter().map(|t| sensor_at(separation(*t))).collect(),
+            controls: times.iter().map(|t| vec![sign(*t), 1.0, 1.0]).collect(),
+            segment: vec![0; times.len()],
+            costates: vec![],
+            hamiltonian: vec![],
+            costates_fitted: vec![],
+            hamiltonian_fitted: vec![],
+            path_multipliers: vec![],
+            mesh: arc_mesh(&[], 20.0, 21),
+            times,
+        }
+    }
+
+    #[test]
+    fn an_arc_along_a_cone_gets_joints_at_its_ends_and_no_switches_inside() {
+        // On the cone's edge from t = 8 to 13, with a sign change inside (10.5) and one
+        // outside (3.5).
+        let s = solution(
+            |t| {
+                if (8.0..=13.0).contains(&t) {
+                    15.0
+                } else {
+                    40.0
+                }
+            },
+            &[3.5, 10.5],
+        );
+        assert_eq!(switch_times(&s), vec![3.5, 10.5]);
+        assert_eq!(mesh_joints(&slew(), &s, &[0.0]), vec![3.5, 8.0, 13.0]);
+    }
+
+    #[test]
+    fn a_touch_of_a_cone_gets_a_joint_and_keeps_the_switches() {
+        let s = solution(|t| if t == 15.0 { 15.0 } else { 40.0 }, &[3.5, 10.5]);
+        assert_eq!(mesh_joints(&slew(), &s, &[0.0]), vec![3.5, 10.5, 15.0]);
+    }
+
+    #[test]
+    fn the_edge_is_the_widened_cones() {
+        // 1 deg outside the cone: on the edge of the cone widened by 1 deg, off the plain one.
+        let s = solution(
+            |t| {
+                if (8.0..=13.0).contains(&t) {
+                    16.0
+                } else {
+                    40.0
+                }
+            },
+            &[3.5],
+        );
+        assert_eq!(mesh_joints(&slew(), &s, &[0.0]), vec![3.5]);
+        assert_eq!(mesh_joints(&slew(), &s, &[1.0]), vec![3.5, 8.0, 13.0]);
+        // Nor is a node half a degree off the edge on it.
+        assert_eq!(mesh_joints(&slew(), &s, &[0.5]), vec![3.5]);
+    }
 }

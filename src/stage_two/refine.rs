@@ -408,7 +408,7 @@ impl Passes<'_> {
                 break;
             }
             let mesh = arc_mesh(
-                &mesh_joints(self.slew, &from),
+                &mesh_joints(self.slew, &from, &best.tightening.cones_deg),
                 from.tf,
                 settings.nodes_per_arc,
             );

@@ -49,7 +49,12 @@ pub struct LglSettings {
     pub refinement_max_iterations: usize,
     /// Widening of every cone (degrees) to start with. Default 0.
     pub cone_margin_deg: f64,
-    /// Solves allowed for tightening the cones after a dense-grid intrusion. Default 3.
+    /// Solves allowed for tightening the cones after a dense-grid intrusion, and again for
+    /// the strict-clearance passes. Default 4: with 3, fixtures/random/check_8's guess and
+    /// eigenaxis starts widened the sun's cone, then the earth's, cut a segment and ended
+    /// 0.05 deg inside the earth's cone, and the long way's 5.2 % slower plan was kept; the
+    /// fourth widening clears it (3.2446). On the corpus and the seed-7 draw the fourth pass
+    /// changes no plan by 0.1 % and adds 0.3 to 0.5 % of the SQP iterations (docs/tuning.md).
     pub tightening_passes: usize,
     /// The strict-clearance passes (`stage_two::strict`) end a solve `acceptable` after this
     /// many iterates in a row at the acceptable level, in place of the SQP's own
@@ -108,7 +113,7 @@ impl Default for LglSettings {
             switch_pass_iterations: 40,
             refinement_max_iterations: 100,
             cone_margin_deg: 0.0,
-            tightening_passes: 3,
+            tightening_passes: 4,
             strict_acceptable_iterations: None,
             dense_factor: 10,
             verify_tolerance: 1e-10,
