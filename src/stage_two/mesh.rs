@@ -285,20 +285,22 @@ mod tests {
         }
     }
 
+    /// The sensor `separation_deg` from the cone's axis from t = 8 to 13, 40 deg elsewhere.
+    fn from_8_to_13_at(separation_deg: f64) -> impl Fn(f64) -> f64 {
+        move |t| {
+            if (8.0..=13.0).contains(&t) {
+                separation_deg
+            } else {
+                40.0
+            }
+        }
+    }
+
     #[test]
     fn an_arc_along_a_cone_gets_joints_at_its_ends_and_no_switches_inside() {
         // On the cone's edge from t = 8 to 13, with a sign change inside (10.5) and one
         // outside (3.5).
-        let s = solution(
-            |t| {
-                if (8.0..=13.0).contains(&t) {
-                    15.0
-                } else {
-                    40.0
-                }
-            },
-            &[3.5, 10.5],
-        );
+        let s = solution(from_8_to_13_at(15.0), &[3.5, 10.5]);
         assert_eq!(switch_times(&s), vec![3.5, 10.5]);
         assert_eq!(mesh_joints(&slew(), &s, &[0.0]), vec![3.5, 8.0, 13.0]);
     }
@@ -312,16 +314,7 @@ mod tests {
     #[test]
     fn the_edge_is_the_widened_cones() {
         // 1 deg outside the cone: on the edge of the cone widened by 1 deg, off the plain one.
-        let s = solution(
-            |t| {
-                if (8.0..=13.0).contains(&t) {
-                    16.0
-                } else {
-                    40.0
-                }
-            },
-            &[3.5],
-        );
+        let s = solution(from_8_to_13_at(16.0), &[3.5]);
         assert_eq!(mesh_joints(&slew(), &s, &[0.0]), vec![3.5]);
         assert_eq!(mesh_joints(&slew(), &s, &[1.0]), vec![3.5, 8.0, 13.0]);
         // Nor is a node half a degree off the edge on it.
