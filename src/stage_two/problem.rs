@@ -38,6 +38,10 @@ impl Tightening {
     }
 }
 
+/// Points of a solve's start path at which its distance from each cone is read
+/// ([`AttitudeProblem::between_nodes_near`]).
+pub const NEAR_SAMPLES: usize = 256;
+
 /// The slew as an optimal-control problem.
 pub struct AttitudeProblem {
     inertia: Vector3,
@@ -46,6 +50,10 @@ pub struct AttitudeProblem {
     cone_sensors: Vec<Vector3>,
     cone_axes: Vec<Vector3>,
     cone_bound: Vec<f64>,
+    /// The cones whose rows hold between the nodes too
+    /// ([`OptimalControlProblem::path_rows_between_nodes`]): every cone unless narrowed by
+    /// [`AttitudeProblem::between_nodes_near`].
+    between_cones: Vec<usize>,
     /// The rate limit, normalised: per axis as bounds on the rate states, on the norm as the
     /// path row `|w|^2 / l^2 - 1 <= 0` after the cones' rows.
     rate_limit: Option<RateLimit>,
@@ -86,6 +94,7 @@ impl AttitudeProblem {
                         .cos()
                 })
                 .collect(),
+            between_cones: (0..slew.cones.len()).collect(),
             rate_limit: slew.rate_limit.map(|l| l.scaled(tightening.rate_share)),
             initial: [w0[0], w0[1], w0[2], e0[0], e0[1], e0[2], e0[3]],
             target: [
@@ -104,6 +113,33 @@ impl AttitudeProblem {
                 .map(|r| r.normals()),
             final_time: slew.final_time,
         }
+    }
+
+    /// The rows between nodes kept for the cones that the path `at` (state at each fraction of
+    /// the slew) passes within `window_deg` of, on [`NEAR_SAMPLES`] points: a row between
+    /// nodes costs the QP a row per gap that reads every node of its segment, and a cone the
+    /// path keeps well clear of can only be entered between nodes if a solve moves the path
+    /// onto it, which the rows at the nodes see and the strict-clearance passes then catch.
+    pub fn between_nodes_near(
+        mut self,
+        at: &dyn Fn(f64) -> (Vec<f64>, Vec<f64>),
+        window_deg: f64,
+    ) -> Self {
+        let mut nearest = vec![f64::INFINITY; self.cone_axes.len()];
+        for i in 0..=NEAR_SAMPLES {
+            let (x, _) = at(i as f64 / NEAR_SAMPLES as f64);
+            let norm = (x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6]).sqrt();
+            let q = [x[3] / norm, x[4] / norm, x[5] / norm, x[6] / norm];
+            for (k, near) in nearest.iter_mut().enumerate() {
+                let (form, _) = cone_form(&q, &self.cone_axes[k], &self.cone_sensors[k]);
+                let clearance = form.clamp(-1.0, 1.0).acos() - self.cone_bound[k].acos();
+                *near = near.min(clearance.to_degrees());
+            }
+        }
+        self.between_cones = (0..nearest.len())
+            .filter(|&k| nearest[k] <= window_deg)
+            .collect();
+        self
     }
 
     /// Final conditions: rates, and the quaternion components but the largest. The dynamics
@@ -258,6 +294,18 @@ impl OptimalControlProblem for AttitudeProblem {
         }
     }
 
+    /// The cones' rows read the attitude alone: they hold between the nodes too where the
+    /// SQP settings ask (`path_points_between_nodes`), so a plan cannot pass a cone between
+    /// two nodes that sit on its edge.
+    fn path_rows_between_nodes(&self) -> Vec<usize> {
+        self.between_cones.clone()
+    }
+
+    /// The cones' forms read the quaternion (`x[3..7]`) alone.
+    fn between_nodes_state_components(&self) -> Vec<usize> {
+        (3..7).collect()
+    }
+
     /// The norm rate row `|w|^2 / l^2 - 1` is convex; the cones' forms are not.
     fn path_row_is_convex(&self, p: usize) -> bool {
         p == self.cone_axes.len()
@@ -318,6 +366,25 @@ mod tests {
             &Tightening::cones(Vec::new()),
             &[0.0, 0.0, 0.0, 1.0],
         )
+    }
+
+    /// A path resting at the start attitude passes the sun's cone at the telescope's angle
+    /// from the sun less the cone's 20 deg: its rows between nodes are kept for a window just
+    /// over that clearance and dropped for one just under it.
+    #[test]
+    fn rows_between_nodes_are_kept_for_the_cones_the_start_passes_near() {
+        let at = |_s: f64| (vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], vec![0.0; 3]);
+        let sun = crate::domain::attitude::unit(&[-0.5, 0.866, 0.3]);
+        let clearance = dot(&[0.6, 0.8, 0.0], &sun).acos().to_degrees() - 20.0;
+        let kept = |window: f64| {
+            problem()
+                .between_nodes_near(&at, window)
+                .path_rows_between_nodes()
+                .contains(&0)
+        };
+        assert!(kept(clearance + 0.01), "clearance {clearance}");
+        assert!(!kept(clearance - 0.01), "clearance {clearance}");
+        assert_eq!(problem().path_rows_between_nodes(), vec![0, 1]);
     }
 
     /// Pseudo-random states and controls from a fixed sequence.
@@ -442,7 +509,16 @@ mod tests {
                 }
             }
             assert!(gu.iter().all(|v| *v == 0.0));
+            // The rows held between nodes (the cones') read the quaternion alone, as the
+            // problem says: only those columns are written for them.
+            let read = p.between_nodes_state_components();
+            for r in p.path_rows_between_nodes() {
+                for c in (0..7).filter(|c| !read.contains(c)) {
+                    assert_eq!(gx[r * 7 + c], 0.0, "dg{r}/dx{c}");
+                }
+            }
         }
+        assert_eq!(p.path_rows_between_nodes(), vec![0, 1]);
     }
 
     #[test]

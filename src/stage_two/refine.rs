@@ -119,6 +119,7 @@ pub fn explore(
         iterations: 0,
         qp_solves: 0,
         stopped: false,
+        between_nodes_window_deg: settings.between_nodes_window_deg,
     };
     let tightening = Tightening::cones(vec![settings.cone_margin_deg; free.cones.len()]);
     let rolling = scenario
@@ -223,6 +224,7 @@ pub fn finish(
         iterations,
         qp_solves,
         stopped: false,
+        between_nodes_window_deg: settings.between_nodes_window_deg,
     };
     passes.tightened(settings, &mut best, &mut candidates)?;
     // Chosen as if the dense grid were the proof, then proven (or tightened until it is): the
@@ -293,6 +295,8 @@ pub(super) struct Passes<'a> {
     qp_solves: usize,
     /// The observer stopped a solve (`pipeline::race`): no further pass starts.
     stopped: bool,
+    /// `lgl.between_nodes_window_deg`: which cones each solve holds between its nodes too.
+    between_nodes_window_deg: Option<f64>,
 }
 
 impl<'a> Passes<'a> {
@@ -316,6 +320,7 @@ impl<'a> Passes<'a> {
             iterations: self.iterations,
             qp_solves: self.qp_solves,
             stopped: self.stopped,
+            between_nodes_window_deg: self.between_nodes_window_deg,
         }
     }
 }
@@ -331,7 +336,10 @@ impl Passes<'_> {
         tf: f64,
         at: &dyn Fn(f64) -> (Vec<f64>, Vec<f64>),
     ) -> Result<SqpOutcome> {
-        let problem = AttitudeProblem::new(self.slew, tightening, &self.end_hint);
+        let mut problem = AttitudeProblem::new(self.slew, tightening, &self.end_hint);
+        if let Some(window) = self.between_nodes_window_deg {
+            problem = problem.between_nodes_near(at, window);
+        }
         let sqp = self.within_deadline(sqp);
         let outcome = solve(
             &problem,

@@ -98,6 +98,13 @@ pub struct LglSettings {
     /// best known and 2 more converged on the second draw, for about 30 % more time; the
     /// winning detours passed their cones within 9 deg).
     pub detour_window_deg: Option<f64>,
+    /// The cones whose rows each solve also holds between the nodes
+    /// (`lgl.sqp.path_points_between_nodes`): those its start path passes within this many
+    /// degrees of (`stage_two::problem::AttitudeProblem::between_nodes_near`); `null`: every
+    /// cone. Default `null`: a window of 5 deg saved no time on the corpus (SQP iterations
+    /// cost about the same with the rows as without) and moved two plans to a slower route
+    /// (docs/tuning.md, rows between nodes).
+    pub between_nodes_window_deg: Option<f64>,
     /// The SQP's settings (`slew_lgl::SqpSettings`, whose fields give their defaults).
     pub sqp: SqpSettings,
 }
@@ -123,6 +130,7 @@ impl Default for LglSettings {
             race_ratio: Some(3.0),
             race_slack_iterations: 30,
             detour_window_deg: Some(10.0),
+            between_nodes_window_deg: None,
             sqp: SqpSettings::default(),
         }
     }
@@ -238,6 +246,14 @@ impl LglSettings {
                 return bad(
                     "detour_window_deg",
                     format!("expected degrees from 0 to 90, or null for none, got {w}"),
+                );
+            }
+        }
+        if let Some(w) = self.between_nodes_window_deg {
+            if !(w.is_finite() && (0.0..=180.0).contains(&w)) {
+                return bad(
+                    "between_nodes_window_deg",
+                    format!("expected degrees from 0 to 180, or null for every cone, got {w}"),
                 );
             }
         }

@@ -2,7 +2,8 @@
 //! 2001; docs/method.md, section 4) and a fitted estimate free of the LGL zig-zag.
 //!
 //! The KKT conditions make the raw estimate satisfy the collocated adjoint equation
-//! `D lambda + (T/2) f_x' lambda + g_x' mu / w = 0` at the interior nodes of each segment only.
+//! `D lambda + (T/2) f_x' lambda + g_x' mu / w = 0` (with the path rows between nodes, their
+//! share of `g_x' mu` at each node: `Transcription::between_node_forces`) at the interior nodes of each segment only.
 //! That leaves a spurious mode per segment and component: a degree-N polynomial whose
 //! derivative vanishes at every interior node, `P_N(tau)`, which alternates in sign from node
 //! to node and is largest at the ends: the zig-zag seen on bang-bang problems. The fitted
@@ -55,6 +56,8 @@ pub(crate) fn fitted_costates<P: OptimalControlProblem>(
     let mut gx = vec![0.0; np * nx];
     let mut gu = vec![0.0; np * nu];
     let col = |c: usize, j: usize| c * nx + j;
+    // Path rows between nodes push on the adjoint equations of their segment's nodes.
+    let between = t.between_node_forces(z, multipliers);
     let mut row = 0;
     for k in 0..t.segments() {
         let rule = &t.rules[k];
@@ -76,7 +79,8 @@ pub(crate) fn fitted_costates<P: OptimalControlProblem>(
                 for m in 0..nx {
                     a[(row, col(c, m))] += half * fx[m * nx + j];
                 }
-                let path: f64 = (0..np).map(|p| gx[p * nx + j] * mu[p]).sum();
+                let path: f64 =
+                    (0..np).map(|p| gx[p * nx + j] * mu[p]).sum::<f64>() + between[col(c, j)];
                 rhs[row] = -path / rule.weights[i];
                 row += 1;
             }

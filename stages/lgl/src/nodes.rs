@@ -131,6 +131,24 @@ impl LglRule {
         self.differentiation[k * self.len() + l]
     }
 
+    /// The Lagrange basis at `tau` in [-1, 1]: `l_k(tau)` for every node `k`, so that
+    /// `sum_k l_k(tau) v_k` is [`LglRule::interpolate`] of `v` (the same barycentric form).
+    pub fn basis(&self, tau: f64) -> Vec<f64> {
+        if let Some(k) = self.nodes.iter().position(|&x| x == tau) {
+            return (0..self.len())
+                .map(|l| f64::from(u8::from(l == k)))
+                .collect();
+        }
+        let terms: Vec<f64> = self
+            .nodes
+            .iter()
+            .zip(&self.inverse_legendre)
+            .map(|(&x, &w)| w / (tau - x))
+            .collect();
+        let denominator: f64 = terms.iter().sum();
+        terms.iter().map(|w| w / denominator).collect()
+    }
+
     /// Lagrange interpolation of nodal `values` at `tau` in [-1, 1], in barycentric form. For
     /// LGL nodes `l_k(x) = (x^2 - 1) P_N'(x) / (N (N + 1) P_N(x_k) (x - x_k))`, so the
     /// barycentric weights are `1 / P_N(x_k)`.
@@ -171,6 +189,21 @@ mod tests {
                     "n {n} column {l}: {s}"
                 );
             }
+        }
+    }
+
+    /// The basis reproduces `interpolate` and sums to one, at nodes and between them.
+    #[test]
+    fn the_basis_matches_interpolation() {
+        let r = LglRule::new(7);
+        let values: Vec<f64> = (0..r.len()).map(|i| (1.3 * i as f64).sin()).collect();
+        for tau in [-1.0, -0.95, -0.3, 0.0, r.nodes[2], 0.41, 1.0] {
+            let basis = r.basis(tau);
+            let sum: f64 = basis.iter().sum();
+            let combined: f64 = basis.iter().zip(&values).map(|(l, v)| l * v).sum();
+            // Round-off of 8 terms of order 1.
+            assert!((sum - 1.0).abs() < 1e-14, "tau {tau}: sum {sum}");
+            assert!((combined - r.interpolate(&values, tau)).abs() < 1e-14);
         }
     }
 

@@ -30,6 +30,24 @@ pub trait OptimalControlProblem: Sync {
     fn path_row_is_convex(&self, _p: usize) -> bool {
         false
     }
+    /// The path rows that read the state alone and are to hold between the nodes too: with
+    /// `SqpSettings::path_points_between_nodes` set, each is also a row at that many points
+    /// in every gap between consecutive nodes of a segment, evaluated on the state the
+    /// segment's polynomial interpolates there. A row at a node holds only at that instant,
+    /// and the optimiser can place nodes on either side of a keep-out region and cut through
+    /// it between them; these rows take that freedom away. The control passed at such a
+    /// point is the interpolated control, and the row's control Jacobian is not read there
+    /// (a bang-bang control is not its polynomial). Default: none.
+    fn path_rows_between_nodes(&self) -> Vec<usize> {
+        Vec::new()
+    }
+    /// The state components the rows between nodes read: only their columns are written in
+    /// those rows' Jacobian (each row there reads every node of its segment, so a component it
+    /// does not read would be a column of zeros per node, which the QP would still carry).
+    /// Default: every component.
+    fn between_nodes_state_components(&self) -> Vec<usize> {
+        (0..self.state_dim()).collect()
+    }
     /// Bounds and boundary conditions.
     fn bounds(&self) -> ProblemBounds;
 }

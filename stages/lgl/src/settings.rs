@@ -112,6 +112,9 @@ impl Mesh {
     }
 }
 
+/// The most points between two nodes at which path rows may be enforced.
+const MAX_PATH_POINTS_BETWEEN_NODES: usize = 8;
+
 /// SQP settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -218,6 +221,14 @@ pub struct SqpSettings {
     /// interior-point iterations creeping at it before ending `AlmostSolved`. Default true
     /// (with `qp_tolerance_ratio` 1e-4: docs/tuning.md there).
     pub recombined_defects: bool,
+    /// Points in each gap between consecutive nodes of a segment at which the problem's
+    /// [`crate::OptimalControlProblem::path_rows_between_nodes`] are enforced as well, evenly
+    /// spaced in the segment's `tau`; 0 enforces path rows at the nodes alone. Default 1, the
+    /// middle of each gap, where the polynomial between two nodes held on a constraint's edge
+    /// bends furthest past it; a problem that lists no such rows is not changed by it. On the
+    /// slew repository's corpus it turned 12 plans that widened their cones after cutting
+    /// through them between nodes into plans within 0.1 % of the best known (docs/tuning.md).
+    pub path_points_between_nodes: usize,
     /// A wall-clock limit on the solve, seconds: checked before each iteration, after which
     /// the solve ends with status `deadline` and its current iterate. None unless set; a
     /// solve with a limit is no longer the same on every machine.
@@ -279,6 +290,7 @@ impl Default for SqpSettings {
             qp_tolerance_ratio: 1e-4,
             projection_steps: 3,
             recombined_defects: true,
+            path_points_between_nodes: 1,
             time_limit: None,
         }
     }
@@ -343,6 +355,17 @@ impl SqpSettings {
             ));
         }
         positive("elastic_penalty", self.elastic_penalty)?;
+        // Each point adds a row per listed path row and gap; beyond a few, the rows cost more
+        // than they check (the polynomial between two nodes is smooth).
+        if self.path_points_between_nodes > MAX_PATH_POINTS_BETWEEN_NODES {
+            return Err(SettingsError::new(
+                "path_points_between_nodes",
+                format!(
+                    "expected at most {MAX_PATH_POINTS_BETWEEN_NODES}, got {}",
+                    self.path_points_between_nodes
+                ),
+            ));
+        }
         if let Some(t) = self.time_limit {
             positive("time_limit", t)?;
         }

@@ -63,8 +63,18 @@ pub struct Transcription<'a, P: OptimalControlProblem> {
     /// Equality rows: defects, fixed fractions, boundary conditions (fixed components, then
     /// the linear final conditions).
     pub(crate) equality_rows: usize,
-    /// Rows of path constraints (the first inequality rows).
+    /// Rows of path constraints (the first inequality rows): those at the nodes, then those
+    /// between them.
     pub(crate) path_rows: usize,
+    /// Rows of path constraints at the nodes: `np` a control node, in node order.
+    pub(crate) node_path_rows: usize,
+    /// The problem's path rows that also hold between the nodes
+    /// (`OptimalControlProblem::path_rows_between_nodes`), and per segment the Lagrange basis
+    /// over its nodes at each point between them: empty without.
+    pub(crate) between_rows: Vec<usize>,
+    /// The state components those rows read (`between_nodes_state_components`).
+    between_components: Vec<usize>,
+    pub(crate) between: Vec<Vec<Vec<f64>>>,
     /// All inequality rows: path, final-time bounds, segment minimum lengths, variable bounds.
     pub(crate) inequality_rows: usize,
     pub(crate) entries: Vec<Entry>,
@@ -88,8 +98,9 @@ pub struct Evaluation {
 
 impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
     /// Transcribes `problem` on `mesh` (which must be valid), with one recombined defect per
-    /// segment and state component where `recombined` (module docs), else every defect plain.
-    pub fn new(problem: &'a P, mesh: &Mesh, recombined: bool) -> Self {
+    /// segment and state component where `recombined` (module docs), else every defect plain,
+    /// and the problem's path rows between nodes at `points_between` points a gap.
+    pub fn new(problem: &'a P, mesh: &Mesh, recombined: bool, points_between: usize) -> Self {
         let (nx, nu, np) = (
             problem.state_dim(),
             problem.control_dim(),
@@ -117,6 +128,19 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
                 })
                 .collect()
         });
+        let between_rows = if points_between > 0 {
+            problem.path_rows_between_nodes()
+        } else {
+            Vec::new()
+        };
+        let between = if between_rows.is_empty() {
+            Vec::new()
+        } else {
+            rules
+                .iter()
+                .map(|rule| points_between_nodes(rule, points_between))
+                .collect()
+        };
         let bounds = problem.bounds();
         let mut t = Self {
             problem,
@@ -134,6 +158,10 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
             bounds,
             equality_rows: 0,
             path_rows: 0,
+            node_path_rows: 0,
+            between_rows,
+            between_components: problem.between_nodes_state_components(),
+            between,
             inequality_rows: 0,
             entries: Vec::new(),
             lower: Vec::new(),
@@ -149,7 +177,9 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
         t.entries = entries;
         t.equality_rows = eval.equality.len();
         t.inequality_rows = eval.inequality.len();
-        t.path_rows = np * t.control_nodes;
+        t.node_path_rows = np * t.control_nodes;
+        t.path_rows =
+            t.node_path_rows + t.between_rows.len() * t.between.iter().map(Vec::len).sum::<usize>();
         t
     }
 
@@ -306,7 +336,7 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
         self.path_constraints(z, &mut rows);
         let path_rows = rows.row - equality_rows;
         self.time_and_bounds(z, &mut rows);
-        debug_assert_eq!(path_rows, self.np * self.control_nodes);
+        debug_assert!(path_rows >= self.np * self.control_nodes);
         debug_assert!(equality_rows == rows.eval.equality.len());
     }
 
@@ -453,6 +483,72 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
                 }
             }
         }
+        let (mut x, mut u) = (vec![0.0; nx], vec![0.0; nu]);
+        for (k, points) in self.between.iter().enumerate() {
+            for basis in points {
+                self.interpolate_point(z, k, basis, &mut x, &mut u);
+                self.problem.path(&x, &u, &mut g);
+                self.problem.path_jacobian(&x, &u, &mut gx, &mut gu);
+                for &p in &self.between_rows {
+                    for (l, b) in basis.iter().enumerate() {
+                        let s = self.state_node(k, l);
+                        for &m in &self.between_components {
+                            rows.emit(self.x_index(s, m), b * gx[p * nx + m]);
+                        }
+                    }
+                    rows.inequality(g[p]);
+                }
+            }
+        }
+    }
+
+    /// The state and control segment `k`'s polynomials give at a point between its nodes
+    /// (`basis`, the Lagrange basis there), into `x` and `u`.
+    fn interpolate_point(&self, z: &[f64], k: usize, basis: &[f64], x: &mut [f64], u: &mut [f64]) {
+        x.fill(0.0);
+        u.fill(0.0);
+        for (l, b) in basis.iter().enumerate() {
+            let s = self.x_index(self.state_node(k, l), 0);
+            let c = self.u_index(self.control_node(k, l), 0);
+            for (m, v) in x.iter_mut().enumerate() {
+                *v += b * z[s + m];
+            }
+            for (m, v) in u.iter_mut().enumerate() {
+                *v += b * z[c + m];
+            }
+        }
+    }
+
+    /// The multipliers of the path rows between nodes, as the force each puts on the adjoint
+    /// equation of each node: per control node, `sum_q l_i(tau_q) gx(x_q)' mu_q` over the
+    /// points `q` of its segment (the KKT condition of node `i`'s state reads it where a node
+    /// row's `gx' mu` stands), `nx` entries each. Zero without such rows.
+    pub(crate) fn between_node_forces(&self, z: &[f64], multipliers: &[f64]) -> Vec<f64> {
+        let (nx, nu, np) = (self.nx, self.nu, self.np);
+        let mut out = vec![0.0; self.control_nodes * nx];
+        let (mut x, mut u) = (vec![0.0; nx], vec![0.0; nu]);
+        let (mut gx, mut gu) = (vec![0.0; np * nx], vec![0.0; np * nu]);
+        let mut row = self.equality_rows + self.node_path_rows;
+        for (k, points) in self.between.iter().enumerate() {
+            for basis in points {
+                let mu = &multipliers[row..row + self.between_rows.len()];
+                row += self.between_rows.len();
+                if mu.iter().all(|m| *m == 0.0) {
+                    continue;
+                }
+                self.interpolate_point(z, k, basis, &mut x, &mut u);
+                self.problem.path_jacobian(&x, &u, &mut gx, &mut gu);
+                for (l, b) in basis.iter().enumerate() {
+                    let c = self.control_node(k, l);
+                    for (r, &p) in self.between_rows.iter().enumerate() {
+                        for &m in &self.between_components {
+                            out[c * nx + m] += b * gx[p * nx + m] * mu[r];
+                        }
+                    }
+                }
+            }
+        }
+        out
     }
 
     /// The final-time bounds, the segments' minimum durations and the variable bounds.
@@ -530,6 +626,19 @@ impl<'a, P: OptimalControlProblem> Transcription<'a, P> {
     }
 }
 
+/// Per gap between consecutive nodes of `rule`, `count` evenly spaced points strictly inside
+/// it, each as the Lagrange basis at the point.
+fn points_between_nodes(rule: &LglRule, count: usize) -> Vec<Vec<f64>> {
+    let mut out = Vec::with_capacity((rule.len() - 1) * count);
+    for pair in rule.nodes.windows(2) {
+        for j in 1..=count {
+            let share = j as f64 / (count + 1) as f64;
+            out.push(rule.basis(pair[0] + share * (pair[1] - pair[0])));
+        }
+    }
+    out
+}
+
 /// The rows being assembled: values into `eval`, every Jacobian entry's position to `pattern`.
 struct Rows<'e, 'p> {
     eval: &'e mut Evaluation,
@@ -567,7 +676,9 @@ mod tests {
     use crate::test_problems::DoubleIntegrator;
 
     /// A pendulum with a torque, `theta'' = -sin(theta) + u theta'`: nonlinear in the state
-    /// and in the control, so every Jacobian entry of the defects moves with the point.
+    /// and in the control, so every Jacobian entry of the defects moves with the point. Two
+    /// path rows: `sin(theta) theta' - 0.5 <= 0`, nonlinear in the state and held between the
+    /// nodes too, and `u theta' - 2 <= 0` at the nodes alone.
     struct Pendulum;
 
     impl OptimalControlProblem for Pendulum {
@@ -585,6 +696,20 @@ mod tests {
             fx.copy_from_slice(&[0.0, 1.0, -x[0].cos(), u[0]]);
             fu.copy_from_slice(&[0.0, x[1]]);
         }
+        fn path_count(&self) -> usize {
+            2
+        }
+        fn path(&self, x: &[f64], u: &[f64], g: &mut [f64]) {
+            g[0] = x[0].sin() * x[1] - 0.5;
+            g[1] = u[0] * x[1] - 2.0;
+        }
+        fn path_jacobian(&self, x: &[f64], u: &[f64], gx: &mut [f64], gu: &mut [f64]) {
+            gx.copy_from_slice(&[x[0].cos() * x[1], x[0].sin(), 0.0, u[0]]);
+            gu.copy_from_slice(&[0.0, x[1]]);
+        }
+        fn path_rows_between_nodes(&self) -> Vec<usize> {
+            vec![0]
+        }
         /// The double integrator's box and ends: rest to rest over 1.
         fn bounds(&self) -> ProblemBounds {
             DoubleIntegrator::rest_to_rest(1.0).bounds()
@@ -592,7 +717,8 @@ mod tests {
     }
 
     /// Three segments over 2.5 time units, the first `share` of it, at a point where nothing
-    /// is zero, transcribed with recombined defects and evaluated there.
+    /// is zero, transcribed with recombined defects and the first path row at two points
+    /// between nodes, and evaluated there.
     fn short_first_segment(share: f64) -> (Transcription<'static, Pendulum>, Vec<f64>, Evaluation) {
         let fractions = [share, 0.5 * (1.0 - share), 0.5 * (1.0 - share)];
         let mesh = Mesh {
@@ -602,7 +728,7 @@ mod tests {
                 initial: fractions.to_vec(),
             },
         };
-        let t = Transcription::new(&Pendulum, &mesh, true);
+        let t = Transcription::new(&Pendulum, &mesh, true, 2);
         let mut z: Vec<f64> = (0..t.variables())
             .map(|i| 0.3 + 0.5 * ((i as f64) * 0.37).sin())
             .collect();
@@ -652,12 +778,37 @@ mod tests {
         assert!(worst < 1e-8, "largest difference {worst:e}");
     }
 
+    /// The rows between nodes: two a gap (the gaps of degrees 5, 4 and 6: 15), each the path
+    /// row on the state the segment's polynomial gives there, after the node rows.
+    #[test]
+    fn the_rows_between_nodes_hold_the_path_row_on_the_interpolated_state() {
+        let (t, z, eval) = short_first_segment(0.3);
+        assert_eq!(t.node_path_rows, 2 * t.control_nodes);
+        assert_eq!(t.path_rows, t.node_path_rows + 2 * 15);
+        let k = 1;
+        let rule = &t.rules[k];
+        let column = |j: usize| -> Vec<f64> {
+            (0..rule.len())
+                .map(|l| z[t.x_index(t.state_node(k, l), j)])
+                .collect()
+        };
+        // Segment 1's first gap, at its second point (a third of the way from its end).
+        let tau = rule.nodes[0] + 2.0 / 3.0 * (rule.nodes[1] - rule.nodes[0]);
+        let (theta, rate) = (
+            rule.interpolate(&column(0), tau),
+            rule.interpolate(&column(1), tau),
+        );
+        let row = t.node_path_rows + 2 * 5 + 1;
+        // Round-off of an interpolation over 5 nodes of values of order 1.
+        assert!((eval.inequality[row] - (theta.sin() * rate - 0.5)).abs() < 1e-13);
+    }
+
     /// The smallest singular value of the first segment's defect rows, plain (every node's
     /// `D X - (T / 2) f`, the plain transcription at the same point) or as transcribed (the
     /// pivot's rows recombined).
     fn first_segment_smallest_singular_value(share: f64, recombined: bool) -> f64 {
         let (t, z, mut eval) = short_first_segment(share);
-        let plain = Transcription::new(&Pendulum, &t.mesh, false);
+        let plain = Transcription::new(&Pendulum, &t.mesh, false, 0);
         if !recombined {
             plain.assemble(&z, &mut eval, &mut |_| {});
         }
@@ -697,7 +848,7 @@ mod tests {
         let transcribed: f64 = y.iter().zip(&eval.equality).map(|(a, b)| a * b).sum();
         // The plain defects at every node (the plain transcription at the same point, whose
         // other equality rows are the same rows).
-        let plain = Transcription::new(&Pendulum, &t.mesh, false);
+        let plain = Transcription::new(&Pendulum, &t.mesh, false, 0);
         let mut plain_eval = Evaluation::default();
         plain.assemble(&z, &mut plain_eval, &mut |_| {});
         let plain_sum: f64 = mapped

@@ -214,7 +214,7 @@ mod tests {
             base: DoubleIntegrator::rest_to_rest(1.0),
             convex,
         };
-        let t = Transcription::new(&problem, &Mesh::uniform(1, 4), false);
+        let t = Transcription::new(&problem, &Mesh::uniform(1, 4), false, 0);
         let z: Vec<f64> = (0..t.variables()).map(|i| 0.1 + 0.01 * i as f64).collect();
         let mut multipliers = vec![0.0; t.equality_rows + t.inequality_rows];
         multipliers[t.equality_rows + 1] = 2.0;

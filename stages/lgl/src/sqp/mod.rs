@@ -87,7 +87,12 @@ pub fn solve<P: OptimalControlProblem>(
         ));
     }
     let start = Instant::now();
-    let t = Transcription::new(problem, mesh, settings.recombined_defects);
+    let t = Transcription::new(
+        problem,
+        mesh,
+        settings.recombined_defects,
+        settings.path_points_between_nodes,
+    );
     // The gradient of `tf = sum T_k`: 1 at the durations, 0 elsewhere.
     let first_duration = t.t_index(0);
     let gradient: Vec<f64> = (0..t.variables())
@@ -704,7 +709,7 @@ mod tests {
     #[test]
     fn the_projection_onto_the_constraints_converges_quadratically() {
         let problem = DoubleIntegrator::rest_to_rest(1.0);
-        let t = Transcription::new(&problem, &Mesh::uniform(2, 6), false);
+        let t = Transcription::new(&problem, &Mesh::uniform(2, 6), false, 0);
         let tf = 2.5;
         let cubic = |s: f64| {
             let x = 3.0 * s * s - 2.0 * s * s * s;
