@@ -101,8 +101,10 @@ pub struct LglSettings {
     /// The cones whose rows each solve also holds between the nodes
     /// (`lgl.sqp.path_points_between_nodes`): those its start path passes within this many
     /// degrees of (`stage_two::problem::AttitudeProblem::between_nodes_near`); `null`: every
-    /// cone. Default `null`: a window of 5 deg saved no time on the corpus (SQP iterations
-    /// cost about the same with the rows as without) and moved two plans to a slower route
+    /// cone. Default 1: a cone the start touches or nearly (a switch mesh or a tightening
+    /// starts from a solve that rides the cone's edge). With every cone, rows that are never
+    /// active still change the QPs' path, and a slew whose cone is 5.8 deg from the plan
+    /// (corpus and mission-corpus slew 002) ends where its torques do not fly
     /// (docs/tuning.md, rows between nodes).
     pub between_nodes_window_deg: Option<f64>,
     /// The SQP's settings (`slew_lgl::SqpSettings`, whose fields give their defaults).
@@ -130,7 +132,7 @@ impl Default for LglSettings {
             race_ratio: Some(3.0),
             race_slack_iterations: 30,
             detour_window_deg: Some(10.0),
-            between_nodes_window_deg: None,
+            between_nodes_window_deg: Some(1.0),
             sqp: SqpSettings::default(),
         }
     }
