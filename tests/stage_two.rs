@@ -359,17 +359,20 @@ fn refine_from_the_long_way_round_goes_the_long_way() {
 
 #[test]
 fn a_uniform_mesh_plan_with_switches_inside_segments_is_shot_onto_the_target_by_its_joints() {
-    // Premise: corpus slew 122 from no guess converges on a uniform mesh (equal segments)
+    // Premise: corpus slew 097 from no guess converges on a uniform mesh (equal segments)
     // whose torques switch inside segments, so the executed plan is the clipped interpolant.
     // With the offsets and slopes alone (the joints moved only on a switch mesh) such a plan
     // missed the target (corpus slew 063, this test's slew until its switch mesh converged
     // with joints at its cone contacts: 0.3 deg on 12 segments, not flying). With the joints
     // moved too it must meet the target well inside the 0.01 deg the command table is held to.
+    // (Slew 122 was this test's slew until the cones' rows between nodes: its uniform solve
+    // from no guess now ends elsewhere, a plan shooting cannot bring within 0.79 deg of the
+    // target, and none of its solves flies: docs/tuning.md, "Rows between nodes".)
     let dir = scratch("refine-uniform-joints");
     let out = dir.join("plan.json");
     let o = run(&[
         "refine",
-        "fixtures/corpus/slew_122.json",
+        "fixtures/corpus/slew_097.json",
         "--out",
         out.to_str().unwrap(),
         "--quiet",

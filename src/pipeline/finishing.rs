@@ -234,7 +234,8 @@ impl Lane {
 }
 
 /// The rule of turns applied to every start (`lanes[i]` for start `i`; an error if its
-/// exploration failed): each is finished (early, or here) or left. Returns every start's
+/// exploration failed): each is finished (early, or here) or left; past the deadline, a
+/// start not yet finished is left once another is. Returns every start's
 /// outcome, in the order of the starts (none for a start whose exploration or finish failed),
 /// and the first error met in the order of turns.
 pub fn in_turn(
@@ -268,6 +269,19 @@ pub fn in_turn(
         if best_done.is_some_and(|tf| summary.turn.left_by(tf)) {
             outcomes[i] = Some(summary.left());
             continue;
+        }
+        // Past the deadline, one finished plan is enough: every pass of a finish would end at
+        // once, but choosing among its solves and certifying the choice integrates each of
+        // them, about a second a start on `fixtures/infeasible/boxed_in.json` (six cones, five
+        // starts): finishing them all ran the pipeline 5 s past a 60 s `--deadline`.
+        let finished_any = outcomes
+            .iter()
+            .any(|o| matches!(o, Some(Outcome::Finished(_))));
+        if let Lane::Explored(e) = &lane {
+            if finished_any && e.late() {
+                outcomes[i] = Some(summary.left());
+                continue;
+            }
         }
         let finished = match lane {
             Lane::Explored(e) => finish(e, lgl, &mut ()),

@@ -87,6 +87,11 @@ impl Explored {
     pub fn iterations(&self) -> usize {
         self.iterations
     }
+
+    /// Its deadline (`lgl.deadline_s` from the start of its exploration) has passed.
+    pub fn late(&self) -> bool {
+        std::time::Instant::now() >= self.deadline
+    }
 }
 
 /// The first solves of a refinement from `start`: the uniform mesh, then the switch meshes.
