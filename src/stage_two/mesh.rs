@@ -188,26 +188,36 @@ pub(crate) fn arc_mesh(switches: &[f64], tf: f64, nodes: usize) -> Mesh {
     }
 }
 
-/// Worst cone intrusion (degrees) on the interpolated solution, on a grid `factor` times denser
-/// than the nodes.
-pub(crate) fn worst_intrusion(slew: &NormalisedSlew, s: &OcpSolution, factor: usize) -> f64 {
+/// Each cone's worst intrusion (degrees, negative outside) on the interpolated solution, its
+/// quaternion normalised, on a grid `factor` times denser than the nodes.
+pub(crate) fn worst_intrusions(slew: &NormalisedSlew, s: &OcpSolution, factor: usize) -> Vec<f64> {
     let count = s.times.len() * factor;
-    (0..=count)
-        .map(|i| interpolated_intrusion_deg(slew, s, s.tf * i as f64 / count as f64))
-        .fold(f64::NEG_INFINITY, f64::max)
+    let mut worst = vec![f64::NEG_INFINITY; slew.cones.len()];
+    for i in 0..=count {
+        let q = attitude_at(s, s.tf * i as f64 / count as f64);
+        for (w, c) in worst.iter_mut().zip(&slew.cones) {
+            *w = w.max(c.intrusion_deg(&c.pointing(&q)));
+        }
+    }
+    worst
 }
 
 /// The deepest intrusion (degrees, negative outside) into any cone of the solution's
 /// interpolated attitude at time `t`, its quaternion normalised.
 pub(crate) fn interpolated_intrusion_deg(slew: &NormalisedSlew, s: &OcpSolution, t: f64) -> f64 {
-    let (x, _) = s.sample(t);
-    let q = State::from_slice(&x).q;
-    let n = norm(&q);
-    let q = [q[0] / n, q[1] / n, q[2] / n, q[3] / n];
+    let q = attitude_at(s, t);
     slew.cones
         .iter()
         .map(|c| c.intrusion_deg(&c.pointing(&q)))
         .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The solution's interpolated quaternion at time `t`, normalised.
+fn attitude_at(s: &OcpSolution, t: f64) -> [f64; 4] {
+    let (x, _) = s.sample(t);
+    let q = State::from_slice(&x).q;
+    let n = norm(&q);
+    [q[0] / n, q[1] / n, q[2] / n, q[3] / n]
 }
 
 #[cfg(test)]
@@ -309,6 +319,29 @@ mod tests {
     fn a_touch_of_a_cone_gets_a_joint_and_keeps_the_switches() {
         let s = solution(|t| if t == 15.0 { 15.0 } else { 40.0 }, &[3.5, 10.5]);
         assert_eq!(mesh_joints(&slew(), &s, &[0.0]), vec![3.5, 10.5, 15.0]);
+    }
+
+    #[test]
+    fn each_cone_gets_its_own_intrusion() {
+        // The sensor held 10 deg from the sun's axis (5 deg inside its 15 deg cone), and a
+        // second cone about -x, 135 deg away: only the sun's intrusion is positive, each
+        // cone's figure its own (the dense-grid tightening widens the cones entered alone).
+        let two = Scenario::parse(
+            "t.json",
+            r#"{"name": "t", "inertia": [1, 2, 3], "torque_limit": 1,
+            "initial": {"quaternion": [0, 0, 0, 1]},
+            "target": {"axis": [0, 0, 1], "angle_deg": 90}, "sensor_axis": [1, 0, 0],
+            "keep_out": [{"name": "moon", "direction": [-1, 0, 0], "half_angle_deg": 20},
+            {"name": "sun", "direction": [0.7071067811865476, 0.7071067811865476, 0],
+            "half_angle_deg": 15}], "final_time": {"min": 0.5, "max": 50}}"#,
+        )
+        .unwrap();
+        let s = solution(|_| 10.0, &[]);
+        let w = worst_intrusions(&NormalisedSlew::new(&two), &s, 10);
+        assert_eq!(w.len(), 2);
+        assert!((w[1] - 5.0).abs() < 1e-9, "{w:?}");
+        // The moon's edge is 20 deg from -x; the sensor is 45 deg or more from +x.
+        assert!(w[0] < -100.0, "{w:?}");
     }
 
     #[test]

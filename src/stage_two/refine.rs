@@ -10,7 +10,7 @@ use crate::domain::error::{Result, SlewError};
 use crate::domain::scenario::Scenario;
 use crate::domain::start::Start;
 use crate::domain::units::NormalisedSlew;
-use crate::stage_two::mesh::{arc_mesh, mesh_joints, worst_intrusion};
+use crate::stage_two::mesh::{arc_mesh, mesh_joints, worst_intrusions};
 use crate::stage_two::plan::{
     assemble_plan, kept_index, PassLog, Plan, CONE_TOLERANCE_DEG, CONVERGED_PREFERRED_WITHIN,
     EXTREMAL_METHOD,
@@ -472,16 +472,28 @@ impl Passes<'_> {
         let refining = refining(settings);
         for _ in 0..settings.tightening_passes {
             let previous = &best.outcome.solution;
-            let intrusion = worst_intrusion(self.slew, previous, settings.dense_factor);
+            let intrusions = worst_intrusions(self.slew, previous, settings.dense_factor);
+            let intrusion = intrusions.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             if intrusion <= CONE_TOLERANCE_DEG || !previous.status.solved() || self.late() {
                 break;
             }
+            // Only the cones entered are widened, each by its own intrusion: widening every
+            // cone by the deepest pushes the path off cones it never entered (seed 7's 046:
+            // four cones widened by 0.53, then 1.02, 1.89 and 3.3 deg took the guess's plan
+            // from 44.39 s to 69.20 s and 862 iterations).
             let tightening = Tightening {
                 cones_deg: best
                     .tightening
                     .cones_deg
                     .iter()
-                    .map(|m| m + intrusion + TIGHTENING_EXTRA_DEG)
+                    .zip(&intrusions)
+                    .map(|(m, &i)| {
+                        if i > 0.0 {
+                            m + i + TIGHTENING_EXTRA_DEG
+                        } else {
+                            *m
+                        }
+                    })
                     .collect(),
                 rate_share: best.tightening.rate_share,
             };
