@@ -35,8 +35,9 @@ pub struct Planned {
 /// each, racing on a clock of SQP iterations: `pipeline::race`):
 /// stage one's best, the best particles of its other routes (`lgl.routes` in all), the
 /// eigenaxis rotation, and for large angles the eigenaxis rotation the long way round
-/// (`lgl.long_way_from_deg`; at any angle, alone and last, when no other start was solved
-/// and flew). The plan kept is the fastest that is solved (converged, or at the SQP's
+/// (`lgl.long_way_from_deg`; at any angle, alone and last, when no other start converged
+/// and flew, or the fastest that did is slower than the long way's eigenaxis rotation). The
+/// plan kept is the fastest that is solved (converged, or at the SQP's
 /// acceptable level) and feasible, a converged one before an acceptable one up to 0.1 %
 /// faster (else the fastest feasible, else the nearest to feasible:
 /// `stage_two::plan::kept_index`). All within
@@ -97,19 +98,35 @@ pub fn plan(
         Outcome::Explored { .. } => false,
     };
     let long_way_tried = starts.iter().any(|s| s.kind == StartKind::LongWay);
-    if !plans.iter().any(converged_and_flew) && !long_way_tried {
+    // Nor where the fastest plan solved and flown is slower than the eigenaxis rotation the
+    // long way round, a path the long way's start begins from and its solve only shortens:
+    // second draw, seed 7, slew 51 (86.7 deg), whose guess converged at 487.37 s where the
+    // long way converges at 228.59 s (436.6 s its eigenaxis rotation), once flip damping
+    // (`lgl.sqp.flip_damping`) made the guess's solve converge.
+    let long_way = long_way_start(&slew);
+    let long_way_tf = slew.scaling.to_time(long_way.tf);
+    let fastest_flown = plans
+        .iter()
+        .filter(|p| converged_and_flew(p))
+        .filter_map(|(o, _, _)| match o {
+            Outcome::Finished(p) => Some(p.tf),
+            Outcome::Explored { .. } => None,
+        })
+        .fold(f64::INFINITY, f64::min);
+    if !long_way_tried && fastest_flown > long_way_tf {
         if deadline.is_some() {
             lgl.deadline_s = remaining(deadline, clock.elapsed().as_secs_f64());
         }
         progress(&format!(
-            "{}: stage two the long way round (no start converged and flew)",
-            scenario.name
+            "{}: stage two the long way round ({})",
+            scenario.name,
+            if fastest_flown.is_finite() {
+                "the fastest plan flown is slower than its eigenaxis rotation"
+            } else {
+                "no start converged and flew"
+            }
         ));
-        let last = vec![NamedStart::new(
-            long_way_start(&slew),
-            StartKind::LongWay,
-            LONG_WAY,
-        )];
+        let last = vec![NamedStart::new(long_way, StartKind::LongWay, LONG_WAY)];
         let (more, also) = explore_and_finish(scenario, &last, &lgl, false);
         plans.extend(more);
         failure = failure.or(also);

@@ -229,6 +229,18 @@ pub struct SqpSettings {
     /// slew repository's corpus it turned 12 plans that widened their cones after cutting
     /// through them between nodes into plans within 0.1 % of the best known (docs/tuning.md).
     pub path_points_between_nodes: usize,
+    /// Damping of variables whose steps flip, on meshes whose segment lengths are free: a
+    /// variable whose QP step reverses the sign of the last one, both among the step's large
+    /// entries (at least a tenth of its largest), gets a curvature of its own on the Hessian's
+    /// diagonal, this much at its first flip and four times more at each flip after, halved
+    /// at each step that does not flip it. The controls of a minimum-time problem enter the
+    /// Lagrangian linearly, and where a joint stands beside a switch each QP throws the
+    /// controls at the nodes by the joint from one bound to the other, in place of moving the
+    /// joint; the global proximal term, raised only when the line search cuts a step, does
+    /// not stop a full step that goes back and forth. On a fixed mesh there is no joint to
+    /// move, and the same damping only slows the steps along a constrained arc. 0 turns it
+    /// off. Default 0.01 (the slew repository's docs/tuning.md).
+    pub flip_damping: f64,
     /// A wall-clock limit on the solve, seconds: checked before each iteration, after which
     /// the solve ends with status `deadline` and its current iterate. None unless set; a
     /// solve with a limit is no longer the same on every machine.
@@ -291,6 +303,7 @@ impl Default for SqpSettings {
             projection_steps: 3,
             recombined_defects: true,
             path_points_between_nodes: 1,
+            flip_damping: 1e-2,
             time_limit: None,
         }
     }
@@ -364,6 +377,13 @@ impl SqpSettings {
                     "expected at most {MAX_PATH_POINTS_BETWEEN_NODES}, got {}",
                     self.path_points_between_nodes
                 ),
+            ));
+        }
+        // Finite and at least 0 (0 is off); above the proximal cap it would freeze a variable.
+        if !(self.flip_damping >= 0.0 && self.flip_damping <= 1e6) {
+            return Err(SettingsError::new(
+                "flip_damping",
+                format!("expected a number in [0, 1e6], got {}", self.flip_damping),
             ));
         }
         if let Some(t) = self.time_limit {

@@ -51,18 +51,20 @@ fn minimum_time_double_integrator_is_bang_bang_with_tf_2_sqrt_d() {
     // the plain defects and with the recombined ones (whose multipliers are mapped to the plain
     // defects' for the costates: the fitted H below checks the map end to end), and with the
     // QPs solved inexactly far from feasibility (the linear guess, at rest, violates the
-    // defects by order 1), each alone and both together.
-    for (merit_memory, recombined_defects, qp_tolerance_ratio) in [
-        (0, false, 0.0),
-        (4, false, 0.0),
-        (4, true, 0.0),
-        (4, false, 1e-4),
-        (4, true, 1e-4),
+    // defects by order 1), each alone and both together; and without the flip damping.
+    for (merit_memory, recombined_defects, qp_tolerance_ratio, flip_damping) in [
+        (0, false, 0.0, 1e-2),
+        (4, false, 0.0, 1e-2),
+        (4, true, 0.0, 1e-2),
+        (4, false, 1e-4, 1e-2),
+        (4, true, 1e-4, 1e-2),
+        (4, true, 1e-4, 0.0),
     ] {
         let settings = SqpSettings {
             merit_memory,
             recombined_defects,
             qp_tolerance_ratio,
+            flip_damping,
             ..SqpSettings::default()
         };
         let (s, info) = run(&p, &free(2, 8), &g, &settings);
@@ -468,8 +470,16 @@ fn a_linear_end_condition_gives_its_transversality_and_known_optimum() {
     // With a free joint the switch is found and tf is 2 to 1e-5, but the end's one free
     // direction is priced by curvature the clipped Hessian mostly drops (`curvature_weight`),
     // so the SQP creeps there instead of converging: why stage two chooses the roll of a
-    // roll-free target in one solve and fixes it for the rest (docs/method.md).
-    let (s, _) = run_on(&p, &free(2, 8), &g);
+    // roll-free target in one solve and fixes it for the rest (docs/method.md). The flip
+    // damping (on by default on free lengths) slows that creep further: with it the same
+    // solve ends at tf 2.0286, so it is off here, where the creep itself is the subject.
+    let no_damping = SqpSettings {
+        flip_damping: 0.0,
+        ..SqpSettings::default()
+    };
+    let s = solve(&p, &free(2, 8), &g, &no_damping, &mut ())
+        .expect("valid input")
+        .solution;
     assert!((s.tf - 2.0).abs() < 1e-5, "tf {}", s.tf);
     assert!(
         (s.durations[0] - 1.0).abs() < 1e-2,

@@ -30,16 +30,20 @@ pub(crate) fn symmetric_product(h: &Triplets, v: &[f64], n: usize) -> Vec<f64> {
 /// analytic gradient, symmetrised, negative eigenvalues clipped to zero and the rest scaled by
 /// `curvature_weight` (the convex path rows' part at full weight); every variable, the
 /// durations included, gets the larger of `hessian_floor` and the proximal term added on the
-/// diagonal.
+/// diagonal, and each variable its own flip damping (`damping`, empty for none).
 pub(crate) fn hessian<P: OptimalControlProblem>(
     t: &Transcription<P>,
     z: &[f64],
     multipliers: &[f64],
     settings: &SqpSettings,
     proximal: f64,
+    damping: &[f64],
 ) -> Triplets {
     let mut h: Triplets = Vec::new();
     let mut diagonal = vec![settings.hessian_floor.max(proximal); t.variables()];
+    for (d, extra) in diagonal.iter_mut().zip(damping) {
+        *d += extra;
+    }
     if settings.hessian == HessianKind::Exact {
         // The blocks read each node's plain-defect multipliers.
         let multipliers = &t.defect_multipliers(z, multipliers);
@@ -220,7 +224,7 @@ mod tests {
         multipliers[t.equality_rows + 1] = 2.0;
         let settings = SqpSettings::default();
         let v = t.x_index(t.state_node(0, 1), 1);
-        hessian(&t, &z, &multipliers, &settings, 0.0)
+        hessian(&t, &z, &multipliers, &settings, 0.0, &[])
             .iter()
             .filter(|(r, c, _)| *r == v && *c == v)
             .map(|(_, _, x)| x)

@@ -19,7 +19,7 @@ pub use solution::{IterationLog, OcpSolution, SolveInfo, SqpOutcome, SqpStatus};
 use crate::error::SettingsError;
 use crate::observer::{Control, Observer};
 use crate::problem::OptimalControlProblem;
-use crate::settings::{HessianKind, Mesh, SqpSettings};
+use crate::settings::{HessianKind, Mesh, SegmentLengths, SqpSettings};
 use crate::transcription::{Evaluation, Transcription};
 use hessian::{hessian, symmetric_product};
 use merit::{infinity_norm, kkt_residual, l1_infeasibility, line_search, max_violation};
@@ -44,6 +44,11 @@ const PROXIMAL_START: f64 = 1e-2;
 const PROXIMAL_DECREASE: f64 = 10.0;
 const PROXIMAL_INCREASE: f64 = 4.0;
 const PROXIMAL_MAX: f64 = 1e6;
+/// A step entry counts for the flip test (`SqpSettings::flip_damping`) when it is at least
+/// this share of the step's largest; the damping's factors at a flip and at a step without.
+const FLIP_SHARE: f64 = 0.1;
+const FLIP_INCREASE: f64 = 4.0;
+const FLIP_DECREASE: f64 = 2.0;
 /// The merit penalty is at least this times the largest multiplier, plus the floor, and at
 /// most the cap (Nocedal & Wright, eq. 18.36, with Powell's damping).
 const PENALTY_MARGIN: f64 = 1.5;
@@ -160,6 +165,11 @@ pub struct Sqp<'a, P: OptimalControlProblem> {
     /// a full step is taken: the controls of a minimum-time problem enter the Lagrangian
     /// linearly, so without it each QP is nearly an LP whose steps jump between vertices.
     proximal: f64,
+    /// Each variable's flip damping (`SqpSettings::flip_damping`), added to the Hessian's
+    /// diagonal; empty when off.
+    damping: Vec<f64>,
+    /// The last QP step, for the flip test.
+    last_step: Vec<f64>,
     /// (tf, l1 infeasibility) of the last iterates, for the nonmonotone line search; their
     /// merits are recomputed with the penalty of the moment.
     recent: Vec<(f64, f64)>,
@@ -182,6 +192,21 @@ pub struct Sqp<'a, P: OptimalControlProblem> {
     start: Instant,
 }
 
+/// One variable's flip damping `w` after a step entry `d` of a step whose largest entry is
+/// `d_size`, the last step's entry and largest being `p` and `p_size`: at least `start` and four
+/// times more when `d` reverses `p` and both are large entries (a tenth of their step's largest
+/// or more), else halved, and 0 once below `start / 64` (six halvings: the flips are over).
+fn flip_damped(w: f64, (d, d_size): (f64, f64), (p, p_size): (f64, f64), start: f64) -> f64 {
+    let flipped = d * p < 0.0 && d.abs() >= FLIP_SHARE * d_size && p.abs() >= FLIP_SHARE * p_size;
+    if flipped {
+        (w * FLIP_INCREASE).clamp(start, PROXIMAL_MAX)
+    } else if w > start / 64.0 {
+        w / FLIP_DECREASE
+    } else {
+        0.0
+    }
+}
+
 impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
     fn new(
         t: &'a Transcription<'a, P>,
@@ -199,6 +224,16 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
             gradient,
             merit_penalty: 1.0,
             proximal: PROXIMAL_START,
+            // Only where the segments' lengths are free: the flips it damps are the controls
+            // by a joint standing in for the joint's own move.
+            damping: if settings.flip_damping > 0.0
+                && matches!(t.mesh.lengths, SegmentLengths::Free { .. })
+            {
+                vec![0.0; t.variables()]
+            } else {
+                Vec::new()
+            },
+            last_step: Vec::new(),
             recent: Vec::with_capacity(settings.merit_memory),
             best_tf: f64::INFINITY,
             best_tf_iteration: 0,
@@ -340,7 +375,14 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
             }
             return Some(status);
         }
-        let hessian = hessian(t, &self.z, &self.multipliers, self.settings, self.proximal);
+        let hessian = hessian(
+            t,
+            &self.z,
+            &self.multipliers,
+            self.settings,
+            self.proximal,
+            &self.damping,
+        );
         let qp = QpData {
             t,
             hessian: &hessian,
@@ -358,6 +400,7 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
         // the multipliers' size.
         self.kkt_scale = if elastic { 1.0 } else { self.scale(&duals) };
         let step_size = infinity_norm(&step);
+        self.damp_flips(&step, step_size);
         // Local infeasibility: the elastic QP cannot reduce the linearised l1 violation any
         // further (its slacks already carry all of the current violation), repeatedly.
         let current = l1_infeasibility(&self.eval, t.path_rows);
@@ -552,6 +595,24 @@ impl<'a, P: OptimalControlProblem> Sqp<'a, P> {
         self.iteration += 1;
     }
 
+    /// The flip damping (`SqpSettings::flip_damping`) after QP step `step`: raised on each
+    /// large entry that reverses the last step's large entry, halved on the others. Read by
+    /// the next iteration's Hessian.
+    fn damp_flips(&mut self, step: &[f64], step_size: f64) {
+        if self.damping.is_empty() {
+            return;
+        }
+        let start = self.settings.flip_damping;
+        let last_size = infinity_norm(&self.last_step);
+        if self.last_step.len() == step.len() {
+            for ((w, d), p) in self.damping.iter_mut().zip(step).zip(&self.last_step) {
+                *w = flip_damped(*w, (*d, step_size), (*p, last_size), start);
+            }
+        }
+        self.last_step.clear();
+        self.last_step.extend_from_slice(step);
+    }
+
     /// Keeps the iterate, with the QP's duals and stationarity estimate at it, as the last
     /// one at the acceptable level (buffers reused after the first).
     fn remember_acceptable(&mut self, duals: &[f64]) {
@@ -700,6 +761,58 @@ mod tests {
     use super::*;
     use crate::settings::Mesh;
     use crate::test_problems::DoubleIntegrator;
+    use hessian::Triplets;
+
+    /// The flip damping's rule, on its own: a reversal among the large entries raises it to
+    /// the start and then fourfold, small entries and same-sign steps halve it, and it ends at
+    /// 0 after six halvings; a reversal of an entry below a tenth of its step is no flip.
+    #[test]
+    fn a_variable_that_flips_is_damped_and_the_damping_decays_once_it_stops() {
+        let start = 0.01;
+        let flip = |w| flip_damped(w, (-1.0, 1.0), (1.0, 1.0), start);
+        assert_eq!(flip(0.0), start);
+        assert_eq!(flip(start), 4.0 * start);
+        assert_eq!(flip(1e6), PROXIMAL_MAX);
+        // The same sign, or a reversal of a small entry, is no flip.
+        assert_eq!(flip_damped(0.08, (1.0, 1.0), (1.0, 1.0), start), 0.04);
+        assert_eq!(flip_damped(0.08, (-0.05, 1.0), (1.0, 1.0), start), 0.04);
+        assert_eq!(flip_damped(0.08, (-1.0, 1.0), (0.05, 1.0), start), 0.04);
+        let mut w = start;
+        let mut halvings = 0;
+        while w > 0.0 {
+            w = flip_damped(w, (1.0, 1.0), (1.0, 1.0), start);
+            halvings += 1;
+        }
+        assert_eq!(halvings, 7, "start / 2^6, then 0");
+    }
+
+    /// Damping is added to the Hessian's diagonal alone, variable by variable.
+    #[test]
+    fn the_flip_damping_is_added_to_the_diagonal() {
+        let problem = DoubleIntegrator::rest_to_rest(1.0);
+        let t = Transcription::new(&problem, &Mesh::uniform(1, 4), false, 0);
+        let z = vec![0.1; t.variables()];
+        let multipliers = vec![0.0; t.equality_rows + t.inequality_rows];
+        let settings = SqpSettings::default();
+        let mut damping = vec![0.0; t.variables()];
+        damping[3] = 0.5;
+        let plain = hessian(&t, &z, &multipliers, &settings, 0.0, &[]);
+        let damped = hessian(&t, &z, &multipliers, &settings, 0.0, &damping);
+        let entry = |h: &Triplets, r: usize, c: usize| -> f64 {
+            h.iter()
+                .filter(|(i, j, _)| (*i, *j) == (r, c))
+                .map(|(_, _, x)| x)
+                .sum()
+        };
+        for r in 0..t.variables() {
+            for c in r..t.variables() {
+                let extra = if (r, c) == (3, 3) { 0.5 } else { 0.0 };
+                // Tolerance: the sums' rounding (the damping is added before the blocks).
+                let (a, b) = (entry(&damped, r, c), entry(&plain, r, c) + extra);
+                assert!((a - b).abs() <= 1e-12, "({r}, {c}): {a} against {b}");
+            }
+        }
+    }
 
     /// A feasible point of the double integrator (the cubic `x = 3 s^2 - 2 s^3` over tf 2.5,
     /// `|u| <= 0.96`, exact on segments of degree 5), perturbed by 1e-2: each Newton
