@@ -13,6 +13,7 @@ use crate::domain::attitude::{conjugate, multiply, Vector3};
 use crate::domain::error::Result;
 use crate::domain::units::NormalisedSlew;
 use crate::domain::verify::propagate;
+use crate::stage_two::command::{COMMAND_RATE_TOLERANCE, COMMAND_TARGET_DEG};
 
 /// A node counts as saturated at this share of the limit when deciding whether a torque is
 /// bang-bang: collocated joint nodes of a bang arc sit at about 0.97, ramps through a switch
@@ -181,8 +182,9 @@ pub type TorqueFamily<'a> = dyn Fn(&[f64]) -> Box<dyn Fn(f64) -> Vector3 + 'a> +
 /// Shooting onto the target: Gauss-Newton on the final attitude and rate errors of the torque
 /// family `torque(p)` integrated over `[0, tf]` (breakpoints `breaks(p)`), from `p0`. At
 /// most `iterations` minimum-norm steps (SVD; forward differences for the Jacobian), each
-/// halved until the residual falls; stops below `goal` or when it stops falling. Returns the
-/// parameters and the residual norm (normalised units).
+/// halved until the residual falls, else, while the residual is [`worth_damping`], replaced
+/// by a Levenberg-Marquardt step ([`damped_step`]); stops below `goal` or when it stops
+/// falling. Returns the parameters and the residual norm (normalised units).
 #[allow(clippy::too_many_arguments)]
 pub fn shoot(
     slew: &NormalisedSlew,
@@ -210,31 +212,98 @@ pub fn shoot(
             jacobian.set_column(k, &((residual(&q)? - &r) / h));
         }
         let step = jacobian
+            .clone()
             .svd(true, true)
             .solve(&r, 1e-10)
             .unwrap_or_else(|_| DVector::zeros(m));
+        let trial = |d: &DVector<f64>, scale: f64| -> Vec<f64> {
+            p.iter().zip(d.iter()).map(|(a, d)| a - scale * d).collect()
+        };
+        let mut accepted = None;
         let mut scale = 1.0;
-        let mut accepted = false;
         while scale > 1e-3 {
-            let q: Vec<f64> = p
-                .iter()
-                .zip(step.iter())
-                .map(|(a, d)| a - scale * d)
-                .collect();
+            let q = trial(&step, scale);
             let rq = residual(&q)?;
             if rq.norm() < r.norm() {
-                p = q;
-                r = rq;
-                accepted = true;
+                accepted = Some((q, rq));
                 break;
             }
             scale *= 0.5;
         }
-        if !accepted {
-            break;
+        if accepted.is_none() && worth_damping(&r) {
+            accepted = damped_step(&jacobian, &r, &|d| {
+                let q = trial(d, 1.0);
+                let rq = residual(&q)?;
+                Ok((rq.norm() < r.norm()).then_some((q, rq)))
+            })?;
+        }
+        match accepted {
+            Some((q, rq)) => (p, r) = (q, rq),
+            None => break,
         }
     }
     Ok((p, r.norm()))
+}
+
+/// Whether an end error is worth the damped steps' extra integrations: above a tenth of what
+/// the command table must meet, in attitude (radians) or in rate. Below, a plan flies with
+/// margin and a failed Gauss-Newton step ends the shooting as it always did: on the corpus,
+/// damping every failed step down to the integrator's level cost 6.5 % more planning time
+/// (slew 154 24 to 34 s for the same plan) and moved no status or tf by 0.1 %.
+fn worth_damping(r: &DVector<f64>) -> bool {
+    let attitude = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+    let rate = (r[3] * r[3] + r[4] * r[4] + r[5] * r[5]).sqrt();
+    attitude > 0.1 * COMMAND_TARGET_DEG.to_radians() || rate > 0.1 * COMMAND_RATE_TOLERANCE
+}
+
+/// The damping factors tried, in turn, where no halving of the Gauss-Newton step lowers the
+/// residual: multiples of the diagonal of `J^T J` (Marquardt), then of its largest entry
+/// (Levenberg); from a step close to the Gauss-Newton one to a short one along the gradient.
+const DAMPING_FACTORS: [f64; 6] = [1e-8, 1e-6, 1e-4, 1e-2, 1.0, 1e2];
+
+/// Where the minimum-norm Gauss-Newton step fails at every length (the residual is not
+/// smooth enough in the weakly determined directions, where that step is long: an
+/// interpolant whose joints also move, seed-2027 slew 081), Levenberg-Marquardt steps,
+/// `(J^T J + mu D) d = J^T r`, tried with rising `mu` until one lowers the residual (`accept`
+/// integrates and says): first with `D` the diagonal of `J^T J` (Marquardt's scaling, which
+/// does not depend on the parameters' units: offsets, slopes and times), then with `D` the
+/// identity times that diagonal's largest entry. `None` if none does.
+fn damped_step<T>(
+    jacobian: &DMatrix<f64>,
+    r: &DVector<f64>,
+    accept: &dyn Fn(&DVector<f64>) -> Result<Option<T>>,
+) -> Result<Option<T>> {
+    let normal = jacobian.transpose() * jacobian;
+    let gradient = jacobian.transpose() * r;
+    let largest = normal.diagonal().max();
+    if !(largest > 0.0 && largest.is_finite()) {
+        return Ok(None);
+    }
+    // Marquardt's scaled damping first, then Levenberg's, `mu * largest * I`: in a problem
+    // whose weak directions are also its nonlinear ones the scaled step stays as long there
+    // as Gauss-Newton's, and only an unscaled damping shortens it.
+    let marquardt = DAMPING_FACTORS.iter().map(|&f| (f, true));
+    let levenberg = DAMPING_FACTORS.iter().map(|&f| (f, false));
+    for (factor, scaled) in marquardt.chain(levenberg) {
+        let mut damped = normal.clone();
+        for k in 0..damped.nrows() {
+            // A floor on the scaled diagonal so that a parameter the residual ignores is
+            // still damped (and stays put) rather than left free.
+            let weight = if scaled {
+                normal[(k, k)].max(1e-12 * largest)
+            } else {
+                largest
+            };
+            damped[(k, k)] += factor * weight;
+        }
+        let Some(step) = damped.cholesky().map(|c| c.solve(&gradient)) else {
+            continue;
+        };
+        if let Some(found) = accept(&step)? {
+            return Ok(Some(found));
+        }
+    }
+    Ok(None)
 }
 
 /// Final attitude error (twice the vector part of `target^-1 (x) q`, radians for small angles)
@@ -346,5 +415,57 @@ mod tests {
         ];
         let plan = SwitchedTorque::from_nodes(&times[..6], &ramp, [1.0; 3], 0.9, true).unwrap();
         assert_eq!(plan.switches[0].len(), 1);
+    }
+
+    #[test]
+    fn a_damped_step_lowers_a_residual_where_every_halving_of_gauss_newton_fails() {
+        // r = (p0 - 1, e p1 + p1^2 - c) at p = 0: the second residual is weakly determined
+        // (slope e) and nonlinear, so the Gauss-Newton step moves p1 by c / e = 1e5 and even a
+        // thousandth of it raises |r| a thousandfold. A damped step must lower |r|.
+        let (e, c) = (1e-6, 0.1);
+        let residual = |p: &[f64]| DVector::from_vec(vec![p[0] - 1.0, e * p[1] + p[1] * p[1] - c]);
+        let r = residual(&[0.0, 0.0]);
+        let jacobian = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, e]);
+        let gauss_newton = jacobian.clone().svd(true, true).solve(&r, 1e-10).unwrap();
+        let mut scale = 1.0;
+        while scale > 1e-3 {
+            let q = [-scale * gauss_newton[0], -scale * gauss_newton[1]];
+            assert!(residual(&q).norm() > r.norm(), "halving {scale} lowers |r|");
+            scale *= 0.5;
+        }
+        let found = damped_step(&jacobian, &r, &|d| {
+            let q = vec![-d[0], -d[1]];
+            Ok((residual(&q).norm() < r.norm()).then_some(q))
+        })
+        .unwrap()
+        .expect("a damped step lowers |r|");
+        // The strong direction is taken, the weak one moved a bounded way towards its root
+        // (sqrt(c), about 0.32), not the 1e5 of Gauss-Newton.
+        assert!(residual(&found).norm() < 0.2 * r.norm(), "{found:?}");
+        assert!(found[1] > 0.0 && found[1] < 0.32, "{found:?}");
+    }
+
+    #[test]
+    fn no_damped_step_is_claimed_where_none_lowers_the_residual() {
+        let jacobian = DMatrix::from_row_slice(1, 1, &[1.0]);
+        let r = DVector::from_vec(vec![1.0]);
+        let found: Option<()> = damped_step(&jacobian, &r, &|_| Ok(None)).unwrap();
+        assert!(found.is_none());
+        let flat = DMatrix::from_row_slice(1, 1, &[0.0]);
+        let found: Option<()> = damped_step(&flat, &r, &|_| Ok(Some(()))).unwrap();
+        assert!(found.is_none(), "a zero Jacobian gives no step");
+    }
+
+    #[test]
+    fn only_an_end_error_above_a_tenth_of_the_tables_bound_is_damped() {
+        let error = |attitude_deg: f64, rate: f64| {
+            DVector::from_vec(vec![attitude_deg.to_radians(), 0.0, 0.0, 0.0, rate, 0.0])
+        };
+        assert!(
+            worth_damping(&error(0.19, 0.0)),
+            "seed-2027 slew 081's miss"
+        );
+        assert!(worth_damping(&error(0.0, 2e-5)));
+        assert!(!worth_damping(&error(5e-4, 5e-6)), "flies with margin");
     }
 }
