@@ -23,7 +23,9 @@ impl Passes<'_> {
     /// cut. Where a widening does not converge or leaves the dip more than half as deep
     /// ([`STRADDLE_SHARE`]), the segment holding the dip is cut in two once ([`split_at_dip`]);
     /// a cut that does not converge hands back to widening on the old mesh, unless that
-    /// widening would be a solve already made (the passes then end). An
+    /// widening would be a solve already made (the passes then end). Where a widening after
+    /// the cut still leaves the dip more than half as deep, the next pass is on the finer mesh.
+    /// An
     /// executed rate above the limit by more than [`RATE_TOLERANCE`] holds the limit lower by
     /// the overshoot in the same solve ("certified, rate tightened" when nothing else is
     /// wrong). The plan kept is the last one whose clearance is proven, else the best of
@@ -95,12 +97,15 @@ impl Passes<'_> {
                 tightening.cones_deg = widened(&tightening.cones_deg, &dips);
                 let mesh = split_at_dip(self.slew, &previous);
                 (mesh, "certified, segment cut", false, true)
-            } else if (clear && !plan.verified) || worst > CUT_ACROSS_DEG {
+            } else if (clear && !plan.verified) || worst > CUT_ACROSS_DEG || (straddled && cut) {
                 if !finer_allowed {
                     break;
                 }
                 // A path across a cone between nodes, or an executed plan that misses the
-                // target (an arc the mesh resolves too coarsely for shooting to correct).
+                // target (an arc the mesh resolves too coarsely for shooting to correct), or
+                // a dip that widening does not lower even after the cut (corpus slew 167's
+                // no-guess plan: cone2 widened by 0.26 then 0.53 deg, the dip still 0.09 deg;
+                // on twice the segments it flies, 0.22 % faster than the plan kept without).
                 (split(&previous), "certified, finer", false, false)
             } else if clear {
                 (
@@ -168,6 +173,10 @@ impl Passes<'_> {
             let better = |p: &Plan| (!p.feasible, !p.status.solved());
             if widening && !next.feasible {
                 straddled = deepest_dip(&next) > STRADDLE_SHARE * worst;
+            }
+            if cutting {
+                // The cut mesh gets its own widening before a finer mesh is tried.
+                straddled = false;
             }
             if better(&next) <= better(&plan) {
                 plan = next;
