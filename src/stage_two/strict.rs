@@ -25,9 +25,8 @@ impl Passes<'_> {
     /// a cut that does not converge hands back to widening on the old mesh, unless that
     /// widening would be a solve already made (the passes then end). Where a widening after
     /// the cut still leaves the dip more than half as deep, the next pass is on the finer mesh.
-    /// An
-    /// executed rate above the limit by more than [`RATE_TOLERANCE`] holds the limit lower by
-    /// the overshoot in the same solve ("certified, rate tightened" when nothing else is
+    /// An executed rate above the limit by more than [`RATE_TOLERANCE`] holds the limit lower
+    /// by the overshoot in the same solve ("certified, rate tightened" when nothing else is
     /// wrong). The plan kept is the last one whose clearance is proven, else the best of
     /// those made; a pass that ends `acceptable` is set aside (if it flies) and the passes go
     /// on as for an unconverged one, and the set-aside plan is kept only where [`kept_index`]
