@@ -24,7 +24,8 @@ impl Passes<'_> {
     /// ([`STRADDLE_SHARE`]), the segment holding the dip is cut in two once ([`split_at_dip`]);
     /// a cut that does not converge hands back to widening on the old mesh, unless that
     /// widening would be a solve already made (the passes then end). Where a widening after
-    /// the cut still leaves the dip more than half as deep, the next pass is on the finer mesh.
+    /// the cut still leaves the dip more than half as deep, the next pass is on the finer mesh,
+    /// and a finer pass that converges starts that rule afresh on its own mesh ([`PassRule`]).
     /// An executed rate above the limit by more than [`RATE_TOLERANCE`] holds the limit lower
     /// by the overshoot in the same solve ("certified, rate tightened" when nothing else is
     /// wrong). The plan kept is the last one whose clearance is proven, else the best of
@@ -49,12 +50,7 @@ impl Passes<'_> {
                 ..sqp
             }
         };
-        // A widening that did not converge, or left the dip as deep: the nodes either side of
-        // the cone's edge hold the path out there and the segment's polynomial bends in
-        // between them, however wide the cone (corpus slew 39's proven dip: 0.064 deg, then
-        // 0.084 deg after a widening). The next pass cuts that segment, once.
-        let mut straddled = false;
-        let mut cut = false;
+        let mut rule = PassRule::default();
         // The fastest acceptable pass that flies (see below).
         let mut set_aside: Option<Plan> = None;
         // Every solve made: its mesh, its tightening and the final time of the plan it
@@ -90,32 +86,19 @@ impl Passes<'_> {
                 // The overshoot scales with the limit held, so hold the limit lower by it.
                 tightening.rate_share *= (1.0 - RATE_EXTRA) / usage;
             }
-            // `widening`: the same mesh with the intruded cones widened; `cutting`: the cut.
-            let (mesh, name, widening, cutting) = if straddled && !clear && !cut {
-                cut = true;
-                tightening.cones_deg = widened(&tightening.cones_deg, &dips);
-                let mesh = split_at_dip(self.slew, &previous);
-                (mesh, "certified, segment cut", false, true)
-            } else if (clear && !plan.verified) || worst > CUT_ACROSS_DEG || (straddled && cut) {
-                if !finer_allowed {
-                    break;
+            let kind = rule.next(clear, plan.verified, worst);
+            let mesh = match kind {
+                PassKind::Cut => {
+                    tightening.cones_deg = widened(&tightening.cones_deg, &dips);
+                    split_at_dip(self.slew, &previous)
                 }
-                // A path across a cone between nodes, or an executed plan that misses the
-                // target (an arc the mesh resolves too coarsely for shooting to correct), or
-                // a dip that widening does not lower even after the cut (corpus slew 167's
-                // no-guess plan: cone2 widened by 0.26 then 0.53 deg, the dip still 0.09 deg;
-                // on twice the segments it flies, 0.22 % faster than the plan kept without).
-                (split(&previous), "certified, finer", false, false)
-            } else if clear {
-                (
-                    previous.mesh.clone(),
-                    "certified, rate tightened",
-                    false,
-                    false,
-                )
-            } else {
-                tightening.cones_deg = widened(&tightening.cones_deg, &dips);
-                (previous.mesh.clone(), "certified, tightened", true, false)
+                PassKind::Finer if !finer_allowed => break,
+                PassKind::Finer => split(&previous),
+                PassKind::RateTightened => previous.mesh.clone(),
+                PassKind::Widened => {
+                    tightening.cones_deg = widened(&tightening.cones_deg, &dips);
+                    previous.mesh.clone()
+                }
             };
             let key = (mesh, tightening, previous.tf);
             if made.contains(&key) {
@@ -123,7 +106,14 @@ impl Passes<'_> {
             }
             made.push(key.clone());
             let (mesh, tightening, _) = key;
-            let outcome = self.solve(&mesh, name, &refining, &tightening, previous.tf, &sampled)?;
+            let outcome = self.solve(
+                &mesh,
+                kind.name(),
+                &refining,
+                &tightening,
+                previous.tf,
+                &sampled,
+            )?;
             if outcome.solution.status == SqpStatus::Acceptable {
                 // Ended on its limit or a stall at the acceptable level: set aside if it
                 // flies, and the passes go on as for an unconverged one, in search of a
@@ -143,15 +133,7 @@ impl Passes<'_> {
                 }
             }
             if outcome.solution.status != SqpStatus::Converged {
-                if widening && !cut {
-                    straddled = true;
-                    continue;
-                }
-                if cutting {
-                    // The cut did not converge: widen on the old mesh, as without it (case B
-                    // with its switch mesh cut short: the cut ends `max_iterations`, the next
-                    // widening clears the cone).
-                    straddled = false;
+                if rule.unconverged(kind) {
                     continue;
                 }
                 break;
@@ -170,13 +152,10 @@ impl Passes<'_> {
                 clock,
             )?;
             let better = |p: &Plan| (!p.feasible, !p.status.solved());
-            if widening && !next.feasible {
-                straddled = deepest_dip(&next) > STRADDLE_SHARE * worst;
-            }
-            if cutting {
-                // The cut mesh gets its own widening before a finer mesh is tried.
-                straddled = false;
-            }
+            rule.converged(
+                kind,
+                !next.feasible && deepest_dip(&next) > STRADDLE_SHARE * worst,
+            );
             if better(&next) <= better(&plan) {
                 plan = next;
                 kept = attempt;
@@ -190,6 +169,97 @@ impl Passes<'_> {
             }
         }
         Ok(plan)
+    }
+}
+
+/// The solve a strict-clearance pass makes (its name is the pass's `mesh` in the plan).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PassKind {
+    /// The same mesh with the intruded cones widened.
+    Widened,
+    /// The segment holding the dip cut in two, the cones widened as for [`PassKind::Widened`].
+    Cut,
+    /// A mesh with twice the segments.
+    Finer,
+    /// The same mesh with the rate limit held lower.
+    RateTightened,
+}
+
+impl PassKind {
+    fn name(self) -> &'static str {
+        match self {
+            PassKind::Widened => "certified, tightened",
+            PassKind::Cut => "certified, segment cut",
+            PassKind::Finer => "certified, finer",
+            PassKind::RateTightened => "certified, rate tightened",
+        }
+    }
+}
+
+/// What the strict-clearance passes remember from one pass to the next, and the rule that
+/// picks the next pass from it (see `Passes::certified`).
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+struct PassRule {
+    /// A widening did not converge, or left the dip more than [`STRADDLE_SHARE`] as deep: the
+    /// nodes either side of the cone's edge hold the path out there and the segment's
+    /// polynomial bends in between them, however wide the cone (corpus slew 39's proven dip:
+    /// 0.064 deg, then 0.084 deg after a widening).
+    straddled: bool,
+    /// The segment holding the dip has been cut on this mesh (once per mesh).
+    cut: bool,
+}
+
+impl PassRule {
+    /// The next pass for a plan whose deepest proven dip is `worst` degrees (`clear`: within
+    /// [`CERTIFIED_GOAL_DEG`]) and whose executed plan meets the target or not (`verified`).
+    fn next(&mut self, clear: bool, verified: bool, worst: f64) -> PassKind {
+        if self.straddled && !clear && !self.cut {
+            self.cut = true;
+            PassKind::Cut
+        } else if (clear && !verified) || worst > CUT_ACROSS_DEG || (self.straddled && self.cut) {
+            // A path across a cone between nodes, or an executed plan that misses the target
+            // (an arc the mesh resolves too coarsely for shooting to correct), or a dip that
+            // widening does not lower even after the cut (corpus slew 167's no-guess plan:
+            // cone2 widened by 0.26 then 0.53 deg, the dip still 0.09 deg; on twice the
+            // segments it flies, 0.22 % faster than the plan kept without).
+            PassKind::Finer
+        } else if clear {
+            PassKind::RateTightened
+        } else {
+            PassKind::Widened
+        }
+    }
+
+    /// After a pass of `kind` that did not converge: whether the passes go on.
+    fn unconverged(&mut self, kind: PassKind) -> bool {
+        match kind {
+            // A widening on this mesh that does not converge: the next pass cuts.
+            PassKind::Widened if !self.cut => {
+                self.straddled = true;
+                true
+            }
+            // The cut did not converge: widen on the old mesh, as without it (case B with its
+            // switch mesh cut short: the cut ends `max_iterations`, the next widening clears
+            // the cone).
+            PassKind::Cut => {
+                self.straddled = false;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// After a pass of `kind` that converged; `straddles`: its plan does not fly and its dip
+    /// is more than [`STRADDLE_SHARE`] of the one it started from.
+    fn converged(&mut self, kind: PassKind, straddles: bool) {
+        match kind {
+            PassKind::Widened => self.straddled = straddles,
+            // The cut mesh gets its own widening before a finer mesh is tried.
+            PassKind::Cut => self.straddled = false,
+            // A new mesh: its own widening, then its own cut, before another finer one.
+            PassKind::Finer => *self = PassRule::default(),
+            PassKind::RateTightened => {}
+        }
     }
 }
 
@@ -316,6 +386,68 @@ fn split(s: &slew_lgl::OcpSolution) -> Mesh {
 mod tests {
     use super::*;
     use slew_lgl::SegmentLengths;
+
+    /// A proven dip (degrees) to widen: above `CERTIFIED_GOAL_DEG`, below `CUT_ACROSS_DEG`.
+    const DIP: f64 = 0.09;
+
+    #[test]
+    fn a_dip_that_widening_does_not_move_is_cut_then_refined_then_widened_on_the_new_mesh() {
+        let mut rule = PassRule::default();
+        // A small dip is widened first.
+        assert_eq!(rule.next(false, true, DIP), PassKind::Widened);
+        // It converged and the dip is as deep: the segment is cut, once.
+        rule.converged(PassKind::Widened, true);
+        assert_eq!(rule.next(false, true, DIP), PassKind::Cut);
+        // The cut converged: the cut mesh gets its own widening.
+        rule.converged(PassKind::Cut, true);
+        assert_eq!(rule.next(false, true, DIP), PassKind::Widened);
+        // That widening left the dip as deep again: no second cut, the finer mesh.
+        rule.converged(PassKind::Widened, true);
+        assert_eq!(rule.next(false, true, DIP), PassKind::Finer);
+        // The finer mesh converged with a dip still there: widened on that mesh, not doubled
+        // again (the mesh would otherwise double on every pass up to MAX_FINER_NODES).
+        rule.converged(PassKind::Finer, true);
+        assert_eq!(rule, PassRule::default());
+        assert_eq!(rule.next(false, true, DIP), PassKind::Widened);
+        rule.converged(PassKind::Widened, true);
+        assert_eq!(rule.next(false, true, DIP), PassKind::Cut);
+    }
+
+    #[test]
+    fn a_widening_that_moves_the_dip_is_widened_again_and_failures_hand_back() {
+        let mut rule = PassRule::default();
+        // Converged with the dip halved: widen again on the same mesh.
+        rule.converged(PassKind::Widened, false);
+        assert_eq!(rule.next(false, true, DIP), PassKind::Widened);
+        // A widening that does not converge: the passes go on with a cut.
+        assert!(rule.unconverged(PassKind::Widened));
+        assert_eq!(rule.next(false, true, DIP), PassKind::Cut);
+        // The cut does not converge: back to widening on the old mesh.
+        assert!(rule.unconverged(PassKind::Cut));
+        assert_eq!(rule.next(false, true, DIP), PassKind::Widened);
+        // A widening after the cut that does not converge ends the passes, as does an
+        // unconverged finer or rate-tightened pass.
+        assert!(!rule.unconverged(PassKind::Widened));
+        assert!(!rule.unconverged(PassKind::Finer));
+        assert!(!rule.unconverged(PassKind::RateTightened));
+    }
+
+    #[test]
+    fn a_path_across_a_cone_or_a_missed_target_is_refined_and_a_clear_one_rate_tightened() {
+        let mut rule = PassRule::default();
+        // Deeper than CUT_ACROSS_DEG: the path cuts across the cone between nodes.
+        assert_eq!(
+            rule.next(false, true, 2.0 * CUT_ACROSS_DEG),
+            PassKind::Finer
+        );
+        // Clear of every cone but missing the target: the finer mesh.
+        assert_eq!(rule.next(true, false, 0.0), PassKind::Finer);
+        // Clear and on target (here only a rate above its limit sends it on).
+        assert_eq!(rule.next(true, true, 0.0), PassKind::RateTightened);
+        // A straddle seen but the plan now clear: no cut.
+        rule.converged(PassKind::Widened, true);
+        assert_eq!(rule.next(true, true, 0.0), PassKind::RateTightened);
+    }
 
     #[test]
     fn the_segment_holding_the_dip_is_cut_in_two_halves_and_the_others_are_kept() {
