@@ -813,7 +813,7 @@ fn an_interrupt_leaves_finished_files_and_no_partial_one() {
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(130), "{status:?}");
     let mut files = Vec::new();
-    let mut folders = vec![dir.clone()];
+    let mut folders = vec![dir.to_path_buf()];
     while let Some(d) = folders.pop() {
         for e in std::fs::read_dir(&d).unwrap() {
             let p = e.unwrap().path();

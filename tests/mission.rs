@@ -471,7 +471,8 @@ fn a_roll_free_target_chooses_the_roll_no_fixed_roll_beats() {
 
     // Every fixed roll, every 5 deg, planned as a fixed target: none is faster, and the roll
     // chosen is within the scan's spacing of one tied for best.
-    let out = scratch("roll_free_scan").join("scan.json");
+    let scan = scratch("roll_free_scan");
+    let out = scan.join("scan.json");
     let o = run(&[
         "roll-scan",
         "fixtures/mission/roll_free.json",

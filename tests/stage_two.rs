@@ -6,7 +6,7 @@ use common::*;
 
 #[test]
 fn an_unconverged_refinement_says_so_and_still_verifies() {
-    let (out, plan) = refined_from_no_guess(
+    let (_dir, out, plan) = refined_from_no_guess(
         "refine-short",
         "bw180",
         serde_json::json!({"sqp": {"max_iterations": 5}, "switch_refinement": false}),
@@ -94,12 +94,12 @@ fn bad_stage_two_settings_and_guesses_exit_2() {
 }
 
 /// `slew refine` of fixture `case` with its `lgl` object replaced by `lgl`, from no guess:
-/// the plan file and its contents.
+/// its scratch folder, the plan file and its contents.
 fn refined_from_no_guess(
     label: &str,
     case: &str,
     lgl: serde_json::Value,
-) -> (std::path::PathBuf, serde_json::Value) {
+) -> (common::Scratch, std::path::PathBuf, serde_json::Value) {
     let dir = scratch(label);
     let scenario = dir.join(format!("{case}.json"));
     let mut v = read_json(std::path::Path::new(&fixture(case)));
@@ -115,7 +115,7 @@ fn refined_from_no_guess(
     ]);
     assert!(o.status.success(), "{:?}", common::text(&o));
     let plan = read_json(&out);
-    (out, plan)
+    (dir, out, plan)
 }
 
 /// The executed torque of a plan of a unit-inertia, unit-torque scenario (so scenario and
@@ -192,7 +192,7 @@ fn reverified(file: &std::path::Path) -> (f64, i32) {
 }
 
 /// `slew diff` on a fixture with `args` into a fresh folder: the folder and stdout.
-fn diff_of(case: &str, args: &[&str], label: &str) -> (std::path::PathBuf, String) {
+fn diff_of(case: &str, args: &[&str], label: &str) -> (common::Scratch, String) {
     let dir = scratch(label);
     let fixture = fixture(case);
     let mut all = vec!["diff", fixture.as_str()];
@@ -414,7 +414,7 @@ fn a_plan_along_the_sun_cone_is_shot_onto_the_target_by_moving_its_joints() {
     // interpolant; one axis is bang-bang throughout, and the offsets and slopes of the other
     // two alone left the target 0.004-0.05 deg away. With the joints moved too it must meet
     // the target to the integrator's accuracy, and `slew verify` must rebuild the same plan.
-    let (out, plan) = refined_from_no_guess(
+    let (_dir, out, plan) = refined_from_no_guess(
         "refine-joints",
         "case_b",
         serde_json::json!({"segments": 4}),
@@ -464,7 +464,7 @@ fn a_switch_mesh_cut_short_is_read_again_and_the_next_one_converges() {
     // read again from where it got to and the second switch mesh must finish the job. Its
     // strict-clearance segment cut then ends `acceptable` on its limit (3.06641): set aside,
     // the widening after it converges 0.012 % slower, which is kept (strict.rs, `kept_index`).
-    let (_, plan) = refined_from_no_guess(
+    let (_dir, _, plan) = refined_from_no_guess(
         "refine-remesh",
         "case_b",
         serde_json::json!({"switch_pass_iterations": 3}),
@@ -878,7 +878,7 @@ fn pipeline_plans_a_queue_and_rejects_bad_arguments() {
 
 #[test]
 fn verify_exits_3_for_a_plan_that_misses_its_target() {
-    let (out, plan) = refined_from_no_guess("verify-miss", "bw180", serde_json::json!({}));
+    let (_dir, out, plan) = refined_from_no_guess("verify-miss", "bw180", serde_json::json!({}));
     assert_eq!(plan["verified"], true);
     assert_eq!(reverified(&out).1, 0);
     // A command table ten per cent slower: the same torques over a longer time overshoot the
@@ -948,7 +948,8 @@ fn a_pipeline_deadline_bounds_both_stages_and_each_says_so() {
     let summary = read_json(&dir.join("summary.json"));
     assert_eq!(summary[0]["guess_status"], "deadline");
     // Without a deadline the swarm runs every iteration and says so.
-    let quick = scratch("pso-no-deadline").join("guess.json");
+    let quick_dir = scratch("pso-no-deadline");
+    let quick = quick_dir.join("guess.json");
     let o = run(&[
         "pso",
         &fixture("bw180"),
@@ -966,7 +967,7 @@ fn a_pipeline_deadline_bounds_both_stages_and_each_says_so() {
 
 #[test]
 fn verify_flies_the_command_table_and_refuses_a_malformed_one() {
-    let (out, plan) = refined_from_no_guess("command-table", "case_b", serde_json::json!({}));
+    let (_dir, out, plan) = refined_from_no_guess("command-table", "case_b", serde_json::json!({}));
     let table = &plan["command"];
     let (t, u) = (
         table["t"].as_array().unwrap(),
@@ -1013,7 +1014,7 @@ fn verify_flies_the_command_table_and_refuses_a_malformed_one() {
 
 #[test]
 fn export_resamples_the_table_at_10_and_100_hz_and_says_what_it_costs() {
-    let (plan_path, plan) = refined_from_no_guess("export", "case_b", serde_json::json!({}));
+    let (_dir, plan_path, plan) = refined_from_no_guess("export", "case_b", serde_json::json!({}));
     let tf = plan["tf"].as_f64().unwrap();
     let dir = plan_path.parent().unwrap();
     let mut errors = Vec::new();
