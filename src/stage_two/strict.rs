@@ -212,6 +212,7 @@ struct PassRule {
 impl PassRule {
     /// The next pass for a plan whose deepest proven dip is `worst` degrees (`clear`: within
     /// [`CERTIFIED_GOAL_DEG`]) and whose executed plan meets the target or not (`verified`).
+    /// Choosing the cut marks it made on this mesh.
     fn next(&mut self, clear: bool, verified: bool, worst: f64) -> PassKind {
         if self.straddled && !clear && !self.cut {
             self.cut = true;
