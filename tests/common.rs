@@ -55,6 +55,15 @@ pub fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
+/// The numbers of a JSON array.
+pub fn numbers(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
 /// The passage of a guess or plan file past the cone `name` (its `side`, `closest_deg`, ...).
 pub fn passage<'a>(file: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
     file["passages"]

@@ -39,14 +39,6 @@ fn angle_deg(a: &V3, b: &V3) -> f64 {
     c.clamp(-1.0, 1.0).acos().to_degrees()
 }
 
-fn numbers(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
-
 fn v3(v: &Value) -> V3 {
     let n = numbers(v);
     [n[0], n[1], n[2]]

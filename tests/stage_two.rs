@@ -118,6 +118,20 @@ fn refined_from_no_guess(
     (dir, out, plan)
 }
 
+/// `slew refine` of the scenario `file` from no guess: its scratch folder, the plan file and
+/// its contents.
+fn refined_file(
+    label: &str,
+    file: &str,
+) -> (common::Scratch, std::path::PathBuf, serde_json::Value) {
+    let dir = scratch(label);
+    let out = dir.join("plan.json");
+    let o = run(&["refine", file, "--out", out.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{:?}", common::text(&o));
+    let plan = read_json(&out);
+    (dir, out, plan)
+}
+
 /// The executed torque of a plan of a unit-inertia, unit-torque scenario (so scenario and
 /// normalised units agree), at a time in [0, tf], rebuilt from the file's nodes, segments and
 /// `executed` object.
@@ -368,17 +382,7 @@ fn a_uniform_mesh_plan_with_switches_inside_segments_is_shot_onto_the_target_by_
     // (Slew 122 was this test's slew until the cones' rows between nodes: its uniform solve
     // from no guess now ends elsewhere, a plan shooting cannot bring within 0.79 deg of the
     // target, and none of its solves flies: docs/tuning.md, "Rows between nodes".)
-    let dir = scratch("refine-uniform-joints");
-    let out = dir.join("plan.json");
-    let o = run(&[
-        "refine",
-        "fixtures/corpus/slew_097.json",
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(o.status.success(), "{:?}", common::text(&o));
-    let plan = read_json(&out);
+    let (_dir, _, plan) = refined_file("refine-uniform-joints", "fixtures/corpus/slew_097.json");
     let durations: Vec<f64> = plan["segment_durations"]
         .as_array()
         .unwrap()
@@ -455,6 +459,68 @@ fn a_plan_along_the_sun_cone_is_shot_onto_the_target_by_moving_its_joints() {
         common::text(&o).1.contains("executed.joints"),
         "{:?}",
         common::text(&o)
+    );
+}
+
+#[test]
+fn a_costate_jumps_where_the_path_touches_a_cone_at_a_joint_and_h_stays_flat() {
+    // Premise: corpus slew 44 from no guess converges on a 7-segment switch mesh whose path
+    // touches its one cone at a joint node (the cone row active there, its multiplier an
+    // impulse). The costates jump at a touch (Hartl, Sethi and Vickson 1995): with continuity
+    // imposed at every joint the fitted H was off -1 by 0.32.
+    let (_dir, _, plan) = refined_file("costate-jump", "fixtures/corpus/slew_044.json");
+    assert_eq!(plan["status"], "converged");
+    assert_eq!(plan["feasible"], true);
+    let touch = plan["cone_clearance_deg"][0]["worst_deg"].as_f64().unwrap();
+    assert!(
+        touch.abs() < 0.05,
+        "premise: the path touches the cone: {touch}"
+    );
+    // Issue 13's bound on converged plans, which this plan meets only with the jump.
+    let h_error = plan["max_hamiltonian_error"].as_f64().unwrap();
+    assert!(h_error <= 0.01, "max |H + 1| {h_error}");
+    // The jump is at a joint (the node written twice), along the cone row's gradient: the
+    // row reads the attitude alone, so the rate costates (the first three) are continuous
+    // there and only the quaternion's jump; H is continuous across it (`g_x . f = 0`).
+    let t = numbers(&plan["t"]);
+    let costates: Vec<Vec<f64>> = plan["costates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(numbers)
+        .collect();
+    let h = numbers(&plan["hamiltonian"]);
+    let scale = costates
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let (joint, jump) = (1..t.len())
+        .filter(|&i| t[i] == t[i - 1])
+        .map(|i| {
+            let quaternion_jump = (3..7)
+                .map(|j| (costates[i][j] - costates[i - 1][j]).abs())
+                .fold(0.0, f64::max);
+            (i, quaternion_jump)
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap();
+    assert!(
+        jump > 0.1 * scale,
+        "a jump of {jump} against costates of {scale}"
+    );
+    let rates = costates[joint].iter().zip(&costates[joint - 1]).take(3);
+    for (j, (after, before)) in rates.enumerate() {
+        let d = (after - before).abs();
+        assert!(
+            d < 1e-3 * jump,
+            "rate costate {j} jumps by {d} beside {jump}"
+        );
+    }
+    assert!(
+        (h[joint] - h[joint - 1]).abs() < 0.01,
+        "H {} to {}",
+        h[joint - 1],
+        h[joint]
     );
 }
 

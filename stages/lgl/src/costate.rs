@@ -8,9 +8,10 @@
 //! derivative vanishes at every interior node, `P_N(tau)`, which alternates in sign from node
 //! to node and is largest at the ends: the zig-zag seen on bang-bang problems. The fitted
 //! estimate imposes the adjoint equation at every node (the "closure conditions" of Ross &
-//! Fahroo) and continuity at the joints, and among those solutions takes the one closest to
-//! the raw estimate in least squares: it removes the mode and keeps the rest. Nothing in the
-//! fit imposes `H = -1`, so the flatness of `H` computed from it is a genuine check.
+//! Fahroo) and continuity at the joints (but for a jump along `g_x` where a path row is active
+//! at a joint: [`joint_jumps`]), and among those solutions takes the one closest to the raw
+//! estimate in least squares: it removes the mode and keeps the rest. Nothing in the fit
+//! imposes `H = -1`, so the flatness of `H` computed from it is a genuine check.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -38,6 +39,54 @@ pub(crate) fn raw_costates<P: OptimalControlProblem>(
     out
 }
 
+/// A path row may jump the costate at a joint where it is active there, `g >= -ACTIVE_ROW` at
+/// the joint's state (the SQP holds an active row to its feasibility tolerance, 1e-7 by
+/// default, and a row off by 1e-6 in a cone's cosine is 1e-4 deg off its edge)...
+const ACTIVE_ROW: f64 = 1e-6;
+/// ...and its multipliers at the joint's two nodes sum to at least this share of the largest
+/// defect multiplier: an impulse the costates feel. Interior-point duals of rows that are not
+/// active are at rounding level (corpus slew 70, no cone active: 2e-12 at every node, where a
+/// share alone of the largest row dual had let a free jump take up the fit's misfit at every
+/// joint, and max |H + 1| went from 0.03 to 48; corpus slew 44's touch: 2.7 at each of the
+/// joint's nodes, as large as the largest defect multiplier).
+const IMPULSE_SHARE: f64 = 1e-6;
+
+/// The path rows active at each joint (`ACTIVE_ROW`, `IMPULSE_SHARE`), each with `g_x` at
+/// the joint's state: where the costate may jump, and in which direction.
+fn joint_jumps<P: OptimalControlProblem>(
+    t: &Transcription<P>,
+    z: &[f64],
+    multipliers: &[f64],
+) -> Vec<Vec<(usize, Vec<f64>)>> {
+    let (nx, nu, np) = (t.nx, t.nu, t.np);
+    let joints = t.segments().saturating_sub(1);
+    if np == 0 {
+        return vec![Vec::new(); joints];
+    }
+    let mu = |c: usize| &multipliers[t.equality_rows + c * np..t.equality_rows + (c + 1) * np];
+    let largest = multipliers[..t.equality_rows]
+        .iter()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let (mut g, mut gx, mut gu) = (vec![0.0; np], vec![0.0; np * nx], vec![0.0; np * nu]);
+    (0..joints)
+        .map(|k| {
+            let end = t.control_node(k, t.rules[k].len() - 1);
+            let start = t.control_node(k + 1, 0);
+            let s = t.state_node(k, t.rules[k].len() - 1);
+            let x = &z[t.x_index(s, 0)..t.x_index(s, 0) + nx];
+            let u = &z[t.u_index(end, 0)..t.u_index(end, 0) + nu];
+            t.problem.path(x, u, &mut g);
+            t.problem.path_jacobian(x, u, &mut gx, &mut gu);
+            (0..np)
+                .filter(|&p| {
+                    g[p] >= -ACTIVE_ROW && mu(end)[p] + mu(start)[p] >= IMPULSE_SHARE * largest
+                })
+                .map(|p| (p, gx[p * nx..(p + 1) * nx].to_vec()))
+                .collect()
+        })
+        .collect()
+}
+
 /// The fitted estimate (see the module docs).
 pub(crate) fn fitted_costates<P: OptimalControlProblem>(
     t: &Transcription<P>,
@@ -46,9 +95,19 @@ pub(crate) fn fitted_costates<P: OptimalControlProblem>(
     raw: &[Vec<f64>],
 ) -> Vec<Vec<f64>> {
     let (nx, nu, np) = (t.nx, t.nu, t.np);
-    let unknowns = t.control_nodes * nx;
     let joints = t.segments() - 1;
-    let rows = unknowns + joints * nx;
+    // Where a path row is active at a joint (a touch of a state constraint, or the entry or
+    // exit of an arc along it) the costate jumps there along `g_x`: `lambda(tau-) =
+    // lambda(tau+) + eta g_x` (Hartl, Sethi and Vickson 1995, SIAM Review 37(2), the jump
+    // condition). The node multipliers at the joint are that impulse; a polynomial cannot
+    // follow it inside a segment, so it is moved to the joint as an unknown `eta`, and `H`
+    // stays continuous there, since `g_x . f = dg/dt = 0` where the path meets the edge
+    // tangentially.
+    let jumps = joint_jumps(t, z, multipliers);
+    let etas: usize = jumps.iter().map(Vec::len).sum();
+    let states = t.control_nodes * nx;
+    let unknowns = states + etas;
+    let rows = states + joints * nx;
     let mut a = DMatrix::<f64>::zeros(rows, unknowns);
     let mut rhs = DVector::<f64>::zeros(rows);
     let mut fx = vec![0.0; nx * nx];
@@ -56,6 +115,16 @@ pub(crate) fn fitted_costates<P: OptimalControlProblem>(
     let mut gx = vec![0.0; np * nx];
     let mut gu = vec![0.0; np * nu];
     let col = |c: usize, j: usize| c * nx + j;
+    // The rows whose impulse at a control node is carried by a jump instead.
+    let mut jumped = vec![Vec::new(); t.control_nodes];
+    for (k, rows_here) in jumps.iter().enumerate() {
+        let end = t.control_node(k, t.rules[k].len() - 1);
+        let start = t.control_node(k + 1, 0);
+        for (p, _) in rows_here {
+            jumped[end].push(*p);
+            jumped[start].push(*p);
+        }
+    }
     // Path rows between nodes push on the adjoint equations of their segment's nodes.
     let between = t.between_node_forces(z, multipliers);
     let mut row = 0;
@@ -79,21 +148,31 @@ pub(crate) fn fitted_costates<P: OptimalControlProblem>(
                 for m in 0..nx {
                     a[(row, col(c, m))] += half * fx[m * nx + j];
                 }
-                let path: f64 =
-                    (0..np).map(|p| gx[p * nx + j] * mu[p]).sum::<f64>() + between[col(c, j)];
+                let path: f64 = (0..np)
+                    .filter(|p| !jumped[c].contains(p))
+                    .map(|p| gx[p * nx + j] * mu[p])
+                    .sum::<f64>()
+                    + between[col(c, j)];
                 rhs[row] = -path / rule.weights[i];
                 row += 1;
             }
         }
     }
-    for k in 0..joints {
+    let mut eta = states;
+    for (k, rows_here) in jumps.iter().enumerate() {
         let end = t.control_node(k, t.rules[k].len() - 1);
         let start = t.control_node(k + 1, 0);
         for j in 0..nx {
-            a[(row, col(end, j))] = 1.0;
-            a[(row, col(start, j))] = -1.0;
-            row += 1;
+            a[(row + j, col(end, j))] = 1.0;
+            a[(row + j, col(start, j))] = -1.0;
         }
+        for (_, g) in rows_here {
+            for j in 0..nx {
+                a[(row + j, eta)] = -g[j];
+            }
+            eta += 1;
+        }
+        row += nx;
     }
     // Scale the data weight to the equations' size so it stays small for any N and T.
     let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
