@@ -71,12 +71,16 @@ const ON_CONE_DEG: f64 = 1e-3;
 /// nodes or more in a row on a cone's edge, or under a rate limit at the limit), with the sign
 /// changes inside such an arc dropped, since there the torque is what holds the path on the
 /// constraint, small and of any sign, and its sign changes are no switches; and each node
-/// alone on a cone's edge (a touch). A cone met inside a long segment is held at a node or
+/// alone on a cone's edge (a touch), or each instant between two nodes off it where the
+/// interpolated path reaches it (a touch held by the rows between nodes:
+/// [`touches_between_nodes`]). A cone met inside a long segment is held at a node or
 /// two, and the next solve rides it there and dips into it between them (corpus slew 197: 2.6
 /// deg into a cone, between two nodes of an 8-node segment of 8 s, which the widening of
 /// every cone then pays for in tf); with a joint at the contact the segments' end nodes
-/// cluster about it. `margins_deg` are the cones' widenings in the solve that made
-/// `solution`. Without contacts and coasts, [`switch_times`].
+/// cluster about it, and the costates may jump there (`slew_lgl`'s fit: a touch inside a
+/// segment left `H` off -1 by 0.04 on corpus slew 74). `margins_deg` are the cones'
+/// widenings in the solve that made `solution`. Without contacts and coasts,
+/// [`switch_times`].
 pub(crate) fn mesh_joints(
     slew: &NormalisedSlew,
     solution: &OcpSolution,
@@ -99,6 +103,16 @@ pub(crate) fn mesh_joints(
             touch: r.last == r.first,
             ..r
         }));
+        runs.extend(
+            touches_between_nodes(slew, solution, k, margin)
+                .into_iter()
+                .map(|t| Run {
+                    first: t,
+                    last: t,
+                    nodes: 0,
+                    touch: true,
+                }),
+        );
     }
     if let Some(limit) = slew.rate_limit {
         let on = solution
@@ -132,6 +146,38 @@ pub(crate) fn mesh_joints(
     joints.sort_by(f64::total_cmp);
     joints.dedup_by(|a, b| (*a - *b).abs() < margin);
     joints
+}
+
+/// Samples of the interpolated path between two consecutive nodes, where a touch between
+/// them is looked for.
+const BETWEEN_SAMPLES: usize = 16;
+
+/// The instants between nodes where the interpolated path comes within `ON_CONE_DEG` of cone
+/// `k`'s edge (widened by `margin_deg`) while both nodes either side are off it: a touch held
+/// by the rows between nodes, at the deepest sample of each such interval.
+fn touches_between_nodes(
+    slew: &NormalisedSlew,
+    solution: &OcpSolution,
+    k: usize,
+    margin_deg: f64,
+) -> Vec<f64> {
+    let cone = &slew.cones[k];
+    let depth = |t: f64| cone.intrusion_deg(&cone.pointing(&attitude_at(solution, t))) + margin_deg;
+    let mut out = Vec::new();
+    for i in 1..solution.times.len() {
+        let (a, b) = (solution.times[i - 1], solution.times[i]);
+        if b <= a || depth(a) >= -ON_CONE_DEG || depth(b) >= -ON_CONE_DEG {
+            continue;
+        }
+        let (t, d) = (1..BETWEEN_SAMPLES)
+            .map(|j| a + (b - a) * j as f64 / BETWEEN_SAMPLES as f64)
+            .map(|t| (t, depth(t)))
+            .fold((a, f64::NEG_INFINITY), |m, p| if p.1 > m.1 { p } else { m });
+        if d >= -ON_CONE_DEG {
+            out.push(t);
+        }
+    }
+    out
 }
 
 /// A run of consecutive nodes on a constraint: the times of its first and last node, how many
@@ -267,30 +313,45 @@ mod tests {
         pointing_x_at([a.cos() * d, a.cos() * d, a.sin()])
     }
 
+    /// +1 before the first of `switches`, and the other sign after each.
+    fn sign_after(switches: &[f64], t: f64) -> f64 {
+        if switches.iter().filter(|s| **s < t).count() % 2 == 0 {
+            1.0
+        } else {
+            -1.0
+        }
+    }
+
     /// Nodes at t = 0, 1, ..., 20 with the sensor `separation(t)` deg from the cone's axis,
     /// the first torque changing sign at each of `switches`.
     fn solution(separation: impl Fn(f64) -> f64, switches: &[f64]) -> OcpSolution {
         let times: Vec<f64> = (0..=20).map(f64::from).collect();
-        let sign = |t: f64| {
-            if switches.iter().filter(|s| **s < t).count() % 2 == 0 {
-                1.0
-            } else {
-                -1.0
-            }
-        };
+        solution_on(times, arc_mesh(&[], 20.0, 21), separation, switches)
+    }
+
+    /// A solution over [0, 20] with nodes at `times` on `mesh`, as [`solution`].
+    fn solution_on(
+        times: Vec<f64>,
+        mesh: Mesh,
+        separation: impl Fn(f64) -> f64,
+        switches: &[f64],
+    ) -> OcpSolution {
         OcpSolution {
             status: SqpStatus::Converged,
             tf: 20.0,
             durations: vec![20.0],
             states: times.iter().map(|t| sensor_at(separation(*t))).collect(),
-            controls: times.iter().map(|t| vec![sign(*t), 1.0, 1.0]).collect(),
+            controls: times
+                .iter()
+                .map(|t| vec![sign_after(switches, *t), 1.0, 1.0])
+                .collect(),
             segment: vec![0; times.len()],
             costates: vec![],
             hamiltonian: vec![],
             costates_fitted: vec![],
             hamiltonian_fitted: vec![],
             path_multipliers: vec![],
-            mesh: arc_mesh(&[], 20.0, 21),
+            mesh,
             times,
         }
     }
@@ -317,8 +378,54 @@ mod tests {
 
     #[test]
     fn a_touch_of_a_cone_gets_a_joint_and_keeps_the_switches() {
-        let s = solution(|t| if t == 15.0 { 15.0 } else { 40.0 }, &[3.5, 10.5]);
-        assert_eq!(mesh_joints(&slew(), &s, &[0.0]), vec![3.5, 10.5, 15.0]);
+        // On the edge at the eighth node alone, the path curving away either side; the torque
+        // switches between the second and third nodes and between the fifth and sixth.
+        let times = lgl_solution(|_| 40.0, &[]).times;
+        let node = times[7];
+        let switches = [0.5 * (times[1] + times[2]), 0.5 * (times[4] + times[5])];
+        let s = lgl_solution(|t| 15.0 + 0.5 * (t - node) * (t - node), &switches);
+        assert_eq!(switch_times(&s), switches.to_vec());
+        assert_eq!(
+            mesh_joints(&slew(), &s, &[0.0]),
+            vec![switches[0], switches[1], node]
+        );
+    }
+
+    /// One segment of degree 10 on LGL nodes over [0, 20], the sensor `separation(t)` deg from
+    /// the cone's axis, the first torque changing sign at each of `switches`: a solution whose
+    /// interpolant is the polynomial through its nodes (the `solution` above puts its nodes at
+    /// whole seconds, not where its mesh's interpolation reads them, so its path between
+    /// nodes means nothing).
+    fn lgl_solution(separation: impl Fn(f64) -> f64, switches: &[f64]) -> OcpSolution {
+        let rule = slew_lgl::LglRule::new(10);
+        let times: Vec<f64> = rule.nodes.iter().map(|tau| 10.0 * (tau + 1.0)).collect();
+        solution_on(times, arc_mesh(&[], 20.0, 11), separation, switches)
+    }
+
+    #[test]
+    fn a_touch_between_two_nodes_gets_a_joint_there() {
+        // The path comes to the edge midway between the fourth and fifth nodes, 0.02 deg
+        // per second squared of curvature, so both nodes are 5e-3 deg or more off the edge:
+        // a touch held by the rows between nodes gets a joint at the nearest sample.
+        let times = lgl_solution(|_| 40.0, &[]).times;
+        let touch = 0.5 * (times[3] + times[4]);
+        let s = lgl_solution(|t| 15.0 + 0.02 * (t - touch) * (t - touch), &[]);
+        let nearest = s
+            .times
+            .iter()
+            .map(|t| 0.02 * (t - touch) * (t - touch))
+            .fold(f64::INFINITY, f64::min);
+        assert!(nearest > 2.0 * ON_CONE_DEG, "premise: {nearest}");
+        let joints = mesh_joints(&slew(), &s, &[0.0]);
+        assert_eq!(joints.len(), 1, "{joints:?}");
+        let gap = times[4] - times[3];
+        assert!(
+            (joints[0] - touch).abs() <= gap / BETWEEN_SAMPLES as f64,
+            "{joints:?}"
+        );
+        // A tenth of a degree off the edge is no touch.
+        let s = lgl_solution(|t| 15.1 + 0.02 * (t - touch) * (t - touch), &[]);
+        assert!(mesh_joints(&slew(), &s, &[0.0]).is_empty());
     }
 
     #[test]
