@@ -41,7 +41,8 @@ pub(crate) fn raw_costates<P: OptimalControlProblem>(
 
 /// A path row may jump the costate at a joint where it is active there, `g >= -ACTIVE_ROW` at
 /// the joint's state (the SQP holds an active row to its feasibility tolerance, 1e-7 by
-/// default, and a row off by 1e-6 in a cone's cosine is 1e-4 deg off its edge)...
+/// default; a keep-out cone's row off by 1e-6 in the cosine is 1e-4 to 7e-4 deg off an edge
+/// of 45 to 5 deg)...
 const ACTIVE_ROW: f64 = 1e-6;
 /// ...and its multipliers at the joint's two nodes sum to at least this share of the largest
 /// defect multiplier: an impulse the costates feel. Interior-point duals of rows that are not
