@@ -105,17 +105,7 @@ fn refined_from_no_guess(
     let mut v = read_json(std::path::Path::new(&fixture(case)));
     v["lgl"] = lgl;
     std::fs::write(&scenario, v.to_string()).unwrap();
-    let out = dir.join("plan.json");
-    let o = run(&[
-        "refine",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
-    assert!(o.status.success(), "{:?}", common::text(&o));
-    let plan = read_json(&out);
-    (dir, out, plan)
+    refined_into(dir, scenario.to_str().unwrap())
 }
 
 /// `slew refine` of the scenario `file` from no guess: its scratch folder, the plan file and
@@ -124,7 +114,15 @@ fn refined_file(
     label: &str,
     file: &str,
 ) -> (common::Scratch, std::path::PathBuf, serde_json::Value) {
-    let dir = scratch(label);
+    refined_into(scratch(label), file)
+}
+
+/// `slew refine` of the scenario `file` from no guess, its plan written into `dir`: the
+/// folder, the plan file and its contents.
+fn refined_into(
+    dir: common::Scratch,
+    file: &str,
+) -> (common::Scratch, std::path::PathBuf, serde_json::Value) {
     let out = dir.join("plan.json");
     let o = run(&["refine", file, "--out", out.to_str().unwrap(), "--quiet"]);
     assert!(o.status.success(), "{:?}", common::text(&o));

@@ -52,6 +52,14 @@ const ACTIVE_ROW: f64 = 1e-6;
 /// joint's nodes, as large as the largest defect multiplier).
 const IMPULSE_SHARE: f64 = 1e-6;
 
+/// The two control nodes at joint `k`: the last of segment `k` and the first of `k + 1`.
+fn joint_nodes<P: OptimalControlProblem>(t: &Transcription<P>, k: usize) -> (usize, usize) {
+    (
+        t.control_node(k, t.rules[k].len() - 1),
+        t.control_node(k + 1, 0),
+    )
+}
+
 /// The path rows active at each joint (`ACTIVE_ROW`, `IMPULSE_SHARE`), each with `g_x` at
 /// the joint's state: where the costate may jump, and in which direction.
 fn joint_jumps<P: OptimalControlProblem>(
@@ -71,8 +79,7 @@ fn joint_jumps<P: OptimalControlProblem>(
     let (mut g, mut gx, mut gu) = (vec![0.0; np], vec![0.0; np * nx], vec![0.0; np * nu]);
     (0..joints)
         .map(|k| {
-            let end = t.control_node(k, t.rules[k].len() - 1);
-            let start = t.control_node(k + 1, 0);
+            let (end, start) = joint_nodes(t, k);
             let s = t.state_node(k, t.rules[k].len() - 1);
             let x = &z[t.x_index(s, 0)..t.x_index(s, 0) + nx];
             let u = &z[t.u_index(end, 0)..t.u_index(end, 0) + nu];
@@ -119,8 +126,7 @@ pub(crate) fn fitted_costates<P: OptimalControlProblem>(
     // The rows whose impulse at a control node is carried by a jump instead.
     let mut jumped = vec![Vec::new(); t.control_nodes];
     for (k, rows_here) in jumps.iter().enumerate() {
-        let end = t.control_node(k, t.rules[k].len() - 1);
-        let start = t.control_node(k + 1, 0);
+        let (end, start) = joint_nodes(t, k);
         for (p, _) in rows_here {
             jumped[end].push(*p);
             jumped[start].push(*p);
@@ -161,8 +167,7 @@ pub(crate) fn fitted_costates<P: OptimalControlProblem>(
     }
     let mut eta = states;
     for (k, rows_here) in jumps.iter().enumerate() {
-        let end = t.control_node(k, t.rules[k].len() - 1);
-        let start = t.control_node(k + 1, 0);
+        let (end, start) = joint_nodes(t, k);
         for j in 0..nx {
             a[(row + j, col(end, j))] = 1.0;
             a[(row + j, col(start, j))] = -1.0;
