@@ -87,33 +87,7 @@ pub(crate) fn mesh_joints(
     margins_deg: &[f64],
 ) -> Vec<f64> {
     let switches = switch_times(solution);
-    let mut runs: Vec<Run> = Vec::new();
-    for (k, cone) in slew.cones.iter().enumerate() {
-        let margin = margins_deg.get(k).copied().unwrap_or(0.0);
-        let on = solution
-            .states
-            .iter()
-            .map(|x| {
-                let q = State::from_slice(x).q;
-                cone.intrusion_deg(&cone.pointing_normalised(&q)) + margin >= -ON_CONE_DEG
-            })
-            .collect();
-        runs.extend(runs_on(solution, on).into_iter().map(|r| Run {
-            // The two copies of a joint node are one instant.
-            touch: r.last == r.first,
-            ..r
-        }));
-        runs.extend(
-            touches_between_nodes(slew, solution, k, margin)
-                .into_iter()
-                .map(|t| Run {
-                    first: t,
-                    last: t,
-                    nodes: 0,
-                    touch: true,
-                }),
-        );
-    }
+    let mut runs = cone_contacts(slew, solution, margins_deg);
     if let Some(limit) = slew.rate_limit {
         let on = solution
             .states
@@ -146,6 +120,59 @@ pub(crate) fn mesh_joints(
     joints.sort_by(f64::total_cmp);
     joints.dedup_by(|a, b| (*a - *b).abs() < margin);
     joints
+}
+
+/// Every contact of the solution with a cone's edge (widened by `margins_deg`): the runs of
+/// nodes on it (a touch where the run is one instant) and the touches between two nodes off
+/// it ([`touches_between_nodes`]).
+fn cone_contacts(slew: &NormalisedSlew, solution: &OcpSolution, margins_deg: &[f64]) -> Vec<Run> {
+    let mut runs: Vec<Run> = Vec::new();
+    for (k, cone) in slew.cones.iter().enumerate() {
+        let margin = margins_deg.get(k).copied().unwrap_or(0.0);
+        let on = solution
+            .states
+            .iter()
+            .map(|x| {
+                let q = State::from_slice(x).q;
+                cone.intrusion_deg(&cone.pointing_normalised(&q)) + margin >= -ON_CONE_DEG
+            })
+            .collect();
+        runs.extend(runs_on(solution, on).into_iter().map(|r| Run {
+            // The two copies of a joint node are one instant.
+            touch: r.last == r.first,
+            ..r
+        }));
+        runs.extend(
+            touches_between_nodes(slew, solution, k, margin)
+                .into_iter()
+                .map(|t| Run {
+                    first: t,
+                    last: t,
+                    nodes: 0,
+                    touch: true,
+                }),
+        );
+    }
+    runs
+}
+
+/// The touches of a cone's edge (widened by `margins_deg`) that are not at a joint: at a node
+/// inside a segment, or between two nodes. There the costate jumps (Hartl, Sethi and Vickson
+/// 1995), which a segment's polynomial cannot follow; a joint there lets it (the fit in
+/// `slew_lgl::costate`), and the torques may turn there too.
+pub(crate) fn touches_inside_segments(
+    slew: &NormalisedSlew,
+    solution: &OcpSolution,
+    margins_deg: &[f64],
+) -> Vec<f64> {
+    let mut times: Vec<f64> = cone_contacts(slew, solution, margins_deg)
+        .into_iter()
+        // A joint's two copies make a run of two nodes at one instant.
+        .filter(|r| r.touch && r.nodes <= 1)
+        .map(|r| r.first)
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times
 }
 
 /// Samples of the interpolated path between two consecutive nodes, where a touch between
@@ -426,6 +453,42 @@ mod tests {
         // A tenth of a degree off the edge is no touch.
         let s = lgl_solution(|t| 15.1 + 0.02 * (t - touch) * (t - touch), &[]);
         assert!(mesh_joints(&slew(), &s, &[0.0]).is_empty());
+    }
+
+    #[test]
+    fn only_touches_away_from_the_joints_are_inside_segments() {
+        // A touch at the eighth node of one segment is inside it; so is one between two
+        // nodes; an arc along the cone is none.
+        let times = lgl_solution(|_| 40.0, &[]).times;
+        let node = times[7];
+        let s = lgl_solution(|t| 15.0 + 0.5 * (t - node) * (t - node), &[]);
+        assert_eq!(touches_inside_segments(&slew(), &s, &[0.0]), vec![node]);
+        let between = 0.5 * (times[3] + times[4]);
+        let s = lgl_solution(|t| 15.0 + 0.02 * (t - between) * (t - between), &[]);
+        let found = touches_inside_segments(&slew(), &s, &[0.0]);
+        assert_eq!(found.len(), 1, "{found:?}");
+        assert!((found[0] - between).abs() <= (times[4] - times[3]) / BETWEEN_SAMPLES as f64);
+        let s = solution(from_8_to_13_at(15.0), &[]);
+        assert!(touches_inside_segments(&slew(), &s, &[0.0]).is_empty());
+        // Two segments of degree 10 over [0, 10] and [10, 20], touching at the joint (its two
+        // copies): not inside a segment.
+        let rule = slew_lgl::LglRule::new(10);
+        let mut times: Vec<f64> = rule.nodes.iter().map(|tau| 5.0 * (tau + 1.0)).collect();
+        times.extend(rule.nodes.iter().map(|tau| 10.0 + 5.0 * (tau + 1.0)));
+        let mut s = solution_on(
+            times,
+            arc_mesh(&[10.0], 20.0, 11),
+            |t| 15.0 + 0.5 * (t - 10.0) * (t - 10.0),
+            &[],
+        );
+        s.durations = vec![10.0, 10.0];
+        s.segment = (0..22).map(|i| i / 11).collect();
+        assert!(touches_inside_segments(&slew(), &s, &[0.0]).is_empty());
+        // Half a degree off the edge at the eighth node: a touch only of the cone widened by
+        // 0.5 deg (the solve's edge).
+        let s = lgl_solution(|t| 15.5 + 0.5 * (t - node) * (t - node), &[]);
+        assert!(touches_inside_segments(&slew(), &s, &[0.0]).is_empty());
+        assert_eq!(touches_inside_segments(&slew(), &s, &[0.5]), vec![node]);
     }
 
     #[test]

@@ -53,7 +53,7 @@ pub struct PassLog {
     /// "uniform", "switches", "switches again", "switch times" (the switch-time pass, its
     /// iterations Newton's), "tightened" (the dense grid's intrusion), or
     /// the strict-clearance passes "certified, tightened", "certified, segment cut",
-    /// "certified, finer" and "certified, rate tightened".
+    /// "certified, finer", "certified, rate tightened" and "certified, joint at touch".
     pub mesh: String,
     /// Segments and nodes per segment.
     pub segments: usize,

@@ -7,7 +7,7 @@ use slew_lgl::{Mesh, SqpStatus};
 use crate::domain::error::Result;
 use crate::domain::scenario::Scenario;
 use crate::domain::units::NormalisedSlew;
-use crate::stage_two::mesh::interpolated_intrusion_deg;
+use crate::stage_two::mesh::{interpolated_intrusion_deg, touches_inside_segments};
 use crate::stage_two::plan::{assemble_plan, kept_index, Plan, CERTIFIED_GOAL_DEG, RATE_TOLERANCE};
 use crate::stage_two::problem::Tightening;
 use crate::stage_two::refine::{refining, Attempt, Passes};
@@ -31,7 +31,13 @@ impl Passes<'_> {
     /// wrong). The plan kept is the last one whose clearance is proven, else the best of
     /// those made; a pass that ends `acceptable` is set aside (if it flies) and the passes go
     /// on as for an unconverged one, and the set-aside plan is kept only where [`kept_index`]
-    /// prefers it (no converged plan that flies within its 0.1 %).
+    /// prefers it (no converged plan that flies within its 0.1 %). A converged plan that is
+    /// proven but touches a cone inside a segment (at a node, or between two) is solved once
+    /// more with a joint at each such touch ([`PassKind::JointAtTouch`]): the costate jumps
+    /// there, which a segment's polynomial cannot follow (corpus slew 169: max |H + 1| 0.32
+    /// with the touch inside a segment, where the widening had moved it). The passes go on
+    /// from that solve as from any other, and the plan from before it is kept where theirs
+    /// flies less well or is slower by more than [`JOINT_AT_TOUCH_SLOWER`].
     pub(super) fn certified(
         &mut self,
         scenario: &Scenario,
@@ -59,7 +65,11 @@ impl Passes<'_> {
         // moved: that widening would be the same solve again, from the same start, to the same
         // end (the SQP is deterministic), so it is not made (corpus slew 19: 27 s of 139).
         let mut made: Vec<(Mesh, Tightening, f64)> = Vec::new();
-        for _ in 0..settings.tightening_passes {
+        // The plan proven before the joint at a touch was tried, kept if what follows it is
+        // worse (`JOINT_AT_TOUCH_SLOWER`).
+        let mut before_joint: Option<Plan> = None;
+        let mut widenings = 0;
+        loop {
             let dips: Vec<f64> = plan
                 .cone_clearance_certified_deg
                 .iter()
@@ -73,11 +83,26 @@ impl Passes<'_> {
             // limit flown from interpolated torques overshoots between the nodes).
             let rate_over = plan.rate_limit_usage.filter(|u| *u > 1.0 + RATE_TOLERANCE);
             let rate_kept = rate_over.is_none();
-            if (clear && plan.verified && rate_kept)
+            let proven = clear && plan.verified && rate_kept;
+            let stop = proven
                 || !plan.status.solved()
                 || self.late()
                 || (clear && rate_kept && !finer_allowed)
+                || widenings == settings.tightening_passes;
+            // A proven, converged plan that touches a cone inside a segment is solved once
+            // more with a joint at each such touch ([`PassKind::JointAtTouch`]); not a
+            // switch-time extremal, whose costates are integrated, not fitted.
+            let touches = if proven
+                && before_joint.is_none()
+                && !kept.extremal
+                && plan.status == SqpStatus::Converged
+                && !self.late()
             {
+                touches_inside_segments(self.slew, &previous, &kept.tightening.cones_deg)
+            } else {
+                Vec::new()
+            };
+            if stop && touches.is_empty() {
                 break;
             }
             let sampled = |s: f64| previous.sample(s * previous.tf);
@@ -86,8 +111,26 @@ impl Passes<'_> {
                 // The overshoot scales with the limit held, so hold the limit lower by it.
                 tightening.rate_share *= (1.0 - RATE_EXTRA) / usage;
             }
-            let kind = rule.next(clear, plan.verified, worst);
+            let kind = if touches.is_empty() {
+                widenings += 1;
+                rule.next(clear, plan.verified, worst)
+            } else {
+                before_joint = Some(plan.clone());
+                // The widenings were made for dips between the coarser mesh's nodes; with
+                // the touch at a joint the nodes cluster about it, so each cone the path
+                // clears by more than `CERTIFIED_EXTRA_DEG` is let back by that clearance, no
+                // lower than the user's margin. The passes after it have what is left of
+                // `lgl.tightening_passes`, and at least `JOINT_WIDENINGS`.
+                let relaxed = relaxed(&tightening.cones_deg, &dips, settings.cone_margin_deg);
+                tightening.cones_deg = relaxed;
+                widenings =
+                    widenings.min(settings.tightening_passes.saturating_sub(JOINT_WIDENINGS));
+                PassKind::JointAtTouch
+            };
             let mesh = match kind {
+                PassKind::JointAtTouch => {
+                    cut_at_times(&previous.mesh, &previous.durations, &touches)
+                }
                 PassKind::Cut => {
                     tightening.cones_deg = widened(&tightening.cones_deg, &dips);
                     split_at_dip(self.slew, &previous)
@@ -156,11 +199,20 @@ impl Passes<'_> {
                 kind,
                 !next.feasible && deepest_dip(&next) > STRADDLE_SHARE * worst,
             );
-            if better(&next) <= better(&plan) {
+            // The joint's plan is taken whatever it is, so that the passes may go on from
+            // it; the plan before it stays at hand.
+            if kind == PassKind::JointAtTouch || better(&next) <= better(&plan) {
                 plan = next;
                 kept = attempt;
             } else {
                 break;
+            }
+        }
+        if let Some(before) = before_joint {
+            let worse = (!plan.feasible, !plan.status.solved())
+                > (!before.feasible, !before.status.solved());
+            if worse || plan.tf > before.tf * (1.0 + JOINT_AT_TOUCH_SLOWER) {
+                plan = before;
             }
         }
         if let Some(aside) = set_aside {
@@ -181,6 +233,9 @@ enum PassKind {
     Cut,
     /// A mesh with twice the segments.
     Finer,
+    /// The mesh with a joint at each touch of a cone inside a segment, each widened cone let
+    /// back by the clearance the path keeps from it ([`relaxed`]).
+    JointAtTouch,
     /// The same mesh with the rate limit held lower.
     RateTightened,
 }
@@ -191,6 +246,7 @@ impl PassKind {
             PassKind::Widened => "certified, tightened",
             PassKind::Cut => "certified, segment cut",
             PassKind::Finer => "certified, finer",
+            PassKind::JointAtTouch => "certified, joint at touch",
             PassKind::RateTightened => "certified, rate tightened",
         }
     }
@@ -258,7 +314,7 @@ impl PassRule {
             // The cut mesh gets its own widening before a finer mesh is tried.
             PassKind::Cut => self.straddled = false,
             // A new mesh: its own widening, then its own cut, before another finer one.
-            PassKind::Finer => *self = PassRule::default(),
+            PassKind::Finer | PassKind::JointAtTouch => *self = PassRule::default(),
             PassKind::RateTightened => {}
         }
     }
@@ -313,6 +369,33 @@ fn widened(margins: &[f64], dips: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// The plan solved with a joint at its touches (and the passes after it) replaces the one
+/// before only if it flies, is solved, and is at most this share slower: a finer mesh may
+/// cost a little time where the coarser one's polynomial cut a corner the proof allowed.
+const JOINT_AT_TOUCH_SLOWER: f64 = 1e-4;
+
+/// Passes left at least after the joint at a touch (see `Passes::certified`), where its
+/// relaxed cones let the path dip again: a widening, and a cut if that does not move the dip.
+const JOINT_WIDENINGS: usize = 2;
+
+/// Each cone's widening `margins` less the clearance the path keeps from it beyond
+/// [`CERTIFIED_EXTRA_DEG`] (`dips`: the proven dips, negative where clear), never below
+/// `floor` (the user's `cone_margin_deg`) nor above what it was.
+fn relaxed(margins: &[f64], dips: &[f64], floor: f64) -> Vec<f64> {
+    margins
+        .iter()
+        .zip(dips)
+        .map(|(&m, &d)| {
+            let clearance = -d;
+            if clearance > CERTIFIED_EXTRA_DEG {
+                (m - (clearance - CERTIFIED_EXTRA_DEG)).max(floor).min(m)
+            } else {
+                m
+            }
+        })
+        .collect()
+}
+
 /// Samples per node interval at which [`split_at_dip`] looks for the deepest dip.
 const DIP_SAMPLES: usize = 16;
 
@@ -338,7 +421,6 @@ fn split_at_dip(slew: &NormalisedSlew, s: &slew_lgl::OcpSolution) -> Mesh {
 /// `mesh` (its segments lasting `durations`) with the segment holding time `at` cut in two
 /// halves of its degree; the other segments keep their degrees and durations.
 fn cut_segment(mesh: &Mesh, durations: &[f64], at: f64) -> Mesh {
-    use slew_lgl::SegmentLengths;
     let tf: f64 = durations.iter().sum();
     let mut end = 0.0;
     let cut = durations
@@ -354,15 +436,59 @@ fn cut_segment(mesh: &Mesh, durations: &[f64], at: f64) -> Mesh {
     let half = fractions[cut] / 2.0;
     fractions[cut] = half;
     fractions.insert(cut, half);
+    recut(mesh, degrees, fractions, half / 2.0)
+}
+
+/// A mesh of `degrees` and length `fractions` made from `mesh` by cutting segments: free
+/// lengths stay free, their least fraction at most `shortest` (fixed ones stay fixed).
+fn recut(mesh: &Mesh, degrees: Vec<usize>, fractions: Vec<f64>, shortest: f64) -> Mesh {
+    use slew_lgl::SegmentLengths;
     let lengths = match &mesh.lengths {
         SegmentLengths::Free { min_fraction, .. } => SegmentLengths::Free {
-            min_fraction: min_fraction.min(half / 2.0),
+            min_fraction: min_fraction.min(shortest),
             initial: fractions,
         },
         SegmentLengths::Fixed(_) => SegmentLengths::Fixed(fractions),
     };
     Mesh { degrees, lengths }
 }
+
+/// `mesh` (its segments lasting `durations`) with the segment holding each of `times` cut
+/// there into two segments of its degree, so that the instant becomes a joint; a time within
+/// [`JOINT_NEAR_SHARE`] of a segment's length from its ends is left, as nearly one already
+/// (the times taken in order, each against the segment the earlier cuts left).
+fn cut_at_times(mesh: &Mesh, durations: &[f64], times: &[f64]) -> Mesh {
+    let tf: f64 = durations.iter().sum();
+    let mut degrees = mesh.degrees.clone();
+    let mut lengths: Vec<f64> = durations.to_vec();
+    // In order, so that each is measured against the segment it falls in before any cut
+    // after it.
+    let mut times = times.to_vec();
+    times.sort_by(f64::total_cmp);
+    for at in times {
+        let mut start = 0.0;
+        for k in 0..lengths.len() {
+            let end = start + lengths[k];
+            let near = JOINT_NEAR_SHARE * lengths[k];
+            if at > start + near && at < end - near {
+                degrees.insert(k, degrees[k]);
+                lengths[k] = end - at;
+                lengths.insert(k, at - start);
+                break;
+            }
+            start = end;
+        }
+    }
+    let fractions: Vec<f64> = lengths.iter().map(|d| d / tf).collect();
+    let shortest = fractions.iter().copied().fold(f64::INFINITY, f64::min);
+    recut(mesh, degrees, fractions, shortest / 2.0)
+}
+
+/// See [`cut_at_times`] (a share of the segment's length). Only a touch between nodes can be
+/// this near an end (the first interior node of an 8-node segment lies 6.4 % of its length
+/// from it, of a 13-node one 2.3 %); a segment that short would add nodes and stiffness for
+/// an instant that the joint nearly holds already.
+const JOINT_NEAR_SHARE: f64 = 0.01;
 
 /// The solution's mesh with every segment cut in two halves of the same degree (free
 /// lengths start from the solution's durations).
@@ -450,15 +576,59 @@ mod tests {
         assert_eq!(rule.next(true, true, 0.0), PassKind::RateTightened);
     }
 
-    #[test]
-    fn the_segment_holding_the_dip_is_cut_in_two_halves_and_the_others_are_kept() {
-        let mesh = Mesh {
+    /// Free segments of degrees 7, 9 and 5 over 0.2, 0.5 and 0.3 of tf.
+    fn three_segments(min_fraction: f64) -> Mesh {
+        Mesh {
             degrees: vec![7, 9, 5],
             lengths: SegmentLengths::Free {
-                min_fraction: 0.05,
+                min_fraction,
                 initial: vec![0.2, 0.5, 0.3],
             },
-        };
+        }
+    }
+
+    #[test]
+    fn a_touch_inside_a_segment_becomes_a_joint_and_one_beside_a_joint_is_left() {
+        let mesh = three_segments(0.06);
+        // Durations 2, 5, 3 (tf 10). A touch at 3 cuts the second segment 1 : 4; one at 7.02
+        // lies 0.7 % of the third's length from its start, nearly a joint, and is left; one
+        // at 8.8 cuts the third 1.8 : 1.2 (the times in any order).
+        let cut = cut_at_times(&mesh, &[2.0, 5.0, 3.0], &[3.0, 8.8, 7.02]);
+        assert_eq!(cut.degrees, vec![7, 9, 9, 5, 5]);
+        match cut.lengths {
+            SegmentLengths::Free {
+                min_fraction,
+                initial,
+            } => {
+                // Half the shortest piece (0.1 of tf) is below 0.06.
+                assert!((min_fraction - 0.05).abs() < 1e-15);
+                let expected = [0.2, 0.1, 0.4, 0.18, 0.12];
+                assert_eq!(initial.len(), expected.len());
+                assert!(initial
+                    .iter()
+                    .zip(expected)
+                    .all(|(a, b)| (a - b).abs() < 1e-12));
+            }
+            SegmentLengths::Fixed(_) => panic!("free lengths stay free"),
+        }
+    }
+
+    #[test]
+    fn a_cone_the_path_clears_is_let_back_by_its_clearance_but_not_below_the_users_margin() {
+        let margins = [0.26, 0.2, 0.0, 0.05];
+        // Clear by 0.052, 0.134 and 9 deg; the last within CERTIFIED_EXTRA_DEG of its edge.
+        let dips = [-0.052, -0.134, -9.0, -0.0005];
+        let near = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12);
+        let expected = [0.26 - 0.051, 0.2 - 0.133, 0.0, 0.05];
+        assert!(near(&relaxed(&margins, &dips, 0.0), &expected));
+        // The user's 0.1 deg is a floor, but raises no cone above its widening.
+        let expected = [0.26 - 0.051, 0.1, 0.0, 0.05];
+        assert!(near(&relaxed(&margins, &dips, 0.1), &expected));
+    }
+
+    #[test]
+    fn the_segment_holding_the_dip_is_cut_in_two_halves_and_the_others_are_kept() {
+        let mesh = three_segments(0.05);
         // Durations 2, 5, 3 (tf 10): t = 4 lies in the second segment.
         let cut = cut_segment(&mesh, &[2.0, 5.0, 3.0], 4.0);
         assert_eq!(cut.degrees, vec![7, 9, 9, 5]);
