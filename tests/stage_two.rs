@@ -1176,10 +1176,23 @@ fn a_slew_with_no_way_out_ends_infeasible_with_its_best_plan_in_bounded_time() {
     assert!(routes.len() >= 3, "{routes:?}");
     assert!(routes.iter().all(|r| r["feasible"] == false), "{routes:?}");
     let report = std::fs::read_to_string(dir.join("boxed_in/report.md")).unwrap();
+    // The report's table says the plan does not fly, whichever start it came from.
     assert!(
-        report.contains("none feasible; the nearest to it"),
+        report
+            .lines()
+            .any(|l| l.starts_with("| feasible |") && l.ends_with("| false |")),
         "{report}"
     );
+    // Which start is kept depends on which had ended its passes by the deadline, a wall-clock
+    // one: alone on 2 cores a detour's plan (`acceptable`, nearest to flying), beside the
+    // other tests of this file sometimes the guess's. A plan not from the guess says why.
+    let kept = routes.iter().find(|r| r["kept"] == true).unwrap();
+    if kept["start"] != "guess" {
+        assert!(
+            report.contains("none feasible; the nearest to it"),
+            "{report}"
+        );
+    }
     // Some cone is entered, by the certified measure too.
     let entered = plan["cone_clearance_certified_deg"]
         .as_array()
